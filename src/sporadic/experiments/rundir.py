@@ -1,0 +1,543 @@
+"""Run directories: one folder per run, written atomically, trusted only when complete.
+
+Layout of a run directory::
+
+    RUN/
+      meta.json        when, where and how the run was started
+      config.toml      the full resolved config (human-readable; loads with resolve_config)
+      config.json      the same, exactly (keeps None values, which TOML cannot)
+      metrics.json     the run's numbers
+      run.log          the run's log (also shown on the console)
+      figures/         PNG figures, each with an optional caption sidecar NAME.txt
+      video/           MP4 videos, each with an optional caption sidecar NAME.txt
+      models/          learned models
+      COMPLETE         written last; a run without it was interrupted and is not trusted
+
+Every file is written atomically: to a temporary file in the same directory, flushed and
+fsync'ed, then renamed over the target with :func:`os.replace`. A reader therefore sees
+either the old file or the new one, never half of one, even if the writer is killed.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     with RunDir(pathlib.Path(tmp) / "run", console=False) as run:
+...         _ = run.write_metrics({"reward": 1.5})
+...     RunDir.open(pathlib.Path(tmp) / "run").is_complete
+True
+"""
+
+import contextlib
+import datetime as _dt
+import json
+import logging
+import math
+import os
+import platform
+import socket
+import sys
+import tempfile
+import uuid
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import IO, Any
+
+__all__ = [
+    "RunDir",
+    "atomic_open",
+    "atomic_path",
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "atomic_write_text",
+    "json_ready",
+]
+
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
+def _fsync_dir(path: Path) -> None:
+    # The rename is durable only once the directory entry is on disk.
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _temp_in(path: Path) -> tuple[int, Path]:
+    # The suffix is kept last so tools that pick a format by extension (savefig) still can.
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}"
+    )
+    os.fchmod(fd, 0o666 & ~_UMASK)
+    return fd, Path(tmp)
+
+
+@contextlib.contextmanager
+def atomic_open(
+    path: str | Path, mode: str = "w", encoding: str | None = "utf-8"
+) -> Iterator[IO[Any]]:
+    """Open ``path`` for writing so that it appears whole, or not at all.
+
+    Yields a file object on a temporary file beside ``path``; on a clean exit the data is
+    flushed, fsync'ed and the temporary file renamed over ``path``. On an exception the
+    temporary file is removed and ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : path
+        Target file; its directory must exist.
+    mode : {"w", "wb"}
+        Text or binary.
+    encoding : str, optional
+        Text encoding (ignored in binary mode).
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"mode must be 'w' or 'wb', got {mode!r}")
+    path = Path(path)
+    fd, tmp = _temp_in(path)
+    try:
+        if mode == "wb":
+            fh: IO[Any] = os.fdopen(fd, "wb")
+        else:
+            fh = os.fdopen(fd, "w", encoding=encoding, newline="")
+        with fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+    _fsync_dir(path.parent)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path to write ``path`` through, for writers that want a filename.
+
+    For example ``with atomic_path(p) as tmp: fig.savefig(tmp)``. The temporary name ends
+    with the same suffix as ``path``. On a clean exit it is fsync'ed and renamed over
+    ``path``; on an exception it is removed.
+    """
+    path = Path(path)
+    fd, tmp = _temp_in(path)
+    os.close(fd)
+    try:
+        yield tmp
+        if not tmp.exists():
+            raise FileNotFoundError(f"nothing was written to the temporary file {tmp} for {path}")
+        with tmp.open("rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+    _fsync_dir(path.parent)
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; returns ``path``."""
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise TypeError(f"data must be bytes, got {type(data).__name__}")
+    with atomic_open(path, "wb") as fh:
+        fh.write(data)
+    return Path(path)
+
+
+def atomic_write_text(path: str | Path, text: str, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` atomically; returns ``path``."""
+    if not isinstance(text, str):
+        raise TypeError(f"text must be str, got {type(text).__name__}")
+    with atomic_open(path, "w", encoding=encoding) as fh:
+        fh.write(text)
+    return Path(path)
+
+
+def json_ready(obj: Any) -> Any:
+    """``obj`` with numpy scalars/arrays, tuples, paths and non-finite floats made JSON-safe.
+
+    NaN and infinities become ``None`` (JSON has no such numbers).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> json_ready({"a": np.float64(0.5), "b": (1, float("nan")), "c": np.arange(2)})
+    {'a': 0.5, 'b': [1, None], 'c': [0, 1]}
+    """
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, int):
+        return int(obj)
+    if isinstance(obj, float):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, Mapping):
+        out = {}
+        for k, v in obj.items():
+            if not isinstance(k, (str, int)):
+                raise TypeError(f"JSON keys must be str, got {k!r} ({type(k).__name__})")
+            out[str(k)] = json_ready(v)
+        return out
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    tolist = getattr(obj, "tolist", None)
+    if callable(tolist) and type(obj).__module__ == "numpy":
+        return json_ready(tolist())
+    raise TypeError(f"cannot write {type(obj).__name__} as JSON: {obj!r:.60}")
+
+
+def atomic_write_json(path: str | Path, obj: Any) -> Path:
+    """Write ``obj`` as indented JSON to ``path`` atomically (see :func:`json_ready`)."""
+    text = json.dumps(json_ready(obj), indent=2, allow_nan=False) + "\n"
+    return atomic_write_text(path, text)
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+class RunDir:
+    """The directory of one run (layout in the module docstring).
+
+    Constructing a ``RunDir`` starts (or restarts) a run: the directories are created and
+    any ``COMPLETE`` marker from an earlier attempt is removed, since the directory is
+    about to change. Use :meth:`open` to read a finished run without touching it.
+
+    Used as a context manager, a clean exit marks the run complete and closes the log;
+    an exception leaves it incomplete.
+
+    Parameters
+    ----------
+    path : path
+        The run directory (created with its parents if needed).
+    console : bool
+        Whether the logger also prints to the console (stderr, through rich).
+    level : int
+        Logging level of the run's logger.
+
+    Attributes
+    ----------
+    path : Path
+        Absolute path of the run directory; paths the methods return are absolute, paths
+        they take may be absolute (inside the run) or relative to it.
+    figures_dir, video_dir, models_dir : Path
+    """
+
+    CONFIG_TOML = "config.toml"
+    CONFIG_JSON = "config.json"
+    METRICS = "metrics.json"
+    META = "meta.json"
+    LOG = "run.log"
+    COMPLETE = "COMPLETE"
+    FIGURES = "figures"
+    VIDEO = "video"
+    MODELS = "models"
+
+    def __init__(self, path: str | Path, *, console: bool = True, level: int = logging.INFO):
+        self.path = Path(path).absolute()
+        self._readonly = False
+        self._console = console
+        self._level = level
+        self._logger: logging.Logger | None = None
+        if self.path.exists() and not self.path.is_dir():
+            raise ValueError(f"run directory {str(self.path)!r} exists and is not a directory")
+        for sub in (self.FIGURES, self.VIDEO, self.MODELS):
+            (self.path / sub).mkdir(parents=True, exist_ok=True)
+        marker = self.path / self.COMPLETE
+        if marker.exists():
+            marker.unlink()
+            _fsync_dir(self.path)
+        meta = {
+            "started_at": _now(),
+            "host": socket.gethostname(),
+            "pid": os.getpid(),
+            "argv": list(sys.argv),
+            "python": platform.python_version(),
+            "sporadic": _version(),
+        }
+        self.write_json(self.META, meta)
+
+    @classmethod
+    def open(cls, path: str | Path) -> "RunDir":
+        """An existing run directory, read-only: nothing is created or removed."""
+        path = Path(path)
+        if not path.is_dir():
+            raise FileNotFoundError(f"run directory {str(path)!r} does not exist")
+        self = cls.__new__(cls)
+        self.path = path.absolute()
+        self._readonly = True
+        self._console = False
+        self._level = logging.INFO
+        self._logger = None
+        return self
+
+    def __repr__(self) -> str:
+        return f"RunDir({str(self.path)!r})"
+
+    def __enter__(self) -> "RunDir":
+        return self
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        try:
+            if exc_type is None:
+                self.mark_complete()
+            elif self._logger is not None:
+                self._logger.error("run interrupted by %s: %s", exc_type.__name__, exc)
+        finally:
+            self.close()
+
+    # ------------------------------------------------------------------ paths
+
+    @property
+    def figures_dir(self) -> Path:
+        """Figures folder."""
+        return self.path / self.FIGURES
+
+    @property
+    def video_dir(self) -> Path:
+        """Videos folder."""
+        return self.path / self.VIDEO
+
+    @property
+    def models_dir(self) -> Path:
+        """Models folder."""
+        return self.path / self.MODELS
+
+    @property
+    def log_path(self) -> Path:
+        """The run's log file."""
+        return self.path / self.LOG
+
+    @property
+    def metrics_path(self) -> Path:
+        """``metrics.json``."""
+        return self.path / self.METRICS
+
+    @property
+    def config_path(self) -> Path:
+        """``config.toml``."""
+        return self.path / self.CONFIG_TOML
+
+    def _child(self, relpath: str | Path) -> Path:
+        rel = Path(relpath)
+        if rel.is_absolute() and rel.is_relative_to(self.path):
+            rel = rel.relative_to(self.path)
+        if rel.is_absolute() or ".." in rel.parts or not rel.parts:
+            raise ValueError(
+                f"path must be relative to the run directory without '..', got {str(relpath)!r}"
+            )
+        return self.path / rel
+
+    @staticmethod
+    def _name(name: str, default_suffix: str, what: str) -> str:
+        if (
+            not isinstance(name, str)
+            or not name
+            or "/" in name
+            or "\\" in name
+            or name in (".", "..")
+        ):
+            raise ValueError(f"{what} name must be a plain file name such as 'fig5', got {name!r}")
+        return name if Path(name).suffix else name + default_suffix
+
+    def figure_path(self, name: str) -> Path:
+        """Path of figure ``name`` in ``figures/`` (``.png`` added when there is no suffix).
+
+        Write it with :meth:`save_figure`, or through ``atomic_path(run.figure_path(n))``.
+        """
+        return self.figures_dir / self._name(name, ".png", "figure")
+
+    def video_path(self, name: str) -> Path:
+        """Path of video ``name`` in ``video/`` (``.mp4`` added when there is no suffix)."""
+        return self.video_dir / self._name(name, ".mp4", "video")
+
+    def model_path(self, name: str) -> Path:
+        """Path of model file ``name`` in ``models/`` (no suffix added)."""
+        return self.models_dir / self._name(name, "", "model")
+
+    # ------------------------------------------------------------------ writing
+
+    def _writable(self) -> None:
+        if self._readonly:
+            raise PermissionError(
+                f"{self!r} was opened read-only with RunDir.open; construct RunDir(path) to write"
+            )
+
+    def write_bytes(self, relpath: str | Path, data: bytes) -> Path:
+        """Atomically write ``data`` to ``relpath`` inside the run (parents created)."""
+        self._writable()
+        target = self._child(relpath)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        return atomic_write_bytes(target, data)
+
+    def write_text(self, relpath: str | Path, text: str) -> Path:
+        """Atomically write ``text`` (UTF-8) to ``relpath`` inside the run."""
+        self._writable()
+        target = self._child(relpath)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        return atomic_write_text(target, text)
+
+    def write_json(self, relpath: str | Path, obj: Any) -> Path:
+        """Atomically write ``obj`` as JSON to ``relpath`` inside the run."""
+        self._writable()
+        target = self._child(relpath)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        return atomic_write_json(target, obj)
+
+    def read_json(self, relpath: str | Path) -> Any:
+        """Parse JSON file ``relpath`` of the run."""
+        with self._child(relpath).open(encoding="utf-8") as fh:
+            return json.load(fh)
+
+    @contextlib.contextmanager
+    def atomic_path(self, relpath: str | Path) -> Iterator[Path]:
+        """:func:`atomic_path` for a file inside the run (parents created)."""
+        self._writable()
+        target = self._child(relpath)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(target) as tmp:
+            yield tmp
+
+    def save_config(self, config: Any) -> Path:
+        """Save the full resolved config as ``config.toml`` and ``config.json``."""
+        from sporadic.experiments.config import to_dict, to_toml
+
+        cls = type(config)
+        header = (
+            f"# {cls.__module__}.{cls.__qualname__}, saved {_now()}\n"
+            "# Load with resolve_config(cls, toml_path=...); config.json is the exact copy.\n"
+        )
+        self.write_text(self.CONFIG_TOML, header + to_toml(config))
+        self.write_json(self.CONFIG_JSON, to_dict(config))
+        return self.config_path
+
+    def load_config(self, cls: type) -> Any:
+        """The config saved by :meth:`save_config`, rebuilt as an instance of ``cls``."""
+        from sporadic.experiments.config import from_dict
+
+        path = self.path / self.CONFIG_JSON
+        return from_dict(cls, self.read_json(self.CONFIG_JSON), source=str(path))
+
+    def write_metrics(self, metrics: Mapping[str, Any]) -> Path:
+        """Atomically write ``metrics.json``, replacing what was there."""
+        if not isinstance(metrics, Mapping):
+            raise TypeError(
+                f"metrics must be a mapping of names to values, got {type(metrics).__name__}"
+            )
+        return self.write_json(self.METRICS, dict(metrics))
+
+    def update_metrics(self, **metrics: Any) -> Path:
+        """Merge ``metrics`` into ``metrics.json`` (atomically)."""
+        current = self.metrics() if self.metrics_path.exists() else {}
+        current.update(metrics)
+        return self.write_metrics(current)
+
+    def metrics(self) -> dict[str, Any]:
+        """The contents of ``metrics.json`` ({} when there is none yet)."""
+        if not self.metrics_path.exists():
+            return {}
+        return dict(self.read_json(self.METRICS))
+
+    def save_figure(
+        self, fig: Any, name: str, *, caption: str | None = None, **savefig_kw: Any
+    ) -> Path:
+        """Save a matplotlib figure atomically as ``figures/NAME.png`` (plus caption sidecar).
+
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure
+            Anything with a ``savefig(path, **kw)`` method.
+        name : str
+            File name; ``.png`` is added when it has no suffix.
+        caption : str, optional
+            Shown under the figure in the HTML report (stored as ``figures/NAME.txt``).
+        **savefig_kw
+            Passed to ``savefig`` (``dpi=150``, ``bbox_inches="tight"``...).
+        """
+        target = self.figure_path(name)
+        with self.atomic_path(target) as tmp:
+            fig.savefig(tmp, **savefig_kw)
+        if caption is not None:
+            self.set_caption(target, caption)
+        return target
+
+    def set_caption(self, media_path: str | Path, caption: str) -> Path:
+        """Store the report caption of a figure or video (sidecar ``NAME.txt``)."""
+        return self.write_text(self._child(media_path).with_suffix(".txt"), caption)
+
+    # ------------------------------------------------------------------ logging
+
+    @property
+    def logger(self) -> logging.Logger:
+        """Logger writing to ``run.log`` and (if ``console``) to the console through rich."""
+        if self._logger is None:
+            self._writable()
+            logger = logging.getLogger(f"sporadic.run.{uuid.uuid4().hex[:12]}")
+            logger.setLevel(self._level)
+            logger.propagate = False
+            fh = logging.FileHandler(self.log_path, encoding="utf-8")
+            fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)-7s %(message)s"))
+            logger.addHandler(fh)
+            if self._console:
+                from rich.console import Console
+                from rich.logging import RichHandler
+
+                logger.addHandler(
+                    RichHandler(console=Console(stderr=True), show_path=False, markup=False)
+                )
+            self._logger = logger
+        return self._logger
+
+    def close(self) -> None:
+        """Close the log file (the logger is recreated if used again)."""
+        if self._logger is not None:
+            for handler in list(self._logger.handlers):
+                handler.close()
+                self._logger.removeHandler(handler)
+            logging.Logger.manager.loggerDict.pop(self._logger.name, None)
+            self._logger = None
+
+    # ------------------------------------------------------------------ completion
+
+    def mark_complete(self) -> Path:
+        """Write the ``COMPLETE`` marker; call it last, after every other file is written."""
+        self._writable()
+        files = sorted(
+            str(p.relative_to(self.path))
+            for p in self.path.rglob("*")
+            if p.is_file() and p.name != self.COMPLETE and not p.name.startswith(".")
+        )
+        if self._logger is not None:
+            self._logger.info("run complete: %s", self.path)
+            for handler in self._logger.handlers:
+                handler.flush()
+        return self.write_json(self.COMPLETE, {"completed_at": _now(), "files": files})
+
+    @property
+    def is_complete(self) -> bool:
+        """Whether the run finished: its ``COMPLETE`` marker exists and is valid JSON."""
+        marker = self.path / self.COMPLETE
+        try:
+            with marker.open(encoding="utf-8") as fh:
+                json.load(fh)
+        except (OSError, ValueError):
+            return False
+        return True
+
+
+def _version() -> str:
+    try:
+        from sporadic import __version__
+    except ImportError:  # pragma: no cover - the package always has one
+        return "unknown"
+    return __version__
