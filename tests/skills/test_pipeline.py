@@ -1,0 +1,315 @@
+import numpy as np
+import pytest
+from scipy.cluster import hierarchy
+from scipy.spatial.distance import pdist
+
+from sporadic.skills import LearnedSkill, SkillLearner, Traces, make_traces
+from sporadic.skills.pipeline import (
+    SituationPCA,
+    average_linkage,
+    cluster_representatives,
+    cluster_traces,
+    cut_traces,
+    select_polynomial_degree,
+    trace_features,
+)
+
+
+def linear_law(S):
+    return np.column_stack(
+        [0.5 * S[:, 4] - 0.3 * S[:, 5], 0.2 * S[:, 0] + 0.1, np.full(len(S), 0.3), 0 * S[:, 0]]
+    )
+
+
+def mixed_law(S):
+    """Actuator 0 quadratic, 1 linear, 2 constant, 3 zero -- in the situation."""
+    return np.column_stack(
+        [0.3 * S[:, 4] ** 2 - 0.2 * S[:, 4] * S[:, 5] + 0.1, 0.4 * S[:, 6] - 0.1 * S[:, 1],
+         np.full(len(S), -0.25), 0 * S[:, 0]]
+    )
+
+
+def _fresh_situations(law, latent_dim, n=300, seed=99):
+    tr, _ = make_traces(n, law=law, latent_dim=latent_dim, rng=seed)
+    I0, O0 = tr.starts()
+    return I0, O0, np.hstack([I0, O0])
+
+
+# ----------------------------------------------------------------------------- cutting
+def test_cut_traces_cuts_at_the_first_minimum_and_drops_non_improvers():
+    rng = np.random.default_rng(0)
+    lengths = rng.integers(1, 8, size=40)
+    L = int(lengths.sum())
+    tr = Traces(rng.normal(size=(40, 2)), rng.normal(size=(L, 2)), rng.normal(size=(L, 3)),
+                lengths)
+    e = rng.integers(0, 4, size=L).astype(float)  # many ties
+    kept, idx = cut_traces(tr, e)
+    # brute force
+    exp_idx, exp_len = [], []
+    for k in range(40):
+        seg = e[tr.offsets[k]:tr.offsets[k + 1]]
+        i = int(np.argmin(seg))
+        if seg[i] < seg[0]:
+            exp_idx.append(k)
+            exp_len.append(i + 1)
+    np.testing.assert_array_equal(idx, exp_idx)
+    np.testing.assert_array_equal(kept.lengths, exp_len)
+    for j, k in enumerate(idx):
+        np.testing.assert_array_equal(kept[j].O, tr[int(k)].O[: exp_len[j]])
+
+
+def test_cut_traces_accepts_an_error_function():
+    tr, _ = make_traces(30, law=linear_law, rng=1)
+    fn = lambda obs: np.abs(obs[:, 0])  # noqa: E731
+    a, ia = cut_traces(tr, fn)
+    b, ib = cut_traces(tr, np.abs(tr.O[:, 0]))
+    assert a == b and np.array_equal(ia, ib)
+
+
+def test_no_improving_trace_says_what_to_change():
+    tr, _ = make_traces(20, law=linear_law, rng=2)
+    rising = np.concatenate([np.arange(n, dtype=float) for n in tr.lengths])
+    with pytest.raises(ValueError, match="none of the 20 traces improves.*explore longer"):
+        cut_traces(tr, rising)
+    with pytest.raises(ValueError, match="none of the 20 traces"):
+        SkillLearner().fit(tr, rising)
+
+
+@pytest.mark.parametrize(
+    "errors, match",
+    [(np.zeros(3), "expected \\("), (None, "NaN or inf")],
+)
+def test_bad_error_arrays_are_rejected(errors, match):
+    tr, e = make_traces(10, law=linear_law, rng=3)
+    if errors is None:
+        errors = e.copy()
+        errors[4] = np.nan
+    with pytest.raises(ValueError, match=match):
+        cut_traces(tr, errors)
+
+
+# -------------------------------------------------------------------------- clustering
+def _brute_force_upgma_heights(X):
+    """O(N^3) average linkage by definition: the sequence of merge distances."""
+    clusters = [[i] for i in range(len(X))]
+    D = np.linalg.norm(X[:, None] - X[None], axis=2)
+    heights = []
+    while len(clusters) > 1:
+        best = (np.inf, None, None)
+        for a in range(len(clusters)):
+            for b in range(a + 1, len(clusters)):
+                d = D[np.ix_(clusters[a], clusters[b])].mean()
+                if d < best[0]:
+                    best = (d, a, b)
+        d, a, b = best
+        heights.append(d)
+        clusters[a] = clusters[a] + clusters[b]
+        del clusters[b]
+    return np.array(heights)
+
+
+def test_average_linkage_matches_the_definition_on_a_small_case():
+    X = np.random.default_rng(4).normal(size=(12, 3))
+    for backend in ("scipy", "fastcluster"):
+        Z = average_linkage(X, backend=backend)
+        np.testing.assert_allclose(np.sort(Z[:, 2]), _brute_force_upgma_heights(X), rtol=1e-10)
+
+
+@pytest.mark.parametrize("cut", [dict(threshold=1.5), dict(threshold=3.0), dict(n_clusters=25)])
+def test_clustering_agrees_with_scipy_average_linkage(cut):
+    tr, e = make_traces(400, law=linear_law, latent_dim=3, rng=5, action_noise=0.05)
+    kept, _ = cut_traces(tr, e)
+    F = trace_features(kept)
+    labels = cluster_traces(F, **cut)
+    Fz = (F - F.mean(0)) / np.where(F.std(0) > 0, F.std(0), 1.0)
+    Zs = hierarchy.linkage(pdist(Fz), method="average")
+    if "threshold" in cut:
+        ref = hierarchy.fcluster(Zs, t=cut["threshold"], criterion="distance")
+    else:
+        ref = hierarchy.fcluster(Zs, t=cut["n_clusters"], criterion="maxclust")
+    # same partition: a bijection between label sets
+    pairs = set(zip(labels.tolist(), ref.tolist(), strict=True))
+    assert len(pairs) == len(set(labels.tolist())) == len(set(ref.tolist()))
+    assert 1 < len(pairs) < len(F)
+
+
+def test_representative_is_the_member_closest_to_its_cluster_mean():
+    rng = np.random.default_rng(6)
+    X = rng.normal(size=(60, 4))
+    labels = rng.integers(0, 7, size=60)
+    labels = np.unique(labels, return_inverse=True)[1]
+    reps = cluster_representatives(X, labels, standardize=False)
+    for c, r in enumerate(reps):
+        members = np.flatnonzero(labels == c)
+        mean = X[members].mean(0)
+        assert r == members[np.argmin(np.linalg.norm(X[members] - mean, axis=1))]
+
+
+def test_cluster_traces_needs_exactly_one_cut():
+    with pytest.raises(ValueError, match="exactly one"):
+        cluster_traces(np.zeros((3, 2)), threshold=1.0, n_clusters=2)
+    with pytest.raises(ValueError, match="exactly one"):
+        SkillLearner(cluster_threshold=None).fit(*make_traces(10, law=linear_law, rng=0))
+
+
+# -------------------------------------------------------------------------------- PCA
+@pytest.mark.parametrize("rank", [1, 2, 3, 5])
+def test_pca_keeps_the_rank_of_the_situations(rank):
+    rng = np.random.default_rng(rank)
+    S = rng.normal(size=(500, rank)) @ rng.normal(size=(rank, 10))
+    S += 1e-4 * rng.normal(size=S.shape)
+    p = SituationPCA.fit(S, 0.99)
+    assert p.n_components == rank
+    assert p.explained_variance_ratio.sum() > 0.99
+    # z-scored: the transform equals sklearn's on standardised data
+    from sklearn.decomposition import PCA
+    from sklearn.preprocessing import StandardScaler
+
+    Xs = StandardScaler().fit_transform(S)
+    ref = PCA(n_components=rank).fit(Xs).transform(Xs)
+    got = p.transform(S)
+    np.testing.assert_allclose(np.abs(got), np.abs(ref), atol=1e-8)
+
+
+def test_learner_records_kept_dims_and_variance_on_known_rank():
+    tr, e = make_traces(600, law=linear_law, latent_dim=2, rng=8)
+    sl = SkillLearner(cluster_threshold=0.0, random_state=0).fit(tr, e)
+    assert sl.n_components_ == 2
+    assert sl.explained_variance_ >= 0.95
+    assert sl.explained_variance_ratio_.shape == (2,)
+
+
+# ----------------------------------------------------------------- polynomial degrees
+def test_degree_search_stops_at_the_true_degree_and_records_held_out_errors():
+    tr, e = make_traces(1500, law=mixed_law, latent_dim=2, rng=9, action_noise=0.01)
+    sl = SkillLearner(error_threshold=0.03, cluster_threshold=0.0, random_state=1).fit(tr, e)
+    assert sl.degrees_.tolist() == [2, 1, 0, 0]
+    assert sl.converged_.all()
+    assert [len(h) for h in sl.heldout_errors_] == [3, 2, 1, 1]
+    # the degrees below the chosen one were tried and did not reach the threshold
+    assert np.all(sl.heldout_errors_[0][:2] >= 0.03) and sl.heldout_errors_[0][2] < 0.03
+
+
+def test_pipeline_recovers_the_generating_law():
+    for law, latent, tol in ((linear_law, None, 0.02), (mixed_law, 2, 0.03)):
+        tr, e = make_traces(1500, law=law, latent_dim=latent, rng=10, action_noise=0.01)
+        sl = SkillLearner(error_threshold=0.03, cluster_threshold=0.3, random_state=0).fit(tr, e)
+        assert sl.n_traces_kept_ < sl.n_traces_in_  # non-improving traces were dropped
+        I0, O0, S = _fresh_situations(law, latent)
+        # inside the training range of the situations
+        np.testing.assert_allclose(sl.predict(I0, O0), law(S), atol=tol)
+
+
+def test_degree_cap_is_respected_and_below_zero_is_an_error():
+    tr, e = make_traces(800, law=mixed_law, latent_dim=2, rng=11)
+    sl = SkillLearner(error_threshold=1e-9, max_degree=1, cluster_threshold=0.0).fit(tr, e)
+    assert sl.degrees_.max() <= 1
+    assert not sl.converged_[0]
+    assert all(len(h) == 2 for h in sl.heldout_errors_[:2])
+    with pytest.raises(ValueError, match="max_degree must be >= 0; got -1"):
+        SkillLearner(max_degree=-1).fit(tr, e)
+    with pytest.raises(ValueError, match="max_degree must be a whole number"):
+        select_polynomial_degree(np.zeros((3, 1)), np.zeros(3), np.zeros((1, 1)), np.zeros(1),
+                                 threshold=0.1, max_degree=-2)
+
+
+def test_situation_columns_can_be_selected_by_name():
+    tr, e = make_traces(600, law=linear_law, rng=12)
+    tr = Traces(tr.A, tr.I, tr.O, tr.lengths, obs_names=("x_b", "y_b", "w_b", "h_b", "d_z", "t_z"))
+    sl = SkillLearner(situation=("a0", "x_b", "y_b"), cluster_threshold=0.0, variance=1.0,
+                      error_threshold=0.02, random_state=0).fit(tr, e)
+    assert sl.situation_columns_ == ("a0", "x_b", "y_b")
+    assert sl.n_components_ == 3
+    I0, O0, S = _fresh_situations(linear_law, None)
+    np.testing.assert_allclose(sl.predict(I0, O0), linear_law(S), atol=0.02)
+    with pytest.raises(ValueError, match="not columns of the traces"):
+        SkillLearner(situation=("nope",)).fit(tr, e)
+
+
+# ----------------------------------------------------------------- estimator checklist
+def test_estimator_checklist():
+    tr, e = make_traces(500, law=linear_law, rng=13)
+    sl = SkillLearner(error_threshold=0.05, cluster_threshold=0.5, random_state=3)
+    params = sl.get_params()
+    with pytest.raises(RuntimeError, match="not fitted"):
+        sl.predict(np.zeros((1, 4)), np.zeros((1, 6)))
+    assert sl.fit(tr, e) is sl
+    assert sl.get_params() == params  # hyperparameters untouched
+    first = [c.copy() for c in sl.coefs_]
+    sl.fit(tr, e)
+    for a, b in zip(first, sl.coefs_, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert sl.n_traces_in_ == 500
+    assert sl.n_clusters_ <= sl.n_traces_kept_ <= sl.n_traces_in_
+    assert sl.representatives_.shape == (sl.n_clusters_,)
+    assert set(sl.representatives_) <= set(sl.kept_index_)
+
+
+def test_bad_hyperparameters_name_the_argument():
+    tr, e = make_traces(50, law=linear_law, rng=14)
+    for kw, match in [
+        (dict(variance=0.0), "variance"), (dict(holdout=1.0), "holdout"),
+        (dict(error_threshold=[0.1, 0.1]), "error_threshold has 2 values for 4"),
+        (dict(error_threshold=-1.0), "error_threshold must be >= 0"),
+        (dict(max_degree=1.5), "max_degree must be an int"),
+    ]:
+        with pytest.raises((ValueError, TypeError), match=match):
+            SkillLearner(**kw).fit(tr, e)
+    with pytest.raises(TypeError, match="Traces"):
+        SkillLearner().fit(np.zeros((3, 3)), e)
+
+
+# ---------------------------------------------------------------------- learned skill
+def _obs_error(obs):
+    v = obs.vector() if hasattr(obs, "vector") else np.asarray(obs)
+    return float(np.abs(v[0]))
+
+
+def test_learned_skill_acts_like_the_learner_and_survives_save_load(tmp_path):
+    tr, e = make_traces(800, law=mixed_law, latent_dim=2, rng=15, action_noise=0.01)
+    sl = SkillLearner(error_threshold=0.03, cluster_threshold=0.3, random_state=0).fit(tr, e)
+    sk = sl.to_skill("toy", _obs_error, goal_error=0.01, patience=3, error_name="abs_o0")
+    I0, O0, _ = _fresh_situations(mixed_law, 2, n=200)
+    Z = sl.transform(I0, O0)
+    inside = np.all((Z >= sl.z_range_[0]) & (Z <= sl.z_range_[1]), axis=1)
+    A = sk.action(I0, O0)
+    np.testing.assert_allclose(A[inside], sl.predict(I0, O0)[inside], atol=1e-12)
+    cmd = np.array([sk.act(o, i) for i, o in zip(I0, O0, strict=True)])
+    np.testing.assert_allclose(cmd, I0 + A, atol=1e-12)  # delta actions
+    assert cmd.shape == (200, 4)
+
+    p = tmp_path / "skill.npz"
+    sk.save(p)
+    back = LearnedSkill.load(p, error=_obs_error)
+    np.testing.assert_array_equal(back.action(I0, O0), A)
+    np.testing.assert_array_equal(
+        np.array([back.act(o, i) for i, o in zip(I0, O0, strict=True)]), cmd
+    )
+    assert back.name == "toy" and back.degrees == sk.degrees == tuple(sl.degrees_)
+    assert back.error_name == "abs_o0" and back.goal_error == 0.01 and back.patience == 3
+    with np.load(p, allow_pickle=False) as f:  # nothing pickled
+        assert "meta" in f.files
+
+
+def test_learned_skill_clips_instead_of_extrapolating():
+    tr, e = make_traces(400, law=mixed_law, latent_dim=2, rng=16)
+    sl = SkillLearner(cluster_threshold=0.0, random_state=0).fit(tr, e)
+    sk = sl.to_skill("toy", _obs_error)
+    far = sk.action(np.full((1, 4), 1e3), np.full((1, 6), -1e3))
+    assert np.all(far >= sl.action_range_[0] - 1e-12) and np.all(far <= sl.action_range_[1] + 1e-12)
+
+
+def test_learned_skill_stops_at_goal_or_when_error_stalls():
+    tr, e = make_traces(300, law=linear_law, rng=17)
+    sk = SkillLearner(cluster_threshold=0.0).fit(tr, e).to_skill(
+        "toy", _obs_error, goal_error=0.1, patience=2
+    )
+    sk.start(np.array([1.0, 0, 0, 0, 0, 0]))
+    assert not sk.done(np.array([0.8, 0, 0, 0, 0, 0]))  # improving
+    assert not sk.done(np.array([0.9, 0, 0, 0, 0, 0]))  # 1 step without improvement
+    assert sk.done(np.array([0.85, 0, 0, 0, 0, 0]))  # 2 steps: patience exhausted
+    sk.start(np.array([1.0, 0, 0, 0, 0, 0]))
+    assert sk.done(np.array([0.05, 0, 0, 0, 0, 0]))  # goal reached
+    with pytest.raises(ValueError, match="patience"):
+        sk.__class__.from_learner(SkillLearner(cluster_threshold=0.0).fit(tr, e), name="x",
+                                  error=_obs_error, patience=0)
