@@ -102,12 +102,57 @@ def test_largest_of_two_balls_is_chosen():
     assert d.w_b == pytest.approx(28.0 / 160, abs=2 / 160)
 
 
-def test_ball_cut_by_the_border_is_flagged():
+def test_ball_cut_by_the_border_is_flagged_and_completed():
     img = _background(120, 160, np.random.default_rng(5))
-    _draw_ball(img, 155.0, 60.0, 12.0)
+    _draw_ball(img, 152.0, 60.0, 14.0)
     d = detect_ball(_to_uint8(img))
     assert d.ball_in_view and d.touches_border
-    assert d.x_b + d.w_b <= 1.0 + 1e-9
+    # the circle through the visible outline gives back the whole ball
+    assert d.x_b == pytest.approx((152.0 - 80) / 80, abs=1.5 / 80)
+    assert d.w_b == pytest.approx(28.0 / 160, abs=2.0 / 160)
+    raw = detect_ball(_to_uint8(img), complete=False)
+    assert raw.x_b + raw.w_b <= 1.0 + 1e-9 and raw.w_b < d.w_b
+
+
+def test_ball_with_centre_outside_the_frame_is_not_in_view():
+    img = _background(120, 160, np.random.default_rng(6))
+    _draw_ball(img, 166.0, 60.0, 14.0)  # centre beyond the right border, a sliver inside
+    assert not detect_ball(_to_uint8(img)).ball_in_view
+    assert detect_ball(_to_uint8(img), complete=False).ball_in_view
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_ball_cut_in_two_by_a_bar_and_hidden_below_is_reconstructed(seed):
+    """The robot's gripper bar crosses a close ball and its chassis hides the bottom."""
+    rng = np.random.default_rng(seed)
+    img = _background(120, 160, rng)
+    cx, cy, radius = rng.uniform(50, 110), rng.uniform(70, 85), rng.uniform(22, 35)
+    _draw_ball(img, cx, cy, radius)
+    bar = int(cy - rng.uniform(0, 8))
+    img[bar : bar + 7] = (0.12, 0.12, 0.12)  # gripper bar
+    img[int(cy + 0.6 * radius) :] = (0.2, 0.2, 0.25)  # chassis top plate
+    d = detect_ball(_to_uint8(img))
+    assert d.x_b == pytest.approx((cx - 80) / 80, abs=2.0 / 80)
+    assert d.y_b == pytest.approx((60 - cy) / 60, abs=2.5 / 60)
+    assert d.w_b == pytest.approx(2 * radius / 160, abs=3.0 / 160)
+
+
+def test_centre_visible_rejects_a_ball_whose_centre_is_hidden():
+    img = _background(120, 160, np.random.default_rng(7))
+    _draw_ball(img, 60.0, 50.0, 12.0)
+    img[44:80, 50:75] = (0.3, 0.3, 0.35)  # another robot in front of the lower part
+    assert detect_ball(_to_uint8(img)).ball_in_view
+    assert not detect_ball(_to_uint8(img), centre_visible=True).ball_in_view
+
+
+def test_nearest_ball_is_the_widest_disc_not_the_most_pixels():
+    img = _background(120, 160, np.random.default_rng(8))
+    _draw_ball(img, 40.0, 60.0, 20.0)
+    img[45:120, 20:60] = (0.3, 0.3, 0.35)  # most of the near ball hidden
+    _draw_ball(img, 120.0, 50.0, 10.0)
+    d = detect_ball(_to_uint8(img))
+    assert d.x_b == pytest.approx((40.0 - 80) / 80, abs=2.0 / 80)
+    assert d.w_b == pytest.approx(40.0 / 160, abs=3.0 / 160)
 
 
 def test_single_noise_pixel_is_not_a_ball():

@@ -266,19 +266,19 @@ class Episode:
 
 # --------------------------------------------------------------------------- world access
 def _n_robots(world: Any) -> int:
-    return int(world.config.n_robots)
+    return int(world.n_robots)
 
 
 def _n_balls(world: Any) -> int:
-    return int(world.config.n_balls)
+    return int(world.n_balls)
 
 
 def _drive_state(world: Any, i: int) -> tuple[tuple[str, ...], np.ndarray, float]:
     """(drive names, satisfactions (D,), well-being) of robot ``i``."""
-    drives = world.drives(i)
-    names = tuple(drives.names)
-    sat = np.asarray(drives.satisfaction, dtype=float).reshape(-1)
-    return names, sat, float(drives.wellbeing)
+    wb = world.wellbeing(i)
+    names = tuple(wb.names)
+    sat = np.asarray(wb.satisfaction, dtype=float).reshape(-1)
+    return names, sat, float(wb.value)
 
 
 def _world_config_dict(world: Any) -> dict[str, Any]:
@@ -335,7 +335,8 @@ class EpisodeRecorder:
         report : StepReport, optional
             The step's report; its per-robot ``clipped`` flags are logged when present.
         """
-        from sporadic.world import ACTUATOR_NAMES, CONTROL_DT, OBS_FIELDS
+        from sporadic.world.perception import OBS_FIELDS
+        from sporadic.world.world import ACTUATOR_NAMES
 
         n_r, n_b = _n_robots(world), _n_balls(world)
         cmd = np.asarray(commands, dtype=float)
@@ -377,7 +378,7 @@ class EpisodeRecorder:
                 "actuator_names": list(ACTUATOR_NAMES),
                 "obs_fields": list(OBS_FIELDS),
                 "drive_names": list(names),
-                "control_dt": float(CONTROL_DT),
+                "control_dt": float(world.config.control_dt),
                 "n_robots": n_r,
                 "n_balls": n_b,
                 "world_config": _world_config_dict(world),

@@ -163,15 +163,154 @@ def ball_mask(
     return (hue >= lo) & (hue <= hi) & (sat >= min_saturation) & (val >= min_value)
 
 
+def _fit_circle(px: np.ndarray, py: np.ndarray) -> tuple[float, float, float]:
+    """Algebraic (Kasa) least-squares circle through points; returns (cx, cy, R)."""
+    a = np.column_stack([px, py, np.ones_like(px)])
+    b = -(px * px + py * py)
+    (d, e, f), *_ = np.linalg.lstsq(a, b, rcond=None)
+    cx, cy = -d / 2.0, -e / 2.0
+    r2 = cx * cx + cy * cy - f
+    return float(cx), float(cy), float(np.sqrt(max(r2, 0.0)))
+
+
+def _outline_points(sub: np.ndarray, r_off: int, c_off: int, height: int,
+                    width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points of a blob's outline that lie on the ball's true outline if anything does.
+
+    Occluders only remove ball pixels. Rows are hidden whole by the robot's own gripper
+    bar and chassis (which cover the image from below), so each row's left and right
+    extremes are true outline points, and so is each column's topmost pixel. Column
+    bottoms are left out (that is where the occluders are), and so is anything on the
+    image border. Coordinates are continuous pixels: pixel k spans [k, k + 1).
+    """
+    xs: list[np.ndarray] = []
+    ys: list[np.ndarray] = []
+    rows = np.flatnonzero(sub.any(axis=1))
+    left = sub[rows].argmax(axis=1)
+    right = sub.shape[1] - 1 - sub[rows, ::-1].argmax(axis=1)
+    r_abs = rows + r_off
+    keep = left + c_off > 0
+    xs.append((left + c_off)[keep].astype(float))
+    ys.append(r_abs[keep] + 0.5)
+    keep = right + c_off < width - 1
+    xs.append((right + c_off + 1)[keep].astype(float))
+    ys.append(r_abs[keep] + 0.5)
+    cols = np.flatnonzero(sub.any(axis=0))
+    top = sub[:, cols].argmax(axis=0)
+    keep = top + r_off > 0
+    xs.append(cols[keep] + c_off + 0.5)
+    ys.append((top + r_off)[keep].astype(float))
+    del height
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def _complete_disc(outline_x: np.ndarray, outline_y: np.ndarray,
+                   ) -> tuple[float, float, float] | None:
+    """Circle of the whole ball from outline points, ignoring points cut inward."""
+    if outline_x.size < 6:
+        return None
+    keep = np.ones(outline_x.size, dtype=bool)
+    cx = cy = rad = 0.0
+    for _ in range(4):
+        if keep.sum() < 6:
+            return None
+        cx, cy, rad = _fit_circle(outline_x[keep], outline_y[keep])
+        resid = np.hypot(outline_x - cx, outline_y - cy) - rad
+        # a side occluder (paddle, other robot) pulls outline points inward, never out
+        new_keep = resid > -1.0
+        if np.array_equal(new_keep, keep):
+            break
+        keep = new_keep
+    return cx, cy, rad
+
+
+#: Blobs at most this many pixels across (both ways) are measured by their bounding box
+#: only; a circle fit on so few outline pixels is noisier than the box.
+SMALL_BLOB_PX = 7
+
+
+def _measure_blob(
+    labels: np.ndarray,
+    boxes: list,
+    sizes: np.ndarray,
+    seed: int,
+    taken: set[int],
+    min_pixels: int,
+    complete: bool,
+) -> tuple[float, float, float, list[int], bool] | None:
+    """Centre (cx, cy), horizontal extent (px), member blobs and border flag of one ball.
+
+    Returns None when the reconstructed centre lies outside the image.
+    """
+    height, width = labels.shape
+    members = [seed]
+    rows_sl, cols_sl = boxes[seed - 1]
+    r0, r1, c0, c1 = rows_sl.start, rows_sl.stop, cols_sl.start, cols_sl.stop
+    touches = r0 == 0 or c0 == 0 or r1 == height or c1 == width
+    cx, cy, w_px = (c0 + c1) / 2.0, (r0 + r1) / 2.0, float(c1 - c0)
+    big = (r1 - r0) > SMALL_BLOB_PX or (c1 - c0) > SMALL_BLOB_PX
+    if not (complete and (big or touches)):
+        if complete:
+            # a small ball cut from the side keeps its height: the disc is as wide
+            w_px = float(max(c1 - c0, r1 - r0))
+        return cx, cy, w_px, members, touches
+    disc = None
+    for _ in range(3):
+        sel = np.isin(labels[r0:r1, c0:c1], members)
+        ox, oy = _outline_points(sel, r0, c0, height, width)
+        disc = _complete_disc(ox, oy)
+        if disc is None:
+            break
+        dx, dy, dr = disc
+        # other blobs whose centre is inside the disc are the same ball, cut by an occluder
+        more = [
+            k + 1
+            for k, box in enumerate(boxes)
+            if box is not None
+            and k + 1 not in members
+            and k + 1 not in taken
+            and sizes[k + 1] >= min_pixels
+            and np.hypot((box[1].start + box[1].stop) / 2 - dx,
+                         (box[0].start + box[0].stop) / 2 - dy) < dr
+        ]
+        if not more:
+            break
+        members += more
+        r0 = min(r0, *(boxes[k - 1][0].start for k in more))
+        r1 = max(r1, *(boxes[k - 1][0].stop for k in more))
+        c0 = min(c0, *(boxes[k - 1][1].start for k in more))
+        c1 = max(c1, *(boxes[k - 1][1].stop for k in more))
+    touches = r0 == 0 or c0 == 0 or r1 == height or c1 == width
+    if disc is None:
+        return (c0 + c1) / 2.0, (r0 + r1) / 2.0, float(c1 - c0), members, touches
+    dx, dy, dr = disc
+    full = 2.0 * dr
+    # per axis: where the blob is as long as the disc the ball is whole along it, and the
+    # box is exact; where it is shorter, something cut it and the disc is the estimate
+    if (c1 - c0) < full - 1.5:
+        cx, w_px = dx, full
+    else:
+        cx, w_px = (c0 + c1) / 2.0, float(c1 - c0)
+    cy = dy if (r1 - r0) < full - 1.5 else (r0 + r1) / 2.0
+    if not (0.0 <= cx <= width and 0.0 <= cy <= height):
+        return None
+    return cx, cy, w_px, members, touches
+
+
 def detect_ball(
     image: np.ndarray,
     *,
     min_pixels: int = 2,
+    complete: bool = True,
+    centre_visible: bool = False,
     hue_range: tuple[float, float] = BALL_HUE_RANGE,
     min_saturation: float = BALL_MIN_SATURATION,
     min_value: float = BALL_MIN_VALUE,
 ) -> BlobDetection:
-    """Find the nearest (largest) orange blob and return its image features.
+    """Find the nearest ball in an image and return its image features.
+
+    Every orange blob of at least ``min_pixels`` pixels is a candidate; the nearest ball is
+    the one with the widest (reconstructed) disc.
 
     Parameters
     ----------
@@ -179,15 +318,31 @@ def detect_ball(
         RGB image, row 0 at the top (as :class:`mujoco.Renderer` returns it).
     min_pixels : int
         Blobs smaller than this are noise; with none left, ``ball_in_view`` is False.
+    complete : bool
+        Reconstruct a ball that is partly hidden (by the robot's own gripper bar and
+        chassis, which cover the lower image, by a side occluder or by the image border):
+        a circle is fitted to the blob's trustworthy outline (:func:`_outline_points`),
+        further blobs of the same ball (a gripper bar can cut it in two) are merged, and
+        along each axis on which the blob is shorter than the fitted disc the disc's
+        centre and diameter replace the bounding box's. A ball whose reconstructed centre
+        lies outside the image is not in view -- as for the analytic camera, which sees a
+        ball when its centre is inside the field of view. With ``complete=False`` the
+        bounding box of each blob is taken as is.
+    centre_visible : bool
+        Count a ball as seen only if a pixel next to its (reconstructed) centre is ball
+        coloured: the image analogue of the analytic camera's ray to the ball centre.
+        Use it when the robot's own body is not in the picture (it would hide the centre
+        of a ball in the gripper).
     hue_range, min_saturation, min_value
         Colour thresholds, see :func:`ball_mask`.
 
     Returns
     -------
     BlobDetection
-        ``x_b = (c - W/2) / (W/2)`` and ``y_b = (H/2 - r) / (H/2)`` for the bounding-box
-        centre ``(r, c)`` in continuous pixel coordinates (pixel ``k`` spans ``[k, k+1)``),
-        ``w_b = (c_max - c_min + 1) / W``.
+        ``x_b = (c - W/2) / (W/2)`` and ``y_b = (H/2 - r) / (H/2)`` for the ball's centre
+        ``(r, c)`` in continuous pixel coordinates (pixel ``k`` spans ``[k, k+1)``),
+        ``w_b`` = its horizontal extent in pixels / W. For a ball seen whole that is the
+        bounding box of its blob.
 
     Examples
     --------
@@ -211,23 +366,36 @@ def detect_ball(
     labels, n = ndimage.label(mask, structure=_EIGHT_CONNECTED)
     sizes = np.bincount(labels.ravel(), minlength=n + 1)
     sizes[0] = 0
-    best = int(np.argmax(sizes))
-    if sizes[best] < min_pixels:
-        return _NO_BALL
-    rows_sl, cols_sl = ndimage.find_objects(labels)[best - 1]
+    boxes = ndimage.find_objects(labels)
     height, width = mask.shape
-    r0, r1 = rows_sl.start, rows_sl.stop
-    c0, c1 = cols_sl.start, cols_sl.stop
+    taken: set[int] = set()
+    balls = []
+    for seed in np.argsort(-sizes, kind="stable"):
+        seed = int(seed)
+        if sizes[seed] < min_pixels:
+            break
+        if seed in taken:
+            continue
+        found = _measure_blob(labels, boxes, sizes, seed, taken, min_pixels, complete)
+        if found is None:
+            taken.add(seed)
+            continue
+        cx, cy, w_px, members, touches = found
+        taken.update(members)
+        if centre_visible:
+            rc, cc = int(min(cy, height - 1)), int(min(cx, width - 1))
+            if not mask[max(rc - 1, 0) : rc + 2, max(cc - 1, 0) : cc + 2].any():
+                continue
+        balls.append((w_px, cx, cy, int(sizes[members].sum()), touches))
+    if not balls:
+        return _NO_BALL
+    w_px, cx, cy, n_px, touches = max(balls, key=lambda b: b[0])
     half_w, half_h = width / 2.0, height / 2.0
-    x_b = ((c0 + c1) / 2.0 - half_w) / half_w
-    y_b = (half_h - (r0 + r1) / 2.0) / half_h
-    w_b = (c1 - c0) / width
-    touches = r0 == 0 or c0 == 0 or r1 == height or c1 == width
     return BlobDetection(
-        x_b=float(x_b),
-        y_b=float(y_b),
-        w_b=float(w_b),
+        x_b=float((cx - half_w) / half_w),
+        y_b=float((half_h - cy) / half_h),
+        w_b=float(w_px / width),
         ball_in_view=True,
-        n_pixels=int(sizes[best]),
+        n_pixels=n_px,
         touches_border=bool(touches),
     )
