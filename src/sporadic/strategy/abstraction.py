@@ -19,7 +19,7 @@ from scipy.spatial.distance import cdist
 __all__ = ["AbstractionEvent", "EVENT_KINDS", "NearestNeighbourAbstraction"]
 
 #: Kinds of :class:`AbstractionEvent`.
-EVENT_KINDS = ("add_prototype", "split", "merge")
+EVENT_KINDS = ("add_prototype", "remove_prototypes", "split", "merge")
 
 _CHUNK = 2048  # observations per block in log_emission, bounds memory to _CHUNK x n_proto
 
@@ -30,14 +30,15 @@ class AbstractionEvent:
 
     Attributes
     ----------
-    kind : {"add_prototype", "split", "merge"}
+    kind : {"add_prototype", "remove_prototypes", "split", "merge"}
     version : int
         The abstraction's ``version_`` after the change.
     regions : tuple of int
         ``add_prototype``: ``(region,)``; ``split``: ``(region, new_1, ...)`` (the first part
         keeps ``region``); ``merge``: ``(kept, removed)`` in the ids before the merge.
     prototypes : tuple of int
-        Prototype indices involved (the added one; the moved ones).
+        Prototype indices involved (the added one; the removed ones, in the indices
+        before the removal, after which later prototypes shift down; the moved ones).
     mapping : tuple of int or None
         ``merge`` only: ``mapping[old_region] = new_region``.
     new_region : bool
@@ -469,6 +470,41 @@ class NearestNeighbourAbstraction:
             idx, _ = self.add_prototype(o2[i], None if (new_region or best_r is None) else best_r)
             added.append(idx)
         return np.asarray(added, dtype=np.int64)
+
+    def remove_prototypes(self, indices: Sequence[int]) -> None:
+        """Remove prototypes; every region must keep at least one.
+
+        Prototypes after a removed one shift down (their order is kept). Region ids do
+        not change.
+
+        Parameters
+        ----------
+        indices : sequence of int
+            Prototype indices to remove.
+        """
+        idx = np.unique(np.asarray(indices, dtype=np.int64).ravel())
+        if idx.size == 0:
+            return
+        if idx.min() < 0 or idx.max() >= self.n_prototypes_:
+            raise ValueError(
+                f"indices: prototype indices must be in 0..{self.n_prototypes_ - 1}; "
+                f"got {idx.tolist()}"
+            )
+        keep = np.ones(self.n_prototypes_, dtype=bool)
+        keep[idx] = False
+        left = np.bincount(self._s.labels[keep], minlength=self.n_regions_)
+        if (left == 0).any():
+            r = int(np.flatnonzero(left == 0)[0])
+            raise ValueError(
+                f"indices: removing {idx.tolist()} would leave region {r} without "
+                f"prototypes; merge the region away instead"
+            )
+        regions = tuple(int(r) for r in np.unique(self._s.labels[idx]))
+        self._s.protos = self._s.protos[keep]
+        self._s.labels = self._s.labels[keep]
+        self._bump(
+            {"kind": "remove_prototypes", "regions": regions, "prototypes": tuple(idx.tolist())}
+        )
 
     def split(self, region: int, prototype_groups: Sequence[Sequence[int]]) -> list[int]:
         """Split ``region`` into parts given as groups of its prototype indices.

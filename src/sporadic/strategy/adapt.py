@@ -15,7 +15,9 @@ experiences (outcome ``y_i``, start ``z_i`` in normalised observation space):
 2. candidate two-way partitions of the region, found by the exact optimal 2-means cut of
    a 1-D outcome: (a) of the region's prototypes by their experiences' mean outcome
    (weighted by counts), and (b) of the experiences themselves, whose two centroids become
-   new prototypes (needed when the region has a single prototype);
+   new prototypes (needed when the region has a single prototype), either beside the old
+   prototypes or replacing those old prototypes that the experiences fall nearest to
+   (a prototype in the middle of a region would otherwise keep a mixed cell);
 3. the candidate is judged on the partition it *induces* (each experience goes to the
    part of its nearest prototype), so an outcome difference that does not depend on the
    starting place (pure noise) is not rewarded;
@@ -71,6 +73,8 @@ class SplitProposal:
         Raw observations to add as prototypes, k = 0 or 2.
     new_parts : tuple of int
         Part of each new prototype.
+    removed_prototypes : tuple of int
+        Old prototypes the new ones replace (removed after the split).
     version : int
         ``version_`` of the abstraction the proposal was computed on.
     """
@@ -86,6 +90,7 @@ class SplitProposal:
     prototype_parts: tuple[int, ...]
     new_prototypes: np.ndarray
     new_parts: tuple[int, ...]
+    removed_prototypes: tuple[int, ...]
     version: int
 
 
@@ -240,6 +245,7 @@ class SplitMergeRules:
                         prototype_parts=tuple(int(x) for x in c["proto_parts"]),
                         new_prototypes=ab.denormalise(c["new_z"]).reshape(-1, ab.dim),
                         new_parts=tuple(int(x) for x in c["new_parts"]),
+                        removed_prototypes=tuple(int(protos[i]) for i in c["removed"]),
                         version=ab.version_,
                     )
             if best is not None:
@@ -268,6 +274,7 @@ class SplitMergeRules:
                         "proto_parts": proto_parts,
                         "new_z": np.empty((0, X.shape[1])),
                         "new_parts": (),
+                        "removed": np.empty(0, np.int64),
                     }
                 )
         cut = _best_cut(y, np.ones_like(y))
@@ -276,12 +283,20 @@ class SplitMergeRules:
             c = np.stack([X[~g].mean(0), X[g].mean(0)])
             if not np.allclose(c[0], c[1]):
                 proto_parts = cdist(P, c, "sqeuclidean").argmin(1)
-                allp = np.vstack([P, c])
-                allparts = np.r_[proto_parts, 0, 1]
-                parts = allparts[cdist(X, allp, "sqeuclidean").argmin(1)]
-                out.append(
-                    {"parts": parts, "proto_parts": proto_parts, "new_z": c, "new_parts": (0, 1)}
-                )
+                for removed in (np.empty(0, np.int64), has):
+                    keep = np.setdiff1d(np.arange(P.shape[0]), removed)
+                    allp = np.vstack([P[keep], c])
+                    allparts = np.r_[proto_parts[keep], 0, 1]
+                    parts = allparts[cdist(X, allp, "sqeuclidean").argmin(1)]
+                    out.append(
+                        {
+                            "parts": parts,
+                            "proto_parts": proto_parts,
+                            "new_z": c,
+                            "new_parts": (0, 1),
+                            "removed": removed,
+                        }
+                    )
         return out
 
     def _judge(
@@ -336,6 +351,8 @@ class SplitMergeRules:
                 idx, _ = abstraction.add_prototype(obs, region=prop.region)
                 groups[part].append(idx)
             abstraction.split(prop.region, groups)
+        # removals shift prototype indices, so they come after all the splits
+        abstraction.remove_prototypes([i for p in proposals for i in p.removed_prototypes])
         return abstraction.events_[n0:]
 
     # ------------------------------------------------------------------ merges
