@@ -150,3 +150,86 @@ def test_step_slice_keeps_header_and_steps():
 def test_recorder_without_steps_raises():
     with pytest.raises(ValueError, match="no step recorded"):
         EpisodeRecorder().episode()
+
+
+# --------------------------------------------------------------------------- live world
+def _run(world, steps, seed):
+    from sporadic.world import World  # noqa: F401  (import check)
+
+    world.reset(seed=seed)
+    rec = EpisodeRecorder(meta={"seed": seed})
+    rng = np.random.default_rng(seed)
+    for k in range(steps):
+        cmd = np.column_stack([
+            rng.uniform(-0.3, 1.5, world.n_robots),  # v above 1.2 m/s gets clipped
+            rng.uniform(-1.0, 1.0, world.n_robots),
+            np.ones(world.n_robots),
+            np.zeros(world.n_robots),
+        ])
+        report = world.step(cmd)
+        labels = ["approach_ball" if k < steps // 2 else "approach_goal"] + [None] * (
+            world.n_robots - 1
+        )
+        rec.record(world, cmd, labels, report=report)
+    return rec.episode()
+
+
+def test_recording_a_world_run_logs_every_field_consistently(tmp_path):
+    from sporadic.world import OBS_FIELDS, World, WorldConfig
+
+    world = World(WorldConfig(n_robots=2, n_balls=2))
+    ep = _run(world, 12, seed=4)
+    assert len(ep) == 12 and ep.n_robots == 2 and ep.n_balls == 2
+    assert np.allclose(ep.times, 0.1 * np.arange(1, 13))
+    assert ep.header["obs_fields"] == list(OBS_FIELDS)
+    assert ep.header["world_config"]["n_robots"] == 2
+    assert ep.drive_names == ("task", "energy")
+    # the last row is the world's state now
+    for i in range(2):
+        assert np.array_equal(ep.robot_pose[-1, i], world.robot_pose(i))
+        assert np.array_equal(ep.obs[-1, i], world.perceive(i).vector())
+        assert ep.wellbeing[-1, i] == world.wellbeing(i).value
+    assert np.array_equal(ep.balls[-1], world.ball_positions())
+    assert ep.clipped[:, 0].any()  # v > 1.2 was clipped and that was logged
+    assert set(ep.labels[:, 0]) == {"approach_ball", "approach_goal"}
+    assert set(ep.labels[:, 1]) == {""}
+    back = Episode.load(ep.save(tmp_path / "run.npz"))
+    _assert_same(ep, back)
+
+
+def test_recorded_qpos_replays_the_exact_poses():
+    import mujoco
+
+    from sporadic.world import World
+
+    world = World()
+    ep = _run(world, 8, seed=2)
+    data = mujoco.MjData(world.model)
+    for k in (0, 3, 7):
+        data.qpos[:] = ep.qpos[k]
+        mujoco.mj_forward(world.model, data)
+        world_pose = ep.robot_pose[k, 0]
+        body = world.model.body("robot0").id
+        assert np.allclose(data.xpos[body][:2], world_pose[:2], atol=1e-12)
+
+
+def test_same_seed_records_identical_episodes():
+    from sporadic.world import World
+
+    a = _run(World(), 10, seed=7)
+    b = _run(World(), 10, seed=7)
+    _assert_same(a, b)
+
+
+def test_record_rejects_bad_commands_and_labels():
+    from sporadic.world import World
+
+    world = World()
+    rec = EpisodeRecorder()
+    world.step(np.zeros((1, 4)))
+    with pytest.raises(ValueError, match=r"commands must have shape \(1, 4\)"):
+        rec.record(world, np.zeros((2, 4)))
+    with pytest.raises(ValueError, match="one entry per robot"):
+        rec.record(world, np.zeros((1, 4)), labels=["a", "b"])
+    rec.record(world, np.zeros((1, 4)), labels="lift_ball")
+    assert rec.episode().labels.tolist() == [["lift_ball"]]
