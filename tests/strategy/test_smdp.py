@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sporadic.strategy import ExperienceLog, NearestNeighbourAbstraction, SMDPModel
 
@@ -161,3 +163,53 @@ def test_log_grows_and_validates():
 def test_unfitted_model_raises():
     with pytest.raises(ValueError, match=r"not built yet; call fit\(log, abstraction\)"):
         SMDPModel(n_actions=2).transition(0)
+
+
+def test_estimator_checklist_fit_returns_self_and_refit_is_idempotent():
+    ab, log = setup(n=60)
+    m = SMDPModel(n_actions=3)
+    assert m.fit(log, ab) is m
+    first = (m.counts_.toarray().copy(), m.mean_reward_.copy(), m.visits_.copy())
+    m.fit(log, ab)
+    np.testing.assert_array_equal(m.counts_.toarray(), first[0])
+    np.testing.assert_array_equal(m.mean_reward_, first[1])
+    np.testing.assert_array_equal(m.visits_, first[2])
+    assert m.n_actions == 3  # the hyperparameter is stored verbatim
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 120), st.integers(1, 4), st.integers(0, 2**31), st.integers(0, 4))
+def test_property_transitions_stay_probabilities_through_changes(n, A, seed, n_changes):
+    rng = np.random.default_rng(seed)
+    ab = NearestNeighbourAbstraction(scale=[1.0, 1.0], novelty_radius=0.8)
+    ab.extend(rng.uniform(-2, 2, size=(20, 2)))
+    log = ExperienceLog(obs_dim=2, n_drives=1)
+    log.extend(
+        rng.uniform(-2, 2, (n, 2)),
+        rng.integers(0, A, n),
+        rng.uniform(-2, 2, (n, 2)),
+        rng.normal(size=(n, 1)),
+        rng.uniform(0.1, 3, n),
+        weight=rng.uniform(0.1, 2, n),
+    )
+    m = SMDPModel(n_actions=A).fit(log, ab)
+    for _ in range(n_changes):
+        if rng.random() < 0.5 and ab.n_regions_ >= 2:
+            r1, r2 = rng.choice(ab.n_regions_, 2, replace=False)
+            ab.merge(int(r1), int(r2))
+        else:
+            r = int(rng.integers(ab.n_regions_))
+            ab.add_prototype(rng.uniform(-2, 2, 2), region=r)
+            p = ab.region_prototypes(r)
+            ab.split(r, [p[:1], p[1:]])
+        m.update()
+        S = ab.n_regions_
+        for b in range(A):
+            T = m.transition(b).toarray()
+            assert T.shape == (S, S) and np.all(T >= 0)
+            sums = T.sum(1)
+            tried = m.visits_[:, b] > 0
+            np.testing.assert_allclose(sums[tried], 1.0)
+            assert np.all(sums[~tried] == 0)
+        np.testing.assert_allclose(m.visits_.sum(), log.weight.sum())
+        assert np.all(m.mean_duration_[m.visits_ > 0] > 0)

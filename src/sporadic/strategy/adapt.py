@@ -195,14 +195,21 @@ class SplitMergeRules:
         z_from = ab.normalise(log.obs_from)
         z_proto = ab.normalise(ab.prototypes_)
         out = []
-        for r in range(S):
+        # own experiences grouped by (region, skill), so that only tested groups cost time
+        A = model.n_actions_
+        own_idx = np.flatnonzero(own)
+        key = sf[own_idx] * A + log.action[own_idx]
+        order = own_idx[np.argsort(key, kind="stable")]
+        bounds = np.searchsorted(np.sort(key), np.arange(S * A + 1))
+        big = np.flatnonzero(np.diff(bounds) >= self.min_samples)
+        for r in np.unique(big // A):
+            r = int(r)
             best: SplitProposal | None = None
             trials: list[tuple[float, float, dict]] = []
             protos = ab.region_prototypes(r)
-            for b in range(model.n_actions_):
-                idx = np.flatnonzero(own & (sf == r) & (log.action == b))
-                if idx.size < self.min_samples:
-                    continue
+            for b in big[big // A == r] % A:
+                b = int(b)
+                idx = order[bounds[r * A + b] : bounds[r * A + b + 1]]
                 outcomes: list[tuple[str, int | None, np.ndarray]] = []
                 if self.criterion in ("value", "both"):
                     disc = gamma ** log.duration[idx]
