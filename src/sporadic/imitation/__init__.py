@@ -1,1 +1,49 @@
-"""imitation layer."""
+"""imitation layer: Viterbi, RECOGNIZE (Alg. 1) and its baselines.
+
+Public API::
+
+    viterbi(log_startprob, log_transmat, log_emission) -> (path, logprob)
+    RecognitionModel(...)                  # the validated input arrays
+    recognize(model, decoding="viterbi")   # -> Recognition (Gamma, Psi, labels, regions)
+    worth_imitating(wellbeing)             # Alg. 1's input condition e_1 < e_T
+    explained_segments(step_votes, theta)  # where the missing links are
+    homogeneous_subgaps(deltas, epsilon, min_len)   # Sec. 6: a gap needing several skills
+    recognize_argmax(model), recognize_greedy(model, greedy)   # evaluation baselines
+"""
+
+from sporadic.imitation.baselines import recognize_argmax, recognize_greedy
+from sporadic.imitation.recognize import (
+    DECODER_ALGORITHMS,
+    MIN_EXPLAINED,
+    MIN_GAP,
+    VOTE_FLOOR,
+    MissingLink,
+    Recognition,
+    RecognitionModel,
+    SubGap,
+    Transition,
+    explained_segments,
+    homogeneous_subgaps,
+    recognize,
+    worth_imitating,
+)
+from sporadic.imitation.viterbi import viterbi
+
+__all__ = [
+    "DECODER_ALGORITHMS",
+    "MIN_EXPLAINED",
+    "MIN_GAP",
+    "VOTE_FLOOR",
+    "MissingLink",
+    "Recognition",
+    "RecognitionModel",
+    "SubGap",
+    "Transition",
+    "explained_segments",
+    "homogeneous_subgaps",
+    "recognize",
+    "recognize_argmax",
+    "recognize_greedy",
+    "viterbi",
+    "worth_imitating",
+]

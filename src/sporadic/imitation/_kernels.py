@@ -1,0 +1,116 @@
+"""Private max-plus kernels behind the Viterbi-style decoders.
+
+The functions here trust their inputs (shapes, dtypes, no NaN); the public functions in
+:mod:`sporadic.imitation.viterbi` and :mod:`sporadic.imitation.recognize` validate first.
+
+The one hot loop of every decoder is a sparse max-plus matrix-vector product
+
+    m[d] = max_j ( x[src(d, j)] + w(d, j) ),    over the stored in-edges j of destination d,
+
+with its arg-max (the back-pointer, Eq. 5). Stored as a *padded in-neighbour table*:
+every destination row holds its in-edges sorted by source and padded to the largest
+in-degree ``K`` with weight ``-inf``, so one step is a gather, an add and a row arg-max over
+an ``(n_dest, K)`` array -- O(nnz) work, no dense ``S x S`` matrix, no Python loop over states.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["MaxPlusOperator"]
+
+
+class MaxPlusOperator:
+    """Sparse max-plus operator ``m = max_j (x[src] + w)`` with back-pointers.
+
+    Parameters
+    ----------
+    dest, src : ndarray of int, shape (nnz,)
+        Destination and source index of every edge.
+    logw : ndarray of float, shape (nnz,)
+        Log weight of every edge; ``-inf`` edges are dropped.
+    n_dest, n_src : int
+        Number of destinations and sources.
+
+    Notes
+    -----
+    Ties are broken towards the smallest source index (rows are sorted by source and
+    ``np.argmax`` returns the first maximum), the same rule as ``np.argmax`` over a dense
+    column, so paths agree with dense implementations such as hmmlearn's.
+    """
+
+    def __init__(
+        self,
+        dest: np.ndarray,
+        src: np.ndarray,
+        logw: np.ndarray,
+        n_dest: int,
+        n_src: int,
+    ) -> None:
+        dest = np.asarray(dest, dtype=np.intp).ravel()
+        src = np.asarray(src, dtype=np.intp).ravel()
+        logw = np.asarray(logw, dtype=np.float64).ravel()
+        kept = np.flatnonzero(logw > -np.inf)
+        order = kept[np.lexsort((src[kept], dest[kept]))]
+        dest, src, logw = dest[order], src[order], logw[order]
+        counts = np.bincount(dest, minlength=n_dest)
+        width = max(1, int(counts.max()) if counts.size else 1)
+        starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+        pos = np.arange(dest.size) - np.repeat(starts, counts)
+        self.n_dest = int(n_dest)
+        self.n_src = int(n_src)
+        self.width = width
+        self.nnz = int(dest.size)
+        self.src = np.zeros((n_dest, width), dtype=np.intp)
+        self.w = np.full((n_dest, width), -np.inf)
+        self.src[dest, pos] = src
+        self.w[dest, pos] = logw
+        self._edge_order = order
+        self._edge_dest = dest
+        self._edge_pos = pos
+        self._g = np.empty((n_dest, width))
+        self._gflat = self._g.reshape(-1)
+        self._rowoff = np.arange(n_dest, dtype=np.intp) * width
+        self._idx = np.empty(n_dest, dtype=np.intp)
+
+    def pad(self, values: np.ndarray) -> np.ndarray:
+        """Padded ``(n_dest, width)`` table of other per-edge values, aligned with the edges.
+
+        ``values`` has shape (nnz_in,) in the order of the constructor's edge arrays; edges
+        the constructor dropped (``-inf`` weight) are dropped here too, padding is ``-inf``.
+        """
+        values = np.asarray(values, dtype=np.float64).ravel()[self._edge_order]
+        out = np.full_like(self.w, -np.inf)
+        out[self._edge_dest, self._edge_pos] = values
+        return out
+
+    def argmax(
+        self,
+        x: np.ndarray,
+        out_pos: np.ndarray,
+        out_max: np.ndarray,
+        w: np.ndarray | None = None,
+    ) -> None:
+        """Compute ``out_max[d] = max_j x[src[d, j]] + w[d, j]`` and its position ``out_pos[d]``.
+
+        Parameters
+        ----------
+        x : ndarray of shape (n_src,)
+            Contiguous source scores (no NaN, no ``+inf``).
+        out_pos : ndarray of intp, shape (n_dest,)
+            Receives the column ``j`` of the maximum in each row (map with :meth:`source`).
+        out_max : ndarray of float, shape (n_dest,)
+            Receives the maxima (``-inf`` for a destination without finite in-edges).
+        w : ndarray of shape (n_dest, width), optional
+            Other weights with the same pattern (see :meth:`pad`); default ``self.w``.
+        """
+        g = self._g
+        np.take(x, self.src, out=g, mode="wrap")
+        np.add(g, self.w if w is None else w, out=g)
+        np.argmax(g, axis=1, out=out_pos)
+        np.add(out_pos, self._rowoff, out=self._idx)
+        np.take(self._gflat, self._idx, out=out_max, mode="wrap")
+
+    def source(self, d: int, pos: int) -> int:
+        """Source index of the edge stored at row ``d``, column ``pos``."""
+        return int(self.src[d, pos])

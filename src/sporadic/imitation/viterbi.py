@@ -1,0 +1,131 @@
+"""Log-space Viterbi decoding for plain hidden Markov models (Sec. 4.1, Eq. 2-5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from sporadic.imitation._kernels import MaxPlusOperator
+
+__all__ = ["viterbi"]
+
+
+def _as_log_vector(name: str, value: object) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{name} must be a non-empty 1-D array; got shape {arr.shape}")
+    if np.isnan(arr).any() or np.isposinf(arr).any():
+        raise ValueError(f"{name} must hold log-probabilities (no NaN, no +inf)")
+    return arr
+
+
+def _transition_operator(log_transmat: object, n_states: int) -> MaxPlusOperator:
+    """Max-plus operator over the transitions, destination-major (dest = s, src = s')."""
+    if sp.issparse(log_transmat):
+        if log_transmat.shape != (n_states, n_states):
+            raise ValueError(
+                f"log_transmat has shape {log_transmat.shape}; expected ({n_states}, {n_states}) "
+                "to match log_startprob"
+            )
+        coo = sp.coo_array(log_transmat)
+        data = np.asarray(coo.data, dtype=np.float64)
+        if np.isnan(data).any() or np.isposinf(data).any():
+            raise ValueError("log_transmat must hold log-probabilities (no NaN, no +inf)")
+        return MaxPlusOperator(coo.col, coo.row, data, n_states, n_states)
+    dense = np.asarray(log_transmat, dtype=np.float64)
+    if dense.shape != (n_states, n_states):
+        raise ValueError(
+            f"log_transmat has shape {dense.shape}; expected ({n_states}, {n_states}) "
+            "to match log_startprob"
+        )
+    if np.isnan(dense).any() or np.isposinf(dense).any():
+        raise ValueError("log_transmat must hold log-probabilities (no NaN, no +inf)")
+    src, dest = np.nonzero(dense > -np.inf)
+    return MaxPlusOperator(dest, src, dense[src, dest], n_states, n_states)
+
+
+def viterbi(
+    log_startprob: np.ndarray,
+    log_transmat: np.ndarray | sp.sparray | sp.spmatrix,
+    log_emission: np.ndarray,
+) -> tuple[np.ndarray, float]:
+    r"""Most likely hidden state sequence of a plain HMM (Viterbi, Eq. 2-5), in log space.
+
+    Finds :math:`s_1^{T*} = \arg\max_{s_1^T} P(s_1^T, o_1^T)` (Eq. 2) by the recursion
+
+    .. math::
+
+        V(s, 1) &= P(o_1 | s) P(s_1 = s) \\
+        V(s, t) &= P(o_t | s_t = s) \max_{s'} P(s_t = s | s_{t-1} = s') V(s', t-1)
+        \qquad \text{(Eq. 4)} \\
+        \phi(s, t) &= \arg\max_{s'} P(s_t = s | s_{t-1} = s') V(s', t-1)
+        \qquad \text{(Eq. 5)}
+
+    computed with logarithms, then back-tracks :math:`\phi` from the best final state.
+    Time O(T * nnz) for nnz finite transition entries (O(T S^2) for a dense matrix),
+    memory O(T S) for the back-pointers.
+
+    Parameters
+    ----------
+    log_startprob : ndarray of shape (S,)
+        :math:`\log P(s_1 = s)`.
+    log_transmat : ndarray of shape (S, S) or scipy.sparse matrix/array of shape (S, S)
+        ``log_transmat[s', s]`` is :math:`\log P(s_t = s | s_{t-1} = s')`. Dense: ``-inf`` marks
+        an impossible transition. Sparse: the stored entries are log-probabilities (a stored
+        ``0.0`` is probability one) and entries that are *not stored* are impossible.
+    log_emission : ndarray of shape (T, S)
+        ``log_emission[t, s]`` is :math:`\log P(o_t | s_t = s)`.
+
+    Returns
+    -------
+    path : ndarray of int64, shape (T,)
+        The Viterbi path. Ties go to the smallest state index (as in ``np.argmax`` and
+        hmmlearn).
+    logprob : float
+        :math:`\log \max_{s_1^T} P(s_1^T, o_1^T)`; ``-inf`` when no path is possible (the
+        path is then arbitrary).
+
+    Examples
+    --------
+    The textbook healthy/fever HMM (observations normal, cold, dizzy):
+
+    >>> import numpy as np
+    >>> start = np.log([0.6, 0.4])
+    >>> trans = np.log([[0.7, 0.3], [0.4, 0.6]])
+    >>> emit = np.log([[0.5, 0.4, 0.1], [0.1, 0.3, 0.6]])
+    >>> path, logprob = viterbi(start, trans, emit[:, [0, 1, 2]].T)
+    >>> path.tolist(), round(float(np.exp(logprob)), 5)
+    ([0, 0, 1], 0.01512)
+    """
+    log_start = _as_log_vector("log_startprob", log_startprob)
+    n_states = log_start.size
+    log_e = np.asarray(log_emission, dtype=np.float64)
+    if log_e.ndim != 2 or log_e.shape[1] != n_states or log_e.shape[0] < 1:
+        raise ValueError(
+            f"log_emission has shape {log_e.shape}; expected (T, {n_states}) with T >= 1 "
+            "(one row per observation, one column per state of log_startprob)"
+        )
+    if np.isnan(log_e).any() or np.isposinf(log_e).any():
+        raise ValueError("log_emission must hold log-likelihoods (no NaN, no +inf)")
+    op = _transition_operator(log_transmat, n_states)
+    return _viterbi_kernel(log_start, op, log_e)
+
+
+def _viterbi_kernel(
+    log_start: np.ndarray, op: MaxPlusOperator, log_e: np.ndarray
+) -> tuple[np.ndarray, float]:
+    n_obs, n_states = log_e.shape
+    back = np.empty((max(n_obs - 1, 0), n_states), dtype=np.intp)
+    v = log_start + log_e[0]
+    m = np.empty(n_states)
+    for t in range(1, n_obs):
+        op.argmax(v, back[t - 1], m)
+        np.add(m, log_e[t], out=v)
+    path = np.empty(n_obs, dtype=np.int64)
+    state = int(np.argmax(v))
+    logprob = float(v[state])
+    path[-1] = state
+    for t in range(n_obs - 1, 0, -1):
+        state = op.source(state, back[t - 1, state])
+        path[t - 1] = state
+    return path, logprob
