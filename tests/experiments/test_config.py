@@ -213,7 +213,11 @@ def test_not_a_config_class():
 
 def test_to_dict_from_dict_round_trip_and_json():
     cfg = Exp(
-        seed=3, sizes=(4,), budget=1.5, weights={"w": 2.0}, out=Path("a/b"),
+        seed=3,
+        sizes=(4,),
+        budget=1.5,
+        weights={"w": 2.0},
+        out=Path("a/b"),
         train=Train(epochs=1, schedule="cosine", optim=Optim(lr=0.1, betas=(0.1, 0.2))),
     )
     plain = to_dict(cfg)
@@ -254,7 +258,10 @@ def test_help_comes_from_metadata_or_attribute_docstring():
 
 def test_to_toml_is_read_back_by_resolve_config(tmp_path):
     cfg = Exp(
-        seed=2, name='quote " back\\slash\nnewline\ttab', sizes=(), budget=3.0,
+        seed=2,
+        name='quote " back\\slash\nnewline\ttab',
+        sizes=(),
+        budget=3.0,
         weights={"odd key": 1.0, "b": -2.0},
         train=Train(optim=Optim(lr=1e-7, betas=(math.inf, -0.0))),
     )
