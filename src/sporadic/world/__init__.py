@@ -40,3 +40,57 @@ __all__ = [
     "observation_from_poses",
     "robot_camera_pose",
 ]
+
+# --- world I/O: vision, rendered camera, observer, recording, video, environments ---
+from sporadic.world.camera_render import RenderedCamera  # noqa: E402
+from sporadic.world.envs import (  # noqa: E402
+    ENV_ID,
+    BallToPlatformEnv,
+    BallToPlatformParallelEnv,
+    parallel_env,
+    register_envs,
+)
+from sporadic.world.observer import (  # noqa: E402
+    ObservedEpisode,
+    Observer,
+    ObserverConfig,
+    observe_episode,
+    target_visible,
+)
+from sporadic.world.recording import (  # noqa: E402
+    FORMAT_VERSION,
+    Episode,
+    EpisodeFormatError,
+    EpisodeRecorder,
+)
+from sporadic.world.video import (  # noqa: E402
+    VideoRecorder,
+    read_video_frames,
+    render_episode_video,
+)
+from sporadic.world.vision import BlobDetection, detect_ball  # noqa: E402
+
+register_envs()
+
+__all__ += [
+    "ENV_ID",
+    "FORMAT_VERSION",
+    "BallToPlatformEnv",
+    "BallToPlatformParallelEnv",
+    "BlobDetection",
+    "Episode",
+    "EpisodeFormatError",
+    "EpisodeRecorder",
+    "ObservedEpisode",
+    "Observer",
+    "ObserverConfig",
+    "RenderedCamera",
+    "VideoRecorder",
+    "detect_ball",
+    "observe_episode",
+    "parallel_env",
+    "read_video_frames",
+    "register_envs",
+    "render_episode_video",
+    "target_visible",
+]
