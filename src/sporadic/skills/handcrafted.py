@@ -1,0 +1,731 @@
+"""The demonstrator's handcrafted skills and the rule-based demonstrators (Sec. 5).
+
+Controllers see only what a real robot sees: its :class:`~sporadic.world.Observation` and
+its measured actuator values I. They know the map (where the platform and charging spot
+are), as the paper's robot is "given" the platform's coordinates; from the ranges and
+bearings of these two landmarks a controller can triangulate its own pose
+(:func:`pose_from_landmarks`), which the ball search uses to wander.
+
+Skills (each implements :class:`~sporadic.skills.base.Skill`):
+
+* :class:`ApproachBall` -- turn to and drive at the nearest visible ball until it sits
+  between the open paddles (error: Eq. 1, :func:`~sporadic.skills.errors.approach_ball_error`);
+  with no ball in view, turn on the spot, then wander to the next search waypoint.
+* :class:`LiftBall` -- close the paddles, then raise the lift until the ball is above the
+  platform's height (error: :func:`~sporadic.skills.errors.lift_error`).
+* :class:`ApproachGoal` -- carry the lifted ball to the platform, stop at its edge (or when
+  the bumper stalls against it), open the paddles over it, back off, lower the lift
+  (error: :func:`~sporadic.skills.errors.approach_goal_error`).
+* :class:`PushBall` -- with open paddles and the lift down, steer a captured ball towards
+  the platform (the control variant: it can never get the ball up).
+
+:class:`ScriptedDemonstrator` chains approach ball -> lift ball -> approach goal by simple
+rules and exposes the active skill per step (:attr:`ScriptedDemonstrator.current_skill`);
+:class:`PushDemonstrator` chains approach ball -> push ball.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sporadic.skills.errors import (
+    GOAL_DISTANCE,
+    GRIP_TARGET,
+    LIFT_TARGET,
+    approach_ball_error,
+    approach_goal_error,
+    lift_error,
+)
+from sporadic.world import CONTROL_DT, Observation
+from sporadic.world._mjcf import CHARGER_CENTER, PLATFORM_CENTER, PLATFORM_HEIGHT, PLATFORM_SIZE
+from sporadic.world._mjcf import BALL_RADIUS, CAMERA_FOVX, CAMERA_POS, FIELD_SIZE
+from sporadic.world.perception import GRIP_POINT
+
+_TAN_HALF_X = math.tan(math.radians(CAMERA_FOVX) / 2.0)
+
+GRIP_WIDTH = 0.47
+"""Ball image width at which the ball is between the paddles and can be gripped (the
+width at the grip point is :data:`~sporadic.skills.errors.GRIP_TARGET` [2] = 0.58)."""
+GRIP_CENTRED = 0.12
+"""Largest |x_b| at which the paddles still close on the ball."""
+LIFT_COMMAND = 0.4
+"""Lift height (m) commanded to carry a ball over the platform (ball bottom ~0.39 m)."""
+RELEASE_MARGIN = 0.10
+"""How far (m) inside the platform's edge the held ball's centre must be for the release
+(the bumper meets the edge at 0.13 m)."""
+STAGE_DISTANCE = 0.8
+"""Distance (m) from the platform's face at which the goal approach lines up."""
+STEP_TIMEOUT = 900
+"""Control steps after which a skill gives up (90 s)."""
+
+IDLE = "idle"
+"""Label of the demonstrator when no skill runs (task done)."""
+
+
+def _command(v: float = 0.0, omega: float = 0.0, paddle: float = 1.0, lift: float = 0.0):
+    return np.array([v, omega, paddle, lift], dtype=float)
+
+
+def pose_from_landmarks(
+    obs: Observation,
+    platform_center: Sequence[float] = PLATFORM_CENTER,
+    charger_center: Sequence[float] = CHARGER_CENTER,
+) -> np.ndarray:
+    """Triangulate (x, y, yaw) from the ranges and bearings of platform and charger.
+
+    With landmarks A (platform) and B (charger) seen at ranges d_A, d_B and bearings
+    t_A, t_B, the robot-frame vector ``d_A u(t_A) - d_B u(t_B)`` is ``A - B`` rotated by
+    ``-yaw``; this gives the yaw, then ``p = A - d_A u(yaw + t_A)``.
+
+    Examples
+    --------
+    >>> from sporadic.world import observation_from_poses
+    >>> o = observation_from_poses([1.0, -2.0, 0.7], np.zeros((0, 3)),
+    ...                            platform_center=PLATFORM_CENTER, charger_center=CHARGER_CENTER)
+    >>> pose_from_landmarks(o).round(6).tolist()
+    [1.0, -2.0, 0.7]
+    """
+    a = np.asarray(platform_center, dtype=float)
+    b = np.asarray(charger_center, dtype=float)
+    va = obs.d_z * np.array([math.cos(obs.theta_z), math.sin(obs.theta_z)])
+    vb = obs.d_c * np.array([math.cos(obs.theta_c), math.sin(obs.theta_c)])
+    rel = va - vb
+    yaw = math.atan2(a[1] - b[1], a[0] - b[0]) - math.atan2(rel[1], rel[0])
+    yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
+    p = a - obs.d_z * np.array([math.cos(yaw + obs.theta_z), math.sin(yaw + obs.theta_z)])
+    return np.array([p[0], p[1], yaw])
+
+
+def _segment_hits_square(p: np.ndarray, q: np.ndarray, c: np.ndarray, half: float) -> bool:
+    """Whether the segment p-q passes through the axis-aligned square (centre c, half side)."""
+    t = np.linspace(0.0, 1.0, 41)[:, None]
+    pts = p[None, :] + t * (q - p)[None, :]
+    return bool(np.any(np.all(np.abs(pts - c[None, :]) < half, axis=1)))
+
+
+def _steer_to(pose: np.ndarray, target: Sequence[float], v_max: float = 0.5):
+    """(v, omega, distance) driving from ``pose`` towards the point ``target``."""
+    dx, dy = target[0] - pose[0], target[1] - pose[1]
+    dist = math.hypot(dx, dy)
+    bearing = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
+    omega = float(np.clip(2.0 * bearing, -1.5, 1.5))
+    v = v_max * max(0.0, math.cos(bearing)) ** 3 * min(1.0, dist)
+    return v, omega, dist
+
+
+class ApproachBall:
+    """Turn to and drive at the nearest visible ball until it can be gripped.
+
+    In view: ``omega = -2 x_b`` (x_b > 0 is right of centre); ``v`` falls from 0.6 m/s
+    towards 0.08 m/s as the ball's width approaches :data:`GRIP_WIDTH`, and falls further
+    while the ball is off-centre. Not in view: turn on the spot at 1 rad/s for one full
+    turn, then drive round to the far side of the platform (which is taller than the
+    camera and hides what lies behind it) and turn again. If the platform stands between
+    the robot and the ball, drive via the nearest free corner point first.
+
+    Done when the ball is wide and centred enough to grip (success), or after
+    :data:`STEP_TIMEOUT` steps, or when the error has not improved for 8 s while a ball was
+    in view (failure).
+    """
+
+    name = "approach_ball"
+
+    def __init__(
+        self,
+        platform_center: Sequence[float] = PLATFORM_CENTER,
+        charger_center: Sequence[float] = CHARGER_CENTER,
+        platform_size: float = PLATFORM_SIZE,
+    ):
+        self.platform_center = tuple(platform_center)
+        self.charger_center = tuple(charger_center)
+        self.platform_size = platform_size
+        self.start(None)
+
+    def error(self, obs: Observation) -> float:
+        """Eq. 1, :func:`~sporadic.skills.errors.approach_ball_error`."""
+        return approach_ball_error(obs)
+
+    def start(self, obs: Observation | None) -> None:
+        """Reset the search and the progress monitor."""
+        self.steps = 0
+        self.succeeded = False
+        self._search_steps = 0
+        self._wander_steps = 0
+        self._mode = "turn"
+        self._best = math.inf
+        self._since_best = 0
+        self._corner = None
+        self._corner_steps = 0
+        self._searches = 0
+        self._target = np.zeros(2)
+
+    def _search_target(self, pose: np.ndarray) -> np.ndarray:
+        """Where to look next: beyond the platform, whose shadow hides the ball.
+
+        From anywhere a full turn sees the whole field except what the platform (taller
+        than the camera) or another robot hides; the far side of the platform sees the
+        platform's shadow. Later searches turn this direction by 90 deg each time.
+        """
+        c = np.asarray(self.platform_center, dtype=float)
+        u = c - pose[:2]
+        n = float(np.linalg.norm(u))
+        u = u / n if n > 1e-6 else np.array([1.0, 0.0])
+        ang = 0.5 * math.pi * self._searches
+        rot = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
+        q = c + rot @ u * (0.5 * self.platform_size + 1.5)
+        lim = 0.5 * FIELD_SIZE - 0.8
+        self._searches += 1
+        return np.clip(q, -lim, lim)
+
+    def _grippable(self, obs: Observation) -> bool:
+        return obs.ball_in_view and obs.w_b >= GRIP_WIDTH and abs(obs.x_b) <= GRIP_CENTRED
+
+    def _ball_estimate(self, obs: Observation, pose: np.ndarray) -> np.ndarray:
+        """World (x, y) of the seen ball from its image width and position."""
+        dist = BALL_RADIUS / max(obs.w_b, 1e-3) / _TAN_HALF_X
+        ground = math.sqrt(max(dist * dist - (CAMERA_POS[2] - BALL_RADIUS) ** 2, 0.0))
+        bearing = pose[2] - math.atan(obs.x_b * _TAN_HALF_X)
+        return pose[:2] + ground * np.array([math.cos(bearing), math.sin(bearing)])
+
+    def _detour(self, pose: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
+        """A corner point to go round the platform by, if it blocks the way to ``goal``.
+
+        The last 0.4 m before the goal are not checked: a ball lying next to the
+        platform must be reachable along its side.
+        """
+        c = np.asarray(self.platform_center, dtype=float)
+        p = pose[:2]
+        span = goal - p
+        length = float(np.linalg.norm(span))
+        if length < 0.5:
+            return None
+        end = p + span * (length - 0.4) / length
+        if not _segment_hits_square(p, end, c, 0.5 * self.platform_size + 0.3):
+            return None
+        h = 0.5 * self.platform_size + 0.75
+        best, best_len = None, math.inf
+        for sx in (-1.0, 1.0):
+            for sy in (-1.0, 1.0):
+                q = c + h * np.array([sx, sy])
+                if np.linalg.norm(q - p) < 0.5:
+                    continue
+                if _segment_hits_square(p, q, c, 0.5 * self.platform_size + 0.3):
+                    continue
+                total = float(np.linalg.norm(q - p) + np.linalg.norm(goal - q))
+                if total < best_len:
+                    best, best_len = q, total
+        return best
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """Command (4,): drive at the ball with open paddles and the lift down."""
+        self.steps += 1
+        e = self.error(obs)
+        pose = pose_from_landmarks(obs, self.platform_center, self.charger_center)
+        if self._corner is not None:
+            v, omega, dist = _steer_to(pose, self._corner)
+            self._corner_steps += 1
+            if dist < 0.25 or self._corner_steps > 150:
+                self._corner = None
+            else:
+                return _command(v, omega, 1.0, 0.0)
+        if obs.ball_in_view:
+            if e < self._best - 1e-3:
+                self._best, self._since_best = e, 0
+            else:
+                self._since_best += 1
+            self._search_steps = 0
+            self._mode = "turn"
+            if obs.w_b < GRIP_WIDTH - 0.1:
+                self._corner = self._detour(pose, self._ball_estimate(obs, pose))
+                if self._corner is not None:
+                    self._corner_steps = 0
+                    v, omega, _ = _steer_to(pose, self._corner)
+                    return _command(v, omega, 1.0, 0.0)
+            omega = float(np.clip(-2.0 * obs.x_b, -1.5, 1.5))
+            closeness = np.clip((GRIP_WIDTH + 0.02 - obs.w_b) / 0.25, 0.0, 1.0)
+            v = 0.08 + 0.52 * closeness
+            v *= max(0.0, 1.0 - (2.5 if obs.w_b > 0.25 else 1.2) * abs(obs.x_b))
+            if obs.w_b >= GRIP_WIDTH and abs(obs.x_b) <= GRIP_CENTRED:
+                v = 0.0
+            return _command(v, omega, 1.0, 0.0)
+        if self._mode == "turn":
+            self._search_steps += 1
+            if self._search_steps * CONTROL_DT * 1.0 > 2 * math.pi + 1.0:
+                self._mode = "wander"
+                self._wander_steps = 0
+                self._target = self._search_target(pose)
+            return _command(0.0, 1.0, 1.0, 0.0)
+        self._wander_steps += 1
+        via = self._detour(pose, self._target)
+        v, omega, _ = _steer_to(pose, self._target if via is None else via)
+        dist = float(np.linalg.norm(self._target - pose[:2]))
+        if dist < 0.4 or self._wander_steps > 200:
+            self._mode = "turn"
+            self._search_steps = 0
+        return _command(v, omega, 1.0, 0.0)
+
+    def done(self, obs: Observation) -> bool:
+        """Ball grippable (``succeeded``), stalled for 8 s, or timed out."""
+        if self._grippable(obs):
+            self.succeeded = True
+            return True
+        return self.steps >= STEP_TIMEOUT or self._since_best > 80
+
+
+class LiftBall:
+    """Grip and raise: close the paddles, then lift until ``h_b`` reaches its goal.
+
+    Phase 1 closes the paddles (standing still) until the measured opening stops
+    changing; if they closed fully nothing was between them (failure). Phase 2 commands the
+    lift to :data:`LIFT_COMMAND`; success when ``h_b`` is within 0.02 m of
+    :data:`~sporadic.skills.errors.LIFT_TARGET`, failure when the lift is up but ``h_b``
+    stayed near 0 (the ball slipped out).
+    """
+
+    name = "lift_ball"
+
+    def __init__(self, target: float = LIFT_TARGET):
+        self.target = target
+        self.start(None)
+
+    def error(self, obs: Observation) -> float:
+        """:func:`~sporadic.skills.errors.lift_error`."""
+        return lift_error(obs, target=self.target)
+
+    def start(self, obs: Observation | None) -> None:
+        """Back to phase 1 (closing)."""
+        self.steps = 0
+        self.succeeded = False
+        self.failed = False
+        self._phase = "close"
+        self._last_paddle = None
+        self._still = 0
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """Command (4,): stand still, close the paddles, raise the lift."""
+        self.steps += 1
+        paddle = float(actuators[2])
+        if self._phase == "close":
+            if self._last_paddle is not None and abs(paddle - self._last_paddle) < 0.003:
+                self._still += 1
+            else:
+                self._still = 0
+            self._last_paddle = paddle
+            if self._still >= 2:
+                if paddle < 0.1:
+                    self.failed = True
+                else:
+                    self._phase = "lift"
+            return _command(0.0, 0.0, 0.0, 0.0)
+        if float(actuators[3]) > LIFT_COMMAND - 0.03 and obs.h_b < 0.1:
+            self.failed = True
+        return _command(0.0, 0.0, 0.0, LIFT_COMMAND)
+
+    def done(self, obs: Observation) -> bool:
+        """Ball up (``succeeded``), slipped or missed (``failed``), or timed out."""
+        if self._phase == "lift" and abs(obs.h_b - self.target) <= 0.02:
+            self.succeeded = True
+            return True
+        return self.failed or self.steps >= 100
+
+
+class ApproachGoal:
+    """Carry the lifted ball to the platform, release it over the edge, back off.
+
+    The robot triangulates its pose from the landmarks (:func:`pose_from_landmarks`) and
+    approaches the face of the platform it is on the side of, straight on, so it never
+    scrapes a corner: ``stage`` drives to a point :data:`STAGE_DISTANCE` out from that
+    face's middle; ``align`` turns to the platform centre; ``drive`` creeps in
+    (``omega = 1.5 theta_z``) until the held ball's centre is :data:`RELEASE_MARGIN` inside
+    the platform's edge, or the bumper stalls with the ball over it. Then ``release``
+    opens the paddles, ``back`` backs off 1.5 s with the lift still up, ``lower`` lowers it.
+    If ``h_b`` falls below half the platform height before the release, the ball is lost
+    (failure).
+    """
+
+    name = "approach_goal"
+
+    def __init__(
+        self,
+        platform_center: Sequence[float] = PLATFORM_CENTER,
+        charger_center: Sequence[float] = CHARGER_CENTER,
+        platform_size: float = PLATFORM_SIZE,
+    ):
+        self.platform_center = tuple(platform_center)
+        self.charger_center = tuple(charger_center)
+        self.platform_size = platform_size
+        self.start(None)
+
+    def error(self, obs: Observation) -> float:
+        """:func:`~sporadic.skills.errors.approach_goal_error`."""
+        return approach_goal_error(obs)
+
+    def start(self, obs: Observation | None) -> None:
+        """Back to the staging phase."""
+        self.steps = 0
+        self.succeeded = False
+        self.failed = False
+        self.released = False
+        self._phase = "stage"
+        self._phase_steps = 0
+        self._stall = 0
+        self._normal = None
+
+    def _next(self, phase: str) -> None:
+        self._phase = phase
+        self._phase_steps = 0
+
+    def _ball_inside(self, pose: np.ndarray) -> float:
+        """How far (m) the held ball's centre is inside the platform's edge (< 0 outside)."""
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        bx = pose[0] + c * GRIP_POINT[0] - s * GRIP_POINT[1]
+        by = pose[1] + s * GRIP_POINT[0] + c * GRIP_POINT[1]
+        off = np.abs(np.array([bx, by]) - np.asarray(self.platform_center))
+        return 0.5 * self.platform_size - float(off.max())
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """Command (4,) of the current phase."""
+        self.steps += 1
+        self._phase_steps += 1
+        hold = _command(0.0, 0.0, 0.0, LIFT_COMMAND)
+        if self._phase in ("stage", "align", "drive") and obs.h_b < 0.5 * PLATFORM_HEIGHT:
+            self.failed = True
+            return _command(0.0, 0.0, 1.0, 0.0)
+        pose = pose_from_landmarks(obs, self.platform_center, self.charger_center)
+        centre = np.asarray(self.platform_center, dtype=float)
+        if self._normal is None:
+            rel = pose[:2] - centre
+            k = int(np.argmax(np.abs(rel)))
+            self._normal = np.zeros(2)
+            self._normal[k] = math.copysign(1.0, rel[k])
+        if self._phase == "stage":
+            stage = centre + self._normal * (0.5 * self.platform_size + STAGE_DISTANCE)
+            v, omega, dist = _steer_to(pose, stage, v_max=0.45)
+            if dist < 0.12 or self._phase_steps > 300:
+                self._next("align")
+            hold[0], hold[1] = v, omega
+            return hold
+        if self._phase == "align":
+            hold[1] = float(np.clip(2.0 * obs.theta_z, -1.0, 1.0))
+            if abs(obs.theta_z) < 0.05 or self._phase_steps > 60:
+                self._next("drive")
+            return hold
+        if self._phase == "drive":
+            inside = self._ball_inside(pose)
+            v = float(np.clip(0.8 * (RELEASE_MARGIN + 0.35 - inside), 0.1, 0.3))
+            if abs(actuators[0]) < 0.02 and self._phase_steps > 10:
+                self._stall += 1
+            else:
+                self._stall = 0
+            if inside >= RELEASE_MARGIN or (self._stall >= 10 and inside > 0.05):
+                self._next("release")
+                self.released = True
+                return _command(0.0, 0.0, 1.0, LIFT_COMMAND)
+            if self._stall >= 30 or self._phase_steps > 300:
+                self._normal = None
+                self._next("stage")
+            hold[0] = v
+            hold[1] = float(np.clip(1.5 * obs.theta_z, -0.5, 0.5))
+            return hold
+        if self._phase == "release":
+            if self._phase_steps >= 8 and actuators[2] > 0.9:
+                self._next("back")
+            return _command(0.0, 0.0, 1.0, LIFT_COMMAND)
+        if self._phase == "back":
+            if self._phase_steps >= 15:
+                self._next("lower")
+            return _command(-0.3, 0.0, 1.0, LIFT_COMMAND)
+        if self._phase_steps >= 15 or actuators[3] < 0.03:
+            self.succeeded = True
+        return _command(0.0, 0.0, 1.0, 0.0)
+
+    def done(self, obs: Observation) -> bool:
+        """Released and backed off (``succeeded``), ball lost (``failed``), or timed out."""
+        return self.succeeded or self.failed or self.steps >= STEP_TIMEOUT
+
+
+class PushBall:
+    """Steer a ball captured between the open paddles towards the platform.
+
+    ``omega = 1.5 theta_z`` with ``v`` = 0.3 m/s while the ball stays wide in view; done
+    when the ball is lost (failure: it must be approached again) or when the robot is at
+    the platform (``d_z`` < :data:`GOAL_DISTANCE` + 0.2) or stalled against it. The ball
+    cannot climb the vertical side, so pushing never delivers.
+    """
+
+    name = "push_ball"
+
+    def __init__(self):
+        self.start(None)
+
+    def error(self, obs: Observation) -> float:
+        """Approach-goal distance and bearing (no held-ball term: nothing is lifted)."""
+        return float(approach_goal_error(obs) - (obs.h_b < 0.5 * PLATFORM_HEIGHT))
+
+    def start(self, obs: Observation | None) -> None:
+        """Reset the stall monitor."""
+        self.steps = 0
+        self.lost = False
+        self.arrived = False
+        self._stall = 0
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """Command (4,): open paddles, lift down, steer to the platform."""
+        self.steps += 1
+        if not obs.ball_in_view or obs.w_b < GRIP_WIDTH - 0.08:
+            self.lost = True
+            return _command(0.0, 0.0, 1.0, 0.0)
+        # Keep the ball centred while turning towards the platform.
+        omega = float(np.clip(1.2 * obs.theta_z - 1.0 * obs.x_b, -0.8, 0.8))
+        v = 0.3 * max(0.0, math.cos(obs.theta_z)) ** 2
+        if abs(actuators[0]) < 0.03 and v > 0.1:
+            self._stall += 1
+        else:
+            self._stall = 0
+        if obs.d_z < GOAL_DISTANCE + 0.2 or self._stall >= 20:
+            self.arrived = True
+        return _command(v, omega, 1.0, 0.0)
+
+    def done(self, obs: Observation) -> bool:
+        """Ball lost, at the platform, or timed out."""
+        return self.lost or self.arrived or self.steps >= STEP_TIMEOUT
+
+
+class ScriptedDemonstrator:
+    """The demonstrator: approach ball -> lift ball -> approach goal, by simple rules.
+
+    Rules: start with approach ball. When it succeeds, lift; when lifting fails, approach
+    the ball again. When the ball is up, approach the goal. When the goal skill released
+    the ball and backed off, the task is done: :attr:`current_skill` becomes
+    :data:`IDLE` and the robot stands still. If the ball is lost on the way, approach it
+    again.
+
+    Parameters
+    ----------
+    platform_center, charger_center : (2,) sequence of float
+        The map: landmarks for the pose, the platform to go round and to deliver onto.
+    platform_size : float
+        Side of the platform (m).
+
+    Attributes
+    ----------
+    current_skill : str
+        Ground-truth label of the skill that produced the last command (one of
+        :attr:`labels`).
+    finished : bool
+        Whether the task is done.
+
+    Examples
+    --------
+    >>> from sporadic.world import World
+    >>> w = World()
+    >>> w.reset(robot_poses=[[0.0, 0.0, 0.0]], ball_positions=[[1.0, 0.0]])
+    >>> demo = ScriptedDemonstrator()
+    >>> demo.reset(w.perceive(0))
+    >>> _ = w.step(demo.act(w.perceive(0), w.actuator_values(0))[None])
+    >>> demo.current_skill
+    'approach_ball'
+    """
+
+    labels = ("approach_ball", "lift_ball", "approach_goal", IDLE)
+    """Skill labels, in task order."""
+
+    def __init__(
+        self,
+        platform_center: Sequence[float] = PLATFORM_CENTER,
+        charger_center: Sequence[float] = CHARGER_CENTER,
+        platform_size: float = PLATFORM_SIZE,
+    ):
+        self.skills = {
+            "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
+            "lift_ball": LiftBall(),
+            "approach_goal": ApproachGoal(platform_center, charger_center, platform_size),
+        }
+        self.reset(None)
+
+    def reset(self, obs: Observation | None) -> None:
+        """Start a new episode with approach ball."""
+        self.finished = False
+        self.current_skill = "approach_ball"
+        self.skills["approach_ball"].start(obs)
+
+    def _switch(self, name: str, obs: Observation) -> None:
+        self.current_skill = name
+        if name != IDLE:
+            self.skills[name].start(obs)
+        else:
+            self.finished = True
+
+    def _transition(self, obs: Observation) -> None:
+        name = self.current_skill
+        skill = self.skills[name]
+        if not skill.done(obs):
+            return
+        if name == "approach_ball":
+            self._switch("lift_ball" if skill.succeeded else "approach_ball", obs)
+        elif name == "lift_ball":
+            self._switch("approach_goal" if skill.succeeded else "approach_ball", obs)
+        elif name == "approach_goal":
+            self._switch(IDLE if skill.succeeded else "approach_ball", obs)
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """Command (4,) for this step; updates :attr:`current_skill` first."""
+        if self.current_skill != IDLE:
+            self._transition(obs)
+        if self.current_skill == IDLE:
+            return _command(0.0, 0.0, 1.0, 0.0)
+        return self.skills[self.current_skill].act(obs, np.asarray(actuators, dtype=float))
+
+
+class PushDemonstrator:
+    """Control variant: approach the ball, then push it towards the platform; never lift.
+
+    Rules: approach ball until the ball sits between the open paddles, push ball towards
+    the platform; if the ball is lost, approach it again; when at the platform, back off
+    for 2 s and approach again (the ball stays on the floor). :attr:`current_skill` is
+    one of :attr:`labels`.
+    """
+
+    labels = ("approach_ball", "push_ball", "back_off")
+    """Skill labels."""
+
+    def __init__(
+        self,
+        platform_center: Sequence[float] = PLATFORM_CENTER,
+        charger_center: Sequence[float] = CHARGER_CENTER,
+        platform_size: float = PLATFORM_SIZE,
+    ):
+        self.skills = {
+            "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
+            "push_ball": PushBall(),
+        }
+        self.reset(None)
+
+    def reset(self, obs: Observation | None) -> None:
+        """Start a new episode with approach ball."""
+        self.finished = False
+        self.current_skill = "approach_ball"
+        self.skills["approach_ball"].start(obs)
+        self._back = 0
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """Command (4,) for this step; updates :attr:`current_skill` first."""
+        a = np.asarray(actuators, dtype=float)
+        name = self.current_skill
+        if name == "approach_ball" and self.skills[name].done(obs):
+            nxt = "push_ball" if self.skills[name].succeeded else "approach_ball"
+            self.current_skill = nxt
+            self.skills[nxt].start(obs)
+        elif name == "push_ball" and self.skills[name].done(obs):
+            if self.skills[name].arrived:
+                self.current_skill, self._back = "back_off", 0
+            else:
+                self.current_skill = "approach_ball"
+                self.skills["approach_ball"].start(obs)
+        elif name == "back_off" and self._back >= 20:
+            self.current_skill = "approach_ball"
+            self.skills["approach_ball"].start(obs)
+        if self.current_skill == "back_off":
+            self._back += 1
+            return _command(-0.3, 0.0, 1.0, 0.0)
+        return self.skills[self.current_skill].act(obs, a)
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """Outcome of :func:`run_demonstration`.
+
+    Attributes
+    ----------
+    success : bool
+        A ball rested on the platform (on top, not gripped) for ``rest_time`` s in a row.
+    time : float
+        Simulated seconds until success, or the episode length.
+    labels : tuple of str
+        Demonstrator's :attr:`current_skill` per control step.
+    tipped : bool
+        Whether the robot tipped over (the episode then stops).
+    diverged : bool
+        Whether MuJoCo raised a warning (:class:`~sporadic.world.SimulationDiverged`).
+    """
+
+    success: bool
+    time: float
+    labels: tuple[str, ...]
+    tipped: bool
+    diverged: bool
+
+
+def run_demonstration(
+    world,
+    demonstrator,
+    *,
+    robot: int = 0,
+    max_time: float = 90.0,
+    rest_time: float = 2.0,
+    others=None,
+) -> EpisodeResult:
+    """Run ``demonstrator`` on robot ``robot`` of ``world`` from its current state.
+
+    Parameters
+    ----------
+    world : sporadic.world.World
+    demonstrator : ScriptedDemonstrator or PushDemonstrator
+    robot : int
+    max_time, rest_time : float
+        Episode length and how long a ball must rest on the platform (s).
+    others : callable or None
+        ``others(world) -> ndarray (n_robots, 4)`` commands for the other robots; default
+        zeros with open paddles.
+
+    Returns
+    -------
+    EpisodeResult
+    """
+    from sporadic.world import SimulationDiverged
+
+    obs = world.perceive(robot)
+    demonstrator.reset(obs)
+    labels: list[str] = []
+    rest_steps = int(round(rest_time / world.config.control_dt))
+    rested = 0
+    n_steps = int(round(max_time / world.config.control_dt))
+    for _ in range(n_steps):
+        cmd = np.zeros((world.n_robots, 4)) if others is None else np.array(others(world))
+        if others is None:
+            cmd[:, 2] = 1.0
+        cmd[robot] = demonstrator.act(obs, world.actuator_values(robot))
+        labels.append(demonstrator.current_skill)
+        try:
+            report = world.step(cmd)
+        except SimulationDiverged:
+            return EpisodeResult(False, world.time, tuple(labels), False, True)
+        if report.tipped[robot]:
+            return EpisodeResult(False, world.time, tuple(labels), True, False)
+        if any(world.ball_resting_on_platform(j) for j in range(world.n_balls)):
+            rested += 1
+            if rested >= rest_steps:
+                return EpisodeResult(True, world.time, tuple(labels), False, False)
+        else:
+            rested = 0
+        obs = world.perceive(robot)
+    return EpisodeResult(False, world.time, tuple(labels), False, False)
+
+
+__all__ = [
+    "EpisodeResult",
+    "run_demonstration",
+    "ApproachBall",
+    "ApproachGoal",
+    "GRIP_TARGET",
+    "IDLE",
+    "LiftBall",
+    "PushBall",
+    "PushDemonstrator",
+    "ScriptedDemonstrator",
+    "pose_from_landmarks",
+]
