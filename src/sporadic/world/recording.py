@@ -211,6 +211,7 @@ class Episode:
                 np.savez_compressed(fh, **arrays)
                 fh.flush()
                 os.fsync(fh.fileno())
+            os.chmod(tmp, 0o644)  # mkstemp makes it private; an episode is a shared result
             os.replace(tmp, path)
         except BaseException:
             if os.path.exists(tmp):
