@@ -104,7 +104,7 @@ MIN_GAP: int = 3
 """Default shortest run of unexplained steps that counts as a missing link (0.3 s at 10 Hz)."""
 
 MIN_EXPLAINED: int = 3
-"""Default shortest explained run next to a missing link that is not swallowed by it."""
+"""Default shortest explained run between two missing links that is not swallowed by them."""
 
 _LOG_FLOOR = float(np.log(VOTE_FLOOR))
 _ROW_SUM_TOL = 1e-6
@@ -543,10 +543,10 @@ def explained_segments(
     A step t (from :math:`o_t` to :math:`o_{t+1}`) is *unexplained* when
     :math:`\max_b P_b(o_{t+1} | o_t) < \theta` (Alg. 1 line 22). Smoothing, in this order:
 
-    1. an explained run shorter than ``min_explained`` steps that touches an unexplained run
-       becomes unexplained (one lucky step does not split a gap in two);
-    2. an unexplained run shorter than ``min_gap`` steps becomes explained (one noisy step is
-       not a missing link; the decoders floor its votes at :data:`VOTE_FLOOR`).
+    1. an unexplained run shorter than ``min_gap`` steps becomes explained (one noisy step is
+       not a missing link; the decoders floor its votes at :data:`VOTE_FLOOR`);
+    2. then an explained run shorter than ``min_explained`` steps *between* two missing links
+       becomes unexplained (one lucky step does not split a gap in two).
 
     ``min_gap = min_explained = 1`` is the raw rule.
 
@@ -559,7 +559,7 @@ def explained_segments(
     min_gap : int >= 1
         Shortest unexplained run that counts as a missing link.
     min_explained : int >= 1
-        Shortest explained run next to a missing link that survives.
+        Shortest explained run between two missing links that survives.
 
     Returns
     -------
@@ -584,15 +584,15 @@ def explained_segments(
     min_explained = _check_count("min_explained", min_explained)
     n_step = votes.shape[0]
     low = votes.max(axis=1) < theta if n_step else np.zeros(0, dtype=bool)
-    if min_explained > 1 and low.any():
-        for a, b in _runs(~low):
-            touches = (a > 0 and low[a - 1]) or (b < n_step and low[b])
-            if b - a < min_explained and touches:
-                low[a:b] = True
     if min_gap > 1:
         for a, b in _runs(low):
             if b - a < min_gap:
                 low[a:b] = False
+    if min_explained > 1 and low.any():
+        for a, b in _runs(~low):
+            between = a > 0 and b < n_step  # a run at either end has no gap on one side
+            if b - a < min_explained and between:
+                low[a:b] = True
     gaps = tuple((a, b) for a, b in _runs(low))
     segments = []
     start = 0
@@ -1047,13 +1047,13 @@ def recognize(
 
 
 def _noise_tolerance(deltas: np.ndarray) -> np.ndarray:
-    """Per-dimension change threshold: 3 robust sigmas of the step-to-step jitter."""
+    """Per-dimension change threshold: 4 robust sigmas of the step-to-step jitter."""
     if deltas.shape[0] < 3:
         return np.full(deltas.shape[1], 1e-12)
     second = np.diff(deltas, axis=0)
     mad = np.median(np.abs(second - np.median(second, axis=0)), axis=0)
     sigma = 1.4826 * mad / np.sqrt(2.0)
-    return np.maximum(3.0 * sigma, 1e-12)
+    return np.maximum(4.0 * sigma, 1e-12)
 
 
 def homogeneous_subgaps(
@@ -1085,7 +1085,7 @@ def homogeneous_subgaps(
     min_len : int >= 1
         Shortest run, in steps.
     tol : float or ndarray of shape (d,), optional
-        Change below which a dimension counts as unchanged. Default: three robust standard
+        Change below which a dimension counts as unchanged. Default: four robust standard
         deviations of the step-to-step jitter of each dimension (median absolute deviation of
         the second differences), which ignores sensor noise but not a steady change.
 

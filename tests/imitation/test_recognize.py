@@ -1,0 +1,340 @@
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sporadic.imitation import (
+    DECODER_ALGORITHMS,
+    VOTE_FLOOR,
+    RecognitionModel,
+    explained_segments,
+    recognize,
+    viterbi,
+    worth_imitating,
+)
+
+
+def _kwargs(model, **changes):
+    base = dict(
+        log_emission=model.log_emission,
+        step_votes=model.step_votes,
+        applicability=model.applicability,
+        transitions=model.transitions,
+        mean_duration=model.mean_duration,
+        log_prior=model.log_prior,
+        skill_names=model.skill_names,
+        theta=model.theta,
+    )
+    base.update(changes)
+    return base
+
+
+def _check_tiling(rec, model):
+    """Gamma and Psi tile the episode; labels and regions agree with the records."""
+    n_obs = model.n_steps
+    owner = np.full(n_obs - 1, -2)
+    for tr in rec.transitions:
+        assert 0 <= tr.t_start < tr.t_end <= n_obs - 1
+        assert (owner[tr.t_start : tr.t_end] == -2).all()
+        owner[tr.t_start : tr.t_end] = tr.skill
+        assert 0 <= tr.skill < model.n_skills
+        assert 0 <= tr.s_from < model.n_regions and 0 <= tr.s_to < model.n_regions
+        assert 0.0 <= tr.score <= 1.0
+        assert rec.regions[tr.t_start] == tr.s_from and rec.regions[tr.t_end] == tr.s_to
+    for gap in rec.missing_links:
+        assert 0 <= gap.t_start < gap.t_end <= n_obs - 1
+        assert (owner[gap.t_start : gap.t_end] == -2).all()
+        owner[gap.t_start : gap.t_end] = -1
+        assert gap.cause in ("votes", "transitions")
+        assert rec.regions[gap.t_start] == gap.region_start
+        assert rec.regions[gap.t_end] == gap.region_end
+    assert (owner != -2).all(), "a step is in neither a transition nor a missing link"
+    np.testing.assert_array_equal(rec.labels[:-1], owner)
+    assert rec.labels[-1] == rec.labels[-2]
+    assert rec.labels.shape == (n_obs,) and rec.regions.shape == (n_obs,)
+    assert ((rec.regions >= 0) & (rec.regions < model.n_regions)).all()
+    assert rec.segments[0][0] == 0 and rec.segments[-1][1] == n_obs - 1
+    assert len(rec.segments) == len(rec.missing_links) + 1
+
+
+# --------------------------------------------------------------------------- exactness
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_viterbi_decoder_equals_brute_force_without_gaps(seed, helpers):
+    rng = np.random.default_rng(seed)
+    n_regions, n_skills = int(rng.integers(1, 4)), int(rng.integers(1, 3))
+    n_obs = int(rng.integers(2, 5 if n_regions * n_skills > 3 else 6))
+    model = helpers.random_model(
+        seed, n_obs, n_regions, n_skills, theta=0.0, zero_rows=0.0, unit_duration=0.0
+    )
+    rec = recognize(model, decoding="viterbi")
+    assert rec.missing_links == ()
+    best = helpers.brute_force(model, 0, n_obs - 1)
+    assert rec.log_likelihood == pytest.approx(best, rel=1e-10, abs=1e-10)
+    ours = helpers.path_score(model, 0, rec.regions, rec.labels[:-1])
+    assert ours == pytest.approx(best, rel=1e-10, abs=1e-10)
+    _check_tiling(rec, model)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_viterbi_decoder_equals_brute_force_within_each_segment(seed, helpers):
+    model = helpers.random_model(
+        1000 + seed, 7, 2, 2, theta=0.35, zero_rows=0.0, unit_duration=0.0, exact_votes=0.0
+    )
+    rec = recognize(model, decoding="viterbi", min_gap=1, min_explained=1)
+    segments, gaps = explained_segments(model.step_votes, 0.35, min_gap=1, min_explained=1)
+    assert rec.segments == segments
+    assert [(g.t_start, g.t_end) for g in rec.missing_links] == list(gaps)
+    total = 0.0
+    for u, v in segments:
+        best = helpers.brute_force(model, u, v)
+        total += best
+        ours = helpers.path_score(model, u, rec.regions[u : v + 1], rec.labels[u:v])
+        assert ours == pytest.approx(best, rel=1e-10, abs=1e-10)
+    assert rec.log_likelihood == pytest.approx(total, rel=1e-10, abs=1e-10)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_single_skill_viterbi_decoder_is_plain_viterbi_on_observation_transitions(seed, helpers):
+    # with one skill the joint model is an HMM over regions with transmat A_0 and the vote
+    # folded into the emission of the step's start
+    model = helpers.random_model(seed, 40, 6, 1, theta=0.0, zero_rows=0.0, unit_duration=0.0)
+    rec = recognize(model, decoding="viterbi")
+    a0 = model.observation_transition(0).toarray()
+    w = np.maximum(model.step_votes[:, 0][:, None] * model.applicability[:, 0], VOTE_FLOOR)
+    log_e = model.log_emission.copy()
+    log_e[:-1] += np.log(w)
+    with np.errstate(divide="ignore"):
+        path, logprob = viterbi(model.log_prior, np.log(a0), log_e)
+    assert rec.log_likelihood == pytest.approx(logprob, rel=1e-12)
+    np.testing.assert_array_equal(rec.regions, path)
+
+
+def test_dead_end_becomes_a_transition_missing_link(helpers):
+    # one skill, mean duration 1 and never tried from region 1: nothing can follow region 1
+    trans = sp.csr_array(np.array([[0.0, 1.0], [0.0, 0.0]]))
+    model = RecognitionModel(
+        log_emission=np.log([[0.9, 0.1], [0.1, 0.9], [0.5, 0.5], [0.5, 0.5]]),
+        step_votes=np.full((3, 1), 0.9),
+        applicability=np.ones((2, 1)),
+        transitions=[trans],
+        mean_duration=np.ones((2, 1)),
+        log_prior=np.log([0.5, 0.5]),
+        skill_names=["only"],
+        theta=0.5,
+    )
+    for decoding in DECODER_ALGORITHMS:
+        rec = recognize(model, decoding=decoding)
+        assert any(g.cause == "transitions" for g in rec.missing_links), decoding
+        _check_tiling(rec, model)
+    rec = recognize(model, decoding="viterbi")
+    assert np.isfinite(rec.log_likelihood)
+    assert rec.transitions[0][:3] == (0, 0, 1)
+
+
+# --------------------------------------------------------------------------- synthetic truth
+
+
+@pytest.mark.parametrize("decoding", DECODER_ALGORITHMS)
+@pytest.mark.parametrize("seed", range(4))
+def test_three_phase_episode_recovers_b_gap_g(decoding, seed, helpers):
+    model, truth_label, truth_region = helpers.three_phase_model(seed)
+    rec = recognize(model, decoding=decoding)
+    agree = np.mean(rec.labels[:-1] == truth_label[:-1])
+    assert agree >= 0.9, (decoding, agree, rec.labels)
+    long_gaps = [g for g in rec.missing_links if g.t_end - g.t_start >= 10]
+    assert len(long_gaps) == 1
+    gap = long_gaps[0]
+    assert abs(gap.t_start - 30) <= 2 and abs(gap.t_end - 60) <= 2
+    # the regions at the gap's ends are the true ones, up to one observation at a boundary
+    assert gap.region_start in truth_region[gap.t_start - 1 : gap.t_start + 2]
+    assert gap.region_end in truth_region[gap.t_end - 1 : gap.t_end + 2]
+    assert rec.worth_imitating is True
+    assert rec.label_names()[0] == "approach ball" and rec.label_names()[-1] == "approach goal"
+    _check_tiling(rec, model)
+    if decoding == "viterbi":
+        assert len(rec.missing_links) == 1  # smoothing removes the single noisy dips
+        assert np.mean(rec.regions == truth_region) >= 0.85
+        skills = [tr.skill for tr in rec.transitions]
+        assert skills[0] == 0 and skills[-1] == 1
+        assert (0, 0, 1) in [tr[:3] for tr in rec.transitions]
+
+
+def test_online_decoder_reports_every_dip_viterbi_smooths_it(helpers):
+    model, _, _ = helpers.three_phase_model(0, noise_dips=0.0)
+    votes = model.step_votes.copy()
+    votes[10] = 0.0  # one unexplained step inside B
+    noisy = RecognitionModel(**_kwargs(model, step_votes=votes))
+    online = recognize(noisy, decoding="online")
+    exact = recognize(noisy, decoding="viterbi")
+    assert (10, 11) in [(g.t_start, g.t_end) for g in online.missing_links]
+    assert (10, 11) not in [(g.t_start, g.t_end) for g in exact.missing_links]
+    assert exact.labels[10] == 0
+    raw = recognize(noisy, decoding="viterbi", min_gap=1, min_explained=1)
+    assert [(g.t_start, g.t_end) for g in raw.missing_links] == [
+        (g.t_start, g.t_end) for g in online.missing_links
+    ]
+
+
+def test_theta_override_and_extremes(helpers):
+    model, _, _ = helpers.three_phase_model(1)
+    assert recognize(model, theta=0.0).missing_links == ()
+    everything = recognize(model, theta=1.0)
+    assert (everything.labels == -1).all()
+    assert len(everything.missing_links) == 1 and everything.transitions == ()
+    assert everything.theta == 1.0
+
+
+# --------------------------------------------------------------------------- properties
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n_obs=st.integers(2, 14),
+    n_regions=st.integers(1, 4),
+    n_skills=st.integers(1, 3),
+    theta=st.floats(0.0, 1.0),
+    min_gap=st.integers(1, 3),
+    min_explained=st.integers(1, 3),
+)
+def test_no_decoder_crashes_and_outputs_stay_probabilities(
+    helpers, seed, n_obs, n_regions, n_skills, theta, min_gap, min_explained
+):
+    model = helpers.random_model(seed, n_obs, n_regions, n_skills, theta=theta)
+    for b in range(n_skills):
+        a = model.observation_transition(b)
+        assert (a.data >= 0).all() and (a.sum(axis=1) <= 1 + 1e-9).all()
+    for decoding in DECODER_ALGORITHMS:
+        rec = recognize(model, decoding=decoding, min_gap=min_gap, min_explained=min_explained)
+        _check_tiling(rec, model)
+        if decoding == "viterbi":
+            assert np.isfinite(rec.log_likelihood)
+        else:
+            assert rec.log_likelihood is None
+
+
+# --------------------------------------------------------------------------- segmentation
+
+
+def test_explained_segments_smoothing_rules():
+    v = np.array([0.9, 0.9, 0.1, 0.9, 0.1, 0.1, 0.1, 0.9, 0.1, 0.1, 0.9, 0.9, 0.9])[:, None]
+    # raw rule: every low step is a gap
+    _, gaps = explained_segments(v, 0.5, min_gap=1, min_explained=1)
+    assert gaps == ((2, 3), (4, 7), (8, 10))
+    # one lucky step (7) inside a gap is swallowed, one noisy step (2) is ignored
+    segs, gaps = explained_segments(v, 0.5, min_gap=2, min_explained=2)
+    assert gaps == ((4, 10),)
+    assert segs == ((0, 4), (10, 13))
+
+
+def test_explained_segments_all_unexplained_gives_single_observation_segments():
+    segs, gaps = explained_segments(np.zeros((5, 2)), 0.5)
+    assert gaps == ((0, 5),) and segs == ((0, 0), (5, 5))
+
+
+def test_worth_imitating_checks_e1_below_et():
+    assert worth_imitating([0.1, 0.0, 0.2]) is True
+    assert worth_imitating(np.array([0.3, 0.9, 0.3])) is False
+    with pytest.raises(ValueError, match="wellbeing"):
+        worth_imitating([0.5])
+    with pytest.raises(ValueError, match="wellbeing"):
+        worth_imitating([0.5, np.nan])
+
+
+def test_recognition_reports_not_worth_imitating(helpers):
+    model, _, _ = helpers.three_phase_model(0)
+    falling = RecognitionModel(**_kwargs(model, wellbeing=np.linspace(0.9, 0.2, model.n_steps)))
+    assert recognize(falling).worth_imitating is False
+    assert recognize(RecognitionModel(**_kwargs(model))).worth_imitating is None
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+def _good(helpers):
+    return helpers.random_model(0, 6, 3, 2)
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        (
+            lambda m: {"log_emission": m.log_emission[:1], "step_votes": m.step_votes[:0]},
+            "at least 2",
+        ),
+        (
+            lambda m: {"log_emission": np.where(np.eye(6, 3) > 0, np.nan, m.log_emission)},
+            "log_emission.*NaN",
+        ),
+        (lambda m: {"step_votes": np.full_like(m.step_votes, np.nan)}, "step_votes.*NaN"),
+        (lambda m: {"step_votes": m.step_votes[:-1]}, "step_votes"),
+        (lambda m: {"step_votes": m.step_votes + 1.0}, "step_votes.*\\[0, 1\\]"),
+        (lambda m: {"applicability": m.applicability[:2]}, "applicability.*\\(3, 2\\)"),
+        (lambda m: {"applicability": -m.applicability}, "applicability"),
+        (lambda m: {"mean_duration": m.mean_duration[:2]}, "mean_duration"),
+        (lambda m: {"mean_duration": np.full((3, 2), 0.5)}, "mean_duration.*>= 1"),
+        (lambda m: {"log_prior": m.log_prior[:2]}, "log_prior"),
+        (lambda m: {"log_prior": m.log_prior - 1.0}, "log_prior.*sum to 1"),
+        (lambda m: {"transitions": m.transitions[:1]}, "transitions.*B = 2"),
+        (
+            lambda m: {"transitions": [sp.csr_array(np.ones((2, 2)) / 2)] * 2},
+            "transitions\\[0\\].*\\(3, 3\\)",
+        ),
+        (
+            lambda m: {"transitions": [sp.csr_array(np.full((3, 3), 0.5))] * 2},
+            "transitions\\[0\\].*row 0",
+        ),
+        (lambda m: {"skill_names": ["a"]}, "skill_names"),
+        (lambda m: {"skill_names": ["a", "a"]}, "skill_names.*distinct"),
+        (lambda m: {"theta": 1.5}, "theta"),
+        (lambda m: {"theta": -0.1}, "theta"),
+        (lambda m: {"wellbeing": np.zeros(3)}, "wellbeing"),
+    ],
+)
+def test_bad_model_raises_naming_the_field(helpers, change, match):
+    model = _good(helpers)
+    with pytest.raises(ValueError, match=match):
+        RecognitionModel(**_kwargs(model, **change(model)))
+
+
+def test_bad_recognize_arguments(helpers):
+    model = _good(helpers)
+    with pytest.raises(ValueError, match="decoding='forward' is not one of"):
+        recognize(model, decoding="forward")
+    with pytest.raises(TypeError, match="decoding"):
+        recognize(model, decoding=1)
+    with pytest.raises(ValueError, match="theta"):
+        recognize(model, theta=2.0)
+    with pytest.raises(ValueError, match="min_gap"):
+        recognize(model, min_gap=0)
+    with pytest.raises(TypeError, match="RecognitionModel"):
+        recognize({"log_emission": model.log_emission})
+    with pytest.raises(TypeError, match="skill_names"):
+        RecognitionModel(**_kwargs(model, skill_names="ab"))
+
+
+def test_model_arrays_are_read_only_copies(helpers):
+    model = _good(helpers)
+    votes = np.array(model.step_votes)
+    copy = RecognitionModel(**_kwargs(model, step_votes=votes))
+    votes[:] = 0.0
+    assert copy.step_votes.max() > 0.0
+    with pytest.raises(ValueError):
+        copy.step_votes[0, 0] = 1.0
+    rec = recognize(copy)
+    with pytest.raises(ValueError):
+        rec.labels[0] = 5
+
+
+def test_recognition_is_deterministic(helpers):
+    model = helpers.random_model(7, 30, 4, 3)
+    for decoding in DECODER_ALGORITHMS:
+        a, b = recognize(model, decoding=decoding), recognize(model, decoding=decoding)
+        np.testing.assert_array_equal(a.labels, b.labels)
+        np.testing.assert_array_equal(a.regions, b.regions)
+        assert a.transitions == b.transitions and a.missing_links == b.missing_links
