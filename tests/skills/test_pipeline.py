@@ -313,3 +313,17 @@ def test_learned_skill_stops_at_goal_or_when_error_stalls():
     with pytest.raises(ValueError, match="patience"):
         sk.__class__.from_learner(SkillLearner(cluster_threshold=0.0).fit(tr, e), name="x",
                                   error=_obs_error, patience=0)
+
+
+def test_component_split_gives_exactly_the_plain_average_linkage_partition():
+    rng = np.random.default_rng(21)
+    # well separated blobs of different spread plus uniform background
+    X = np.vstack([rng.normal(c, s, size=(80, 5)) for c, s in ((0, 0.3), (3, 0.5), (6, 0.2))]
+                  + [rng.uniform(-2, 8, size=(60, 5))])
+    for t in (0.4, 0.8, 1.5, 3.0, 50.0):
+        a = cluster_traces(X, threshold=t, standardize=False, split=True)
+        b = cluster_traces(X, threshold=t, standardize=False, split=False)
+        ref = hierarchy.fcluster(hierarchy.linkage(X, "average"), t=t, criterion="distance")
+        np.testing.assert_array_equal(a, b)
+        pairs = set(zip(a.tolist(), ref.tolist(), strict=True))
+        assert len(pairs) == len(set(a.tolist())) == len(set(ref.tolist())), t

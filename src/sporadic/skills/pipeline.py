@@ -41,6 +41,7 @@ __all__ = [
     "polynomial_design",
     "segment_argmin",
     "select_polynomial_degree",
+    "threshold_components",
     "trace_features",
 ]
 
@@ -172,9 +173,10 @@ def average_linkage(X: np.ndarray, *, backend: str = "auto") -> np.ndarray:
 
     Memory: the condensed distance matrix, ``8 N (N - 1) / 2`` bytes (1.6 GB for
     N = 20,000), is unavoidable for exact average linkage. With ``fastcluster`` installed
-    (``backend="auto"`` or ``"fastcluster"``) it is built once and clustered in place, so
-    the peak is about one such matrix; scipy's ``linkage`` (``backend="scipy"``) keeps a
-    working copy, about twice that.
+    (``backend="auto"`` or ``"fastcluster"``) it is built once and clustered in place by
+    fastcluster's kernel, so the peak is about one such matrix; scipy's ``linkage``
+    (``backend="scipy"``) keeps a working copy, about twice that. Both give the same
+    merges (up to the order of ties).
 
     Parameters
     ----------
@@ -199,10 +201,55 @@ def average_linkage(X: np.ndarray, *, backend: str = "auto") -> np.ndarray:
                 ) from None
         else:
             d = pdist(X)
-            Z = fastcluster.linkage(d, method="average", preserve_input=False)
+            n = X.shape[0]
+            Z = np.empty((n - 1, 4))
+            wrap = getattr(fastcluster, "linkage_wrap", None)
+            method = getattr(fastcluster, "mthidx", {}).get("average")
+            if wrap is not None and method is not None:
+                # fastcluster.linkage copies its input even with preserve_input=False
+                # (1.3.0: ``array(X, subok=True)`` first); its kernel clusters in place
+                wrap(n, d, Z, method)
+            else:
+                Z = np.asarray(fastcluster.linkage(d, method="average", preserve_input=False))
             del d
-            return np.asarray(Z)
+            return Z
     return hierarchy.linkage(X, method="average", metric="euclidean")
+
+
+def threshold_components(X: np.ndarray, threshold: float) -> np.ndarray:
+    """Connected components of the graph linking rows at Euclidean distance <= threshold.
+
+    Average linkage never merges two clusters from different components below
+    ``threshold`` (every cross pair is farther apart than ``threshold``, so their mean
+    distance is too), and merges inside one component do not change distances in another.
+    So the average-linkage clusters cut at ``threshold`` are exactly those of each
+    component clustered on its own -- which needs memory for the largest component's
+    distance matrix only. The radius is widened by a relative 1e-9 so that rounding can
+    only join components (harmless), never split one.
+
+    Returns
+    -------
+    ndarray of int, shape (N,)
+        Component label of every row.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    n = X.shape[0]
+    r = threshold * (1.0 + 1e-9) + 1e-12
+    pairs = cKDTree(X).query_pairs(r, output_type="ndarray")
+    graph = coo_matrix(
+        (np.ones(pairs.shape[0], dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n)
+    )
+    return connected_components(graph, directed=False)[1]
+
+
+def _first_appearance(raw: np.ndarray) -> np.ndarray:
+    _, first, inv = np.unique(raw, return_index=True, return_inverse=True)
+    rank = np.empty_like(first)
+    rank[np.argsort(first)] = np.arange(first.shape[0])
+    return rank[inv].astype(np.int64)
 
 
 def cluster_traces(
@@ -212,6 +259,7 @@ def cluster_traces(
     n_clusters: int | None = None,
     standardize: bool = True,
     backend: str = "auto",
+    split: bool = True,
 ) -> np.ndarray:
     """Cluster labels ``0 .. n_clusters-1`` from average linkage, cut by distance or count.
 
@@ -229,6 +277,11 @@ def cluster_traces(
         metres, radians and image fractions weigh alike.
     backend : str
         See :func:`average_linkage`.
+    split : bool
+        With ``threshold``: cluster each connected component of the "distance <=
+        threshold" graph on its own (:func:`threshold_components`). Exact -- the same
+        partition as one average linkage over all rows -- and needs time and memory for
+        the largest component only.
 
     Returns
     -------
@@ -249,15 +302,27 @@ def cluster_traces(
         return np.zeros(1, dtype=np.int64)
     if standardize:
         X = _standardize(X)
-    Z = average_linkage(X, backend=backend)
-    if threshold is not None:
-        raw = hierarchy.fcluster(Z, t=threshold, criterion="distance")
-    else:
-        raw = hierarchy.fcluster(Z, t=int(n_clusters), criterion="maxclust")
-    _, first, inv = np.unique(raw, return_index=True, return_inverse=True)
-    rank = np.empty_like(first)
-    rank[np.argsort(first)] = np.arange(first.shape[0])
-    return rank[inv].astype(np.int64)
+    if threshold is None:
+        Z = average_linkage(X, backend=backend)
+        return _first_appearance(hierarchy.fcluster(Z, t=int(n_clusters), criterion="maxclust"))
+    if not split:
+        Z = average_linkage(X, backend=backend)
+        return _first_appearance(hierarchy.fcluster(Z, t=threshold, criterion="distance"))
+    comp = threshold_components(X, threshold)
+    raw = np.empty(n, dtype=np.int64)
+    order = np.argsort(comp, kind="stable")
+    bounds = np.flatnonzero(np.diff(comp[order])) + 1
+    next_label = 0
+    for members in np.split(order, bounds):
+        if members.shape[0] == 1:
+            raw[members] = next_label
+            next_label += 1
+            continue
+        Z = average_linkage(X[members], backend=backend)
+        sub = hierarchy.fcluster(Z, t=threshold, criterion="distance")
+        raw[members] = next_label + sub - 1
+        next_label += int(sub.max())
+    return _first_appearance(raw)
 
 
 def cluster_representatives(
