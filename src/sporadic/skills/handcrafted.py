@@ -123,7 +123,8 @@ class ApproachBall:
     In view: ``omega = -2 x_b`` (x_b > 0 is right of centre); ``v`` falls from 0.6 m/s
     towards 0.08 m/s as the ball's width approaches :data:`GRIP_WIDTH`, and falls further
     while the ball is off-centre. Not in view: turn on the spot at 1 rad/s for one full
-    turn, then drive round to the far side of the platform (which is taller than the
+    turn (after first driving to where the ball was last seen, if it was), then drive round
+    to the far side of the platform (which is taller than the
     camera and hides what lies behind it) and turn again. If the platform stands between
     the robot and the ball, drive via the nearest free corner point first.
 
@@ -162,6 +163,9 @@ class ApproachBall:
         self._corner_steps = 0
         self._searches = 0
         self._target = np.zeros(2)
+        self._last_ball = None
+        self._memory_steps = 0
+        self._via = None
 
     def _search_target(self, pose: np.ndarray) -> np.ndarray:
         """Where to look next: beyond the platform, whose shadow hides the ball.
@@ -220,6 +224,15 @@ class ApproachBall:
                     best, best_len = q, total
         return best
 
+    def _route(self, pose: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
+        """(v, omega) towards ``goal``, via a platform corner kept until reached."""
+        if self._via is not None and float(np.linalg.norm(self._via - pose[:2])) < 0.3:
+            self._via = None
+        if self._via is None:
+            self._via = self._detour(pose, goal)
+        v, omega, _ = _steer_to(pose, goal if self._via is None else self._via)
+        return v, omega
+
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
         """Command (4,): drive at the ball with open paddles and the lift down."""
         self.steps += 1
@@ -239,8 +252,11 @@ class ApproachBall:
                 self._since_best += 1
             self._search_steps = 0
             self._mode = "turn"
+            self._last_ball = self._ball_estimate(obs, pose)
+            self._memory_steps = 0
+            self._via = None
             if obs.w_b < GRIP_WIDTH - 0.1:
-                self._corner = self._detour(pose, self._ball_estimate(obs, pose))
+                self._corner = self._detour(pose, self._last_ball)
                 if self._corner is not None:
                     self._corner_steps = 0
                     v, omega, _ = _steer_to(pose, self._corner)
@@ -252,16 +268,23 @@ class ApproachBall:
             if obs.w_b >= GRIP_WIDTH and abs(obs.x_b) <= GRIP_CENTRED:
                 v = 0.0
             return _command(v, omega, 1.0, 0.0)
+        if self._last_ball is not None:
+            # Lost from view: go to where it was last seen before searching.
+            self._memory_steps += 1
+            v, omega = self._route(pose, self._last_ball)
+            if float(np.linalg.norm(self._last_ball - pose[:2])) < 0.8 or self._memory_steps > 200:
+                self._last_ball = None
+            return _command(v, omega, 1.0, 0.0)
         if self._mode == "turn":
             self._search_steps += 1
             if self._search_steps * CONTROL_DT * 1.0 > 2 * math.pi + 1.0:
                 self._mode = "wander"
                 self._wander_steps = 0
+                self._via = None
                 self._target = self._search_target(pose)
             return _command(0.0, 1.0, 1.0, 0.0)
         self._wander_steps += 1
-        via = self._detour(pose, self._target)
-        v, omega, _ = _steer_to(pose, self._target if via is None else via)
+        v, omega = self._route(pose, self._target)
         dist = float(np.linalg.norm(self._target - pose[:2]))
         if dist < 0.4 or self._wander_steps > 200:
             self._mode = "turn"
