@@ -4,7 +4,11 @@ The two must agree to 0.02 of the image width on at least 200 random poses with 
 in view, and on which poses see no ball. Measured here (seed 1, 340 poses, 220 with the
 ball in view): flags agree on 98 % of the poses; x_b, y_b, w_b of balls whole in the frame
 agree within 0.019 of the image width (mean 0.003). Balls cut by the image border agree
-less well (see below).
+less well (see below). The disagreements on "in view" are balls half hidden behind
+another robot or the platform (the analytic camera tests only the ray to the centre), a
+ball within half a pixel of the border, and one ball 0.5 m ahead that the analytic
+camera misses because its occlusion ray runs out of skips through the robot's own
+gripper geoms (``perception.ray_visibility`` allows 4 hits; each own geom costs 2).
 """
 
 from __future__ import annotations
@@ -88,13 +92,14 @@ def test_rendered_and_analytic_cameras_agree_within_two_percent_of_the_width(agr
           f"{err.max(axis=0).round(4).tolist()}, mean {err.mean(axis=0).round(4).tolist()}")
     assert len(err) >= 200
     assert err.max() <= 0.02
-    # balls cut by the image border: the vision completes them as circles, the analytic
-    # camera reports the ellipse (elongated radially, up to 1/cos 30 deg at the side
-    # borders) and clips x_b to +-1; seen: up to 0.14 of the width for a ball 0.4 m away
+    # balls cut by the image border: the vision completes them from a part of their
+    # outline (as ellipses stretched like a pinhole camera stretches a sphere), the
+    # analytic camera knows them whole and clips x_b to +-1; seen: up to 0.052 of the
+    # width for a ball 0.4 m away, half out of the frame
     cut = np.array([_in_image_widths(a, v) for a, v, whole in both if not whole])
     if len(cut):
         print(f"border-cut balls: n={len(cut)}, max error {cut.max(axis=0).round(4).tolist()}")
-        assert cut.max() <= 0.15
+        assert cut.max() <= 0.07
 
 
 def test_ball_in_the_gripper_is_seen_through_the_gripper_by_vision():

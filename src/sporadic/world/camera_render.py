@@ -125,7 +125,10 @@ class RenderedCamera:
     def detect(self, i: int) -> BlobDetection:
         """Render robot ``i``'s camera and find the nearest ball in it."""
         return detect_ball(
-            self.render(i), min_pixels=self.min_pixels, centre_visible=self.hide_own_body
+            self.render(i),
+            min_pixels=self.min_pixels,
+            centre_visible=self.hide_own_body,
+            fovx=self.fovx,
         )
 
     def observation(self, i: int) -> Any:

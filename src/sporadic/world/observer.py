@@ -198,7 +198,8 @@ def _ray_clear(
     """Whether the segment start->end meets nothing but the observer itself and the target."""
     geomid = np.zeros(1, dtype=np.int32)
     pnt = np.array(start, dtype=float)
-    for _ in range(8):
+    # each of the observer's own geoms on the way costs two hits (entering, leaving)
+    for _ in range(2 * int(model.ngeom) + 1):
         vec = np.asarray(end, dtype=float) - pnt
         dist = mujoco.mj_ray(model, data, pnt, vec, None, 1, -1, geomid)
         if geomid[0] < 0 or dist < 0 or dist >= 1.0:

@@ -20,6 +20,7 @@ the corners of the image are (±1, ±1) whatever the aspect ratio.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -204,24 +205,58 @@ def _outline_points(sub: np.ndarray, r_off: int, c_off: int, height: int,
     return np.concatenate(xs), np.concatenate(ys)
 
 
-def _complete_disc(outline_x: np.ndarray, outline_y: np.ndarray,
-                   ) -> tuple[float, float, float] | None:
-    """Circle of the whole ball from outline points, ignoring points cut inward."""
+def _complete_disc(
+    outline_x: np.ndarray,
+    outline_y: np.ndarray,
+    aspect: Callable[[float, float, float], float] | None = None,
+) -> tuple[float, float, float, float] | None:
+    """Whole ball from outline points, ignoring points cut inward.
+
+    Returns ``(cx, cy, r, rho)``: centre, vertical radius and horizontal/vertical axis
+    ratio of an axis-aligned ellipse (a circle, ``rho = 1``, when ``aspect`` is None).
+    ``aspect(cx, cy, r)`` gives the ratio of a ball's image extents at that place; the fit
+    is a circle fit after dividing x by it.
+    """
     if outline_x.size < 6:
         return None
     keep = np.ones(outline_x.size, dtype=bool)
     cx = cy = rad = 0.0
-    for _ in range(4):
+    rho = 1.0
+    for _ in range(5):
         if keep.sum() < 6:
             return None
-        cx, cy, rad = _fit_circle(outline_x[keep], outline_y[keep])
-        resid = np.hypot(outline_x - cx, outline_y - cy) - rad
+        sx = outline_x / rho
+        cxs, cy, rad = _fit_circle(sx[keep], outline_y[keep])
+        cx = cxs * rho
+        resid = np.hypot(sx - cxs, outline_y - cy) - rad
         # a side occluder (paddle, other robot) pulls outline points inward, never out
         new_keep = resid > -1.0
-        if np.array_equal(new_keep, keep):
+        new_rho = 1.0 if aspect is None else aspect(cx, cy, rad)
+        if np.array_equal(new_keep, keep) and abs(new_rho - rho) < 1e-3:
             break
-        keep = new_keep
-    return cx, cy, rad
+        keep, rho = new_keep, new_rho
+    return cx, cy, rad, rho
+
+
+def _pinhole_aspect(width: int, height: int, fovx: float) -> Callable[[float, float, float], float]:
+    """Ratio of horizontal to vertical image extent of a sphere seen by a pinhole camera.
+
+    For a sphere at camera-frame direction (a, b) = (X/Z, Y/Z) with s = r/Z the extents are
+    2 s sqrt(1 + a^2 - s^2) and 2 s sqrt(1 + b^2 - s^2) (over 1 - s^2, in tan units): the
+    image of a ball off the axis is stretched radially, up to 1/cos 30 deg at the side
+    borders of a 60 deg camera.
+    """
+    tx = float(np.tan(np.radians(fovx) / 2.0))
+    half_w, half_h = width / 2.0, height / 2.0
+    ty = tx * height / width
+
+    def aspect(cx: float, cy: float, r: float) -> float:
+        a = (cx - half_w) / half_w * tx
+        b = (half_h - cy) / half_h * ty
+        s2 = min((r / half_w * tx) ** 2, 0.5)
+        return float(np.sqrt((1.0 + a * a - s2) / (1.0 + b * b - s2)))
+
+    return aspect
 
 
 #: Blobs at most this many pixels across (both ways) are measured by their bounding box
@@ -237,6 +272,7 @@ def _measure_blob(
     taken: set[int],
     min_pixels: int,
     complete: bool,
+    fovx: float | None,
 ) -> tuple[float, float, float, list[int], bool] | None:
     """Centre (cx, cy), horizontal extent (px), member blobs and border flag of one ball.
 
@@ -255,13 +291,14 @@ def _measure_blob(
             w_px = float(max(c1 - c0, r1 - r0))
         return cx, cy, w_px, members, touches
     disc = None
+    aspect = None if fovx is None else _pinhole_aspect(width, height, fovx)
     for _ in range(3):
         sel = np.isin(labels[r0:r1, c0:c1], members)
         ox, oy = _outline_points(sel, r0, c0, height, width)
-        disc = _complete_disc(ox, oy)
+        disc = _complete_disc(ox, oy, aspect)
         if disc is None:
             break
-        dx, dy, dr = disc
+        dx, dy, dr, _rho = disc
         # other blobs whose centre is inside the disc are the same ball, cut by an occluder
         more = [
             k + 1
@@ -282,17 +319,31 @@ def _measure_blob(
         c1 = max(c1, *(boxes[k - 1][1].stop for k in more))
     touches = r0 == 0 or c0 == 0 or r1 == height or c1 == width
     if disc is None:
-        return (c0 + c1) / 2.0, (r0 + r1) / 2.0, float(c1 - c0), members, touches
-    dx, dy, dr = disc
-    full = 2.0 * dr
+        # too few outline pixels for a fit: a sliver at the border; complete it as a
+        # circle as wide as the sliver is long along the border
+        cx, cy, w_px = (c0 + c1) / 2.0, (r0 + r1) / 2.0, float(c1 - c0)
+        d = float(max(r1 - r0, c1 - c0))
+        if c0 == 0 and c1 < width:
+            cx, w_px = c1 - d / 2.0, d
+        elif c1 == width and c0 > 0:
+            cx, w_px = c0 + d / 2.0, d
+        if r0 == 0 and r1 < height:
+            cy = r1 - d / 2.0
+        elif r1 == height and r0 > 0:
+            cy = r0 + d / 2.0
+        if not (0.0 < cx < width and 0.0 < cy < height):
+            return None
+        return cx, cy, w_px, members, touches
+    dx, dy, dr, rho = disc
+    full_x, full_y = 2.0 * dr * rho, 2.0 * dr
     # per axis: where the blob is as long as the disc the ball is whole along it, and the
     # box is exact; where it is shorter, something cut it and the disc is the estimate
-    if (c1 - c0) < full - 1.5:
-        cx, w_px = dx, full
+    if (c1 - c0) < full_x - 1.5:
+        cx, w_px = dx, full_x
     else:
         cx, w_px = (c0 + c1) / 2.0, float(c1 - c0)
-    cy = dy if (r1 - r0) < full - 1.5 else (r0 + r1) / 2.0
-    if not (0.0 <= cx <= width and 0.0 <= cy <= height):
+    cy = dy if (r1 - r0) < full_y - 1.5 else (r0 + r1) / 2.0
+    if not (0.0 < cx < width and 0.0 < cy < height):
         return None
     return cx, cy, w_px, members, touches
 
@@ -303,6 +354,7 @@ def detect_ball(
     min_pixels: int = 2,
     complete: bool = True,
     centre_visible: bool = False,
+    fovx: float | None = None,
     hue_range: tuple[float, float] = BALL_HUE_RANGE,
     min_saturation: float = BALL_MIN_SATURATION,
     min_value: float = BALL_MIN_VALUE,
@@ -333,6 +385,10 @@ def detect_ball(
         coloured: the image analogue of the analytic camera's ray to the ball centre.
         Use it when the robot's own body is not in the picture (it would hide the centre
         of a ball in the gripper).
+    fovx : float, optional
+        Horizontal field of view (deg) of the pinhole camera that took the image. When
+        given, a reconstructed ball is an ellipse stretched as a pinhole camera stretches
+        a sphere off its axis (:func:`_pinhole_aspect`), not a circle.
     hue_range, min_saturation, min_value
         Colour thresholds, see :func:`ball_mask`.
 
@@ -376,7 +432,7 @@ def detect_ball(
             break
         if seed in taken:
             continue
-        found = _measure_blob(labels, boxes, sizes, seed, taken, min_pixels, complete)
+        found = _measure_blob(labels, boxes, sizes, seed, taken, min_pixels, complete, fovx)
         if found is None:
             taken.add(seed)
             continue
