@@ -195,6 +195,7 @@ def test_recording_a_world_run_logs_every_field_consistently(tmp_path):
     assert set(ep.labels[:, 1]) == {""}
     back = Episode.load(ep.save(tmp_path / "run.npz"))
     _assert_same(ep, back)
+    assert back.world_config() == world.config
 
 
 def test_recorded_qpos_replays_the_exact_poses():

@@ -259,6 +259,25 @@ class Episode:
             arrays = {name: npz[name] for name in _ARRAY_SPECS}
         return cls(**arrays, header=header)
 
+    def world_config(self) -> Any:
+        """The :class:`~sporadic.world.WorldConfig` the episode was recorded with.
+
+        ``World(episode.world_config())`` rebuilds the world, e.g. to replay ``qpos``.
+        """
+        from sporadic.world.world import WorldConfig
+
+        raw = dict(self.header.get("world_config") or {})
+        if not raw:
+            raise ValueError("episode header has no world_config; it was not recorded from a World")
+        fields = {f.name for f in dataclasses.fields(WorldConfig)}
+        unknown = set(raw) - fields
+        if unknown:
+            raise ValueError(
+                f"episode world_config has fields {sorted(unknown)} that this WorldConfig "
+                "does not know; it was recorded by another sporadic version"
+            )
+        return WorldConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+
     def step_slice(self, start: int | None = None, stop: int | None = None) -> Episode:
         """The steps ``start:stop`` as a new episode (same header)."""
         sl = slice(start, stop)
