@@ -59,6 +59,14 @@ def returns_a_list(trial):
     return [trial.seed]
 
 
+def thread_env(trial):
+    return {k: os.environ.get(k, "unset") for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+
+
+def reserved_name(trial):
+    return {"seed": 1.0}
+
+
 def expected_mean(trial):
     rng = np.random.default_rng(trial.seed)
     return float(
@@ -303,6 +311,22 @@ def test_trial_function_must_return_a_dict(tmp_path):
     with pytest.raises(SweepError) as info:
         run_sweep(returns_a_list, [Trial("a", 0)], tmp_path, backend="serial", progress=False)
     assert "must return a dict of metrics, got list" in next(iter(info.value.failures.values()))
+
+
+def test_local_workers_are_single_threaded_unless_the_caller_says_otherwise(
+    tmp_path, monkeypatch, tests_importable
+):
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    result = run_sweep(thread_env, [Trial("a", 0)], tmp_path, n_workers=1, progress=False)
+    assert result.records[0]["metrics"] == {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "2"}
+    assert "OMP_NUM_THREADS" not in os.environ  # the driver's environment is restored
+
+
+def test_reserved_metric_names_are_refused(tmp_path):
+    with pytest.raises(SweepError) as info:
+        run_sweep(reserved_name, [Trial("a", 0)], tmp_path, backend="serial", progress=False)
+    assert "reserved" in next(iter(info.value.failures.values()))
 
 
 def test_missing_ray_says_how_to_install(tmp_path, monkeypatch):

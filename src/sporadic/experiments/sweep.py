@@ -17,7 +17,8 @@ Backends (``BACKENDS``):
 ``"local"``
     A ``concurrent.futures`` process pool with the ``"spawn"`` start method, so that each
     worker starts clean (safe with MuJoCo and OpenGL contexts, which do not survive
-    ``fork``).
+    ``fork``). Workers run with one BLAS/OpenMP thread each (``THREAD_ENV_VARS``) unless
+    the caller's environment sets those variables.
 ``"ray"``
     Ray tasks (``pip install 'sporadic[ray]'``): on an existing cluster given by
     ``address``, or on a local ``ray.init(num_cpus=n_workers)``.
@@ -37,6 +38,7 @@ Examples
 """
 
 import concurrent.futures as cf
+import contextlib
 import csv
 import hashlib
 import io
@@ -49,7 +51,7 @@ import pickle
 import re
 import time
 import traceback
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -75,6 +77,12 @@ TRIALS_DIR = "trials"
 RESULTS_CSV = "results.csv"
 SUMMARY_CSV = "summary.csv"
 SUMMARY_JSON = "summary.json"
+
+RESERVED_COLUMNS = frozenset({"trial_id", "condition", "seed", "elapsed_s"})
+"""Columns of the results table that a trial's metrics may not use as names."""
+
+THREAD_ENV_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+"""Set to 1 in local workers unless already set, so n workers use n cores, not n^2."""
 
 _SLUG_RE = re.compile(r"[^A-Za-z0-9_.]+")
 _log = logging.getLogger("sporadic.sweep")
@@ -202,6 +210,11 @@ def _execute(fn: Callable[[Trial], Mapping[str, Any]], trial: Trial) -> tuple[st
         if not isinstance(metrics, Mapping):
             raise TypeError(
                 f"the trial function must return a dict of metrics, got {type(metrics).__name__}"
+            )
+        clash = sorted(RESERVED_COLUMNS.intersection(metrics))
+        if clash:
+            raise ValueError(
+                f"metric names {clash} are reserved for the results table; rename them"
             )
         plain = json_ready(dict(metrics))
         _canonical(plain)
@@ -381,7 +394,9 @@ def _run_local(
     ctx = multiprocessing.get_context("spawn")
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     try:
-        futures = {pool.submit(_execute, fn, t): t for t in pending}
+        # Workers are spawned inside submit() and inherit the environment at that moment.
+        with _single_threaded_children():
+            futures = {pool.submit(_execute, fn, t): t for t in pending}
         for fut in cf.as_completed(futures):
             trial = futures[fut]
             try:
@@ -396,6 +411,18 @@ def _run_local(
         pool.shutdown(wait=False, cancel_futures=True)
         raise
     pool.shutdown(wait=True)
+
+
+@contextlib.contextmanager
+def _single_threaded_children() -> Iterator[None]:
+    added = [k for k in THREAD_ENV_VARS if k not in os.environ]
+    for key in added:
+        os.environ[key] = "1"
+    try:
+        yield
+    finally:
+        for key in added:
+            os.environ.pop(key, None)
 
 
 def _run_ray(
