@@ -104,12 +104,13 @@ class MaxPlusOperator:
         w : ndarray of shape (n_dest, width), optional
             Other weights with the same pattern (see :meth:`pad`); default ``self.w``.
         """
+        # ndarray methods, not np.* wrappers: the per-call dispatch matters at small S
         g = self._g
-        np.take(x, self.src, out=g, mode="wrap")
+        x.take(self.src, out=g, mode="wrap")
         np.add(g, self.w if w is None else w, out=g)
-        np.argmax(g, axis=1, out=out_pos)
+        g.argmax(axis=1, out=out_pos)
         np.add(out_pos, self._rowoff, out=self._idx)
-        np.take(self._gflat, self._idx, out=out_max, mode="wrap")
+        self._gflat.take(self._idx, out=out_max, mode="wrap")
 
     def source(self, d: int, pos: int) -> int:
         """Source index of the edge stored at row ``d``, column ``pos``."""

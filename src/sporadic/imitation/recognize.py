@@ -607,7 +607,11 @@ def explained_segments(
 
 
 class _Prepared:
-    """Log-space arrays and the max-plus operator shared by the decoders."""
+    """Log-space arrays and the max-plus operator shared by the decoders.
+
+    Joint states are stored skill-major, shape (B, S) (flat index b * S + s), so that every
+    per-step operation broadcasts along contiguous rows of length S.
+    """
 
     def __init__(self, model: RecognitionModel) -> None:
         n_regions, n_skills = model.n_regions, model.n_skills
@@ -617,44 +621,45 @@ class _Prepared:
         self.log_prior = model.log_prior
         with np.errstate(divide="ignore"):
             self.log_votes = np.log(model.step_votes)
-            self.log_app = np.log(model.applicability)
-        dur = model.mean_duration
+            self.log_app = np.ascontiguousarray(np.log(model.applicability).T)
+        dur = model.mean_duration.T
         p = 1.0 - 1.0 / dur
-        self.l1mp = -np.log(dur)
-        diag = np.stack([t.diagonal() for t in model.transitions], axis=1)
+        l1mp = -np.log(dur)  # log(1 - p_stay)
+        diag = np.stack([t.diagonal() for t in model.transitions])
         self.lp = -float(np.log(n_skills))
         with np.errstate(divide="ignore"):
-            a_self = np.log(p + (1.0 - p) * diag / n_skills)
-            self.a_fin_raw = np.log(p + (1.0 - p) * diag)
-        self.a_cont = a_self - self.l1mp
-        self.a_fin = self.a_fin_raw - self.l1mp
+            self.a_cont = np.log(p + (1.0 - p) * diag / n_skills)
+            self.a_fin = np.log(p + (1.0 - p) * diag)
         dest, src, logw = [], [], []
         for b, t in enumerate(model.transitions):
             coo = t.tocoo()
             keep = coo.data > 0
             dest.append(coo.col[keep])
-            src.append(coo.row[keep] * n_skills + b)
-            logw.append(np.log(coo.data[keep]))
-        dest_a = np.concatenate(dest) if dest else np.zeros(0, np.intp)
-        src_a = np.concatenate(src) if src else np.zeros(0, np.intp)
-        logw_a = np.concatenate(logw) if logw else np.zeros(0)
-        # leave edges carry the new skill's choice 1/B (see recognize's model)
+            src.append(b * n_regions + coo.row[keep])
+            logw.append(np.log(coo.data[keep]) + l1mp[b, coo.row[keep]])
+        dest_a = np.concatenate(dest)
+        src_a = np.concatenate(src)
+        logw_a = np.concatenate(logw)
+        # an edge (s', b') -> s leaves s' under b' ((1 - p_stay) T) and, except on the last
+        # step, chooses the next skill (pi = 1/B)
         self.op = MaxPlusOperator(dest_a, src_a, logw_a + self.lp, n_regions, n_regions * n_skills)
         self.w_final = self.op.pad(logw_a)
-        self.chunk = max(1, 2**16 // (n_regions * n_skills))
+        self.chunk = max(1, 2**15 // (n_regions * n_skills))
+        self._gain_buf = np.empty((self.chunk, n_skills, n_regions))
         self.map_regions = np.argmax(self.log_prior + self.log_e, axis=1)
 
     def log_full_votes(self, k0: int, k1: int) -> np.ndarray:
-        """(k1-k0, S, B) log max(step_vote * applicability, VOTE_FLOOR)."""
-        lw = self.log_votes[k0:k1, None, :] + self.log_app[None]
+        """(k1-k0, B, S) log max(step_vote * applicability, VOTE_FLOOR)."""
+        lw = self.log_votes[k0:k1, :, None] + self.log_app[None]
         np.maximum(lw, _LOG_FLOOR, out=lw)
         return lw
 
     def gains(self, k0: int, k1: int) -> np.ndarray:
-        """(k1-k0, S, B) per-step gain G_k = log e_k(s) + log w_k(s, b) + log(1 - p_stay)."""
-        g = self.log_full_votes(k0, k1)
-        g += self.log_e[k0:k1, :, None]
-        g += self.l1mp
+        """(k1-k0, B, S) per-step gain G_k = log P(o_k | s) + log w_k(s, b), in a shared buffer."""
+        g = self._gain_buf[: k1 - k0]
+        np.add(self.log_votes[k0:k1, :, None], self.log_app[None], out=g)
+        np.maximum(g, _LOG_FLOOR, out=g)
+        np.add(g, self.log_e[k0:k1, None, :], out=g)
         return g
 
     def full_votes(self, k0: int, k1: int, region: int) -> np.ndarray:
@@ -679,12 +684,12 @@ def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _Segmen
     op = prep.op
     n = v - u
     pos = np.empty((max(n - 1, 0), n_regions), dtype=np.intp)
-    flags = np.empty((max(n - 1, 0), n_regions, n_skills), dtype=bool)
-    y = prep.log_prior[:, None] + prep.lp + prep.gains(u, u + 1)[0]
-    yflat = y.reshape(-1)
-    cont = np.empty((n_regions, n_skills))
+    flags = np.empty((max(n - 1, 0), n_skills, n_regions), dtype=bool)
+    # delta[b, s]: best log-score of a path whose step k is made by skill b from region s
+    delta = prep.log_prior[None, :] + prep.lp + prep.gains(u, u + 1)[0]
+    dflat = delta.reshape(-1)
+    cont = np.empty((n_skills, n_regions))
     m = np.empty(n_regions)
-    m2 = m.reshape(n_regions, 1)
     a_cont = prep.a_cont
     k = u + 1
     while k < v:
@@ -692,22 +697,22 @@ def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _Segmen
         gain = prep.gains(k, k1)
         for j in range(k1 - k):
             i = k + j - u - 1
-            np.add(y, a_cont, out=cont)
-            op.argmax(yflat, pos[i], m)
-            np.maximum(cont, m2, out=y)
-            np.equal(y, cont, out=flags[i])
-            np.add(y, gain[j], out=y)
-            if check_dead and y.max() == -np.inf:
+            np.add(delta, a_cont, out=cont)  # the skill keeps running in its region
+            op.argmax(dflat, pos[i], m)  # it ended; best (s', b') -> s, times 1/B
+            np.maximum(cont, m, out=delta)
+            np.equal(delta, cont, out=flags[i])
+            np.add(delta, gain[j], out=delta)
+            if check_dead and delta.max() == -np.inf:
                 return k + j - 1
         k = k1
     fpos = np.empty(n_regions, dtype=np.intp)
-    op.argmax(yflat, fpos, m, w=prep.w_final)
-    selfv = y + prep.a_fin
-    sb = np.argmax(selfv, axis=1)
-    sbest = selfv[np.arange(n_regions), sb]
-    delta = np.maximum(m, sbest) + prep.log_e[v]
-    s_last = int(np.argmax(delta))
-    score = float(delta[s_last])
+    op.argmax(dflat, fpos, m, w=prep.w_final)
+    selfv = delta + prep.a_fin
+    sb = np.argmax(selfv, axis=0)
+    sbest = selfv[sb, np.arange(n_regions)]
+    final = np.maximum(m, sbest) + prep.log_e[v]
+    s_last = int(np.argmax(final))
+    score = float(final[s_last])
     if score == -np.inf:
         if check_dead:
             return v - 1
@@ -720,11 +725,11 @@ def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _Segmen
     if sbest[s_last] >= m[s_last]:
         s, b = s_last, int(sb[s_last])
     else:
-        s, b = divmod(op.source(s_last, int(fpos[s_last])), n_skills)
+        b, s = divmod(op.source(s_last, int(fpos[s_last])), n_regions)
     regions[n - 1], skills[n - 1] = s, b
     for i in range(n - 2, -1, -1):
-        if not flags[i, s, b]:
-            s, b = divmod(op.source(s, int(pos[i, s])), n_skills)
+        if not flags[i, b, s]:
+            b, s = divmod(op.source(s, int(pos[i, s])), n_regions)
         regions[i], skills[i] = s, b
     return _SegmentPath(u, score, regions, skills)
 
@@ -845,7 +850,7 @@ def _decode_online(prep: _Prepared, theta: float) -> Recognition:
     gaps: list[tuple[int, int, str]] = []
     pos = np.empty(n_regions, dtype=np.intp)
     m = np.empty(n_regions)
-    x = np.empty((n_regions, n_skills))
+    x = np.empty((n_skills, n_regions))
     xflat = x.reshape(-1)
 
     def close(start: int, end: int, region: int, to: int) -> None:
@@ -879,12 +884,12 @@ def _decode_online(prep: _Prepared, theta: float) -> Recognition:
             t = c + 2
             continue
         lw = prep.log_full_votes(k, k + 1)[0]
-        bstar = np.argmax(lw, axis=1)
-        lw_b = lw[rows, bstar]
+        bstar = np.argmax(lw, axis=0)
+        lw_b = lw[bstar, rows]
         x.fill(-np.inf)
-        x[rows, bstar] = v + lw_b + prep.l1mp[rows, bstar]
+        x[bstar, rows] = v + lw_b
         op.argmax(xflat, pos, m, w=prep.w_final)
-        stay = v + lw_b + prep.a_fin_raw[rows, bstar]
+        stay = v + lw_b + prep.a_fin[bstar, rows]
         v_new = np.maximum(stay, m) + prep.log_e[t]
         best = int(np.argmax(v_new))
         if v_new[best] == -np.inf:
@@ -897,7 +902,7 @@ def _decode_online(prep: _Prepared, theta: float) -> Recognition:
         if stay[best] >= m[best]:
             pred = best
         else:
-            pred = op.source(best, int(pos[best])) // n_skills
+            pred = op.source(best, int(pos[best])) % n_regions
         if pred != span_region:
             close(span_start, t - 1, span_region, pred)
             span_start = t - 1

@@ -1,0 +1,147 @@
+"""RECOGNIZE (viterbi decoder) against hmmlearn's compiled Viterbi, and linearity in T.
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/recognize_speed.py
+
+hmmlearn is timed through its compiled kernel ``hmmlearn._hmmc.viterbi(log_startprob,
+log_transmat, log_frameprob)`` -- exactly what ``decode(algorithm="viterbi")`` runs after
+computing the frame log-likelihoods -- on a *dense* S x S transition matrix (the average of the
+skills' observation-scale transitions) with the same S states, the same T steps and the same
+log-emissions. Ours decodes the full RECOGNIZE model: S regions x B skills joint states, a
+sparse SMDP with ~10 successors per (state, skill), the votes and the stay/leave durations,
+with theta = 0 so the whole episode is one explained segment (the most work).
+
+``--joint`` also times hmmlearn on the equivalent joint model (S*B states, dense) at S = 100,
+the same model ours decodes.
+
+Ends with one line: ``vs_hmmlearn_100=... vs_hmmlearn_1000=... linear_T=...`` (ratios:
+hmmlearn time / our time; linear_T = time(T=10000) / time(T=5000) / 2, ~1.0 when linear).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import platform
+import time
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.special import logsumexp
+
+from sporadic.imitation import RecognitionModel, recognize
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
+def make_model(n_regions, n_skills, n_obs, successors, rng):
+    trans = []
+    for _ in range(n_skills):
+        rows = np.repeat(np.arange(n_regions), successors)
+        cols = np.concatenate(
+            [rng.choice(n_regions, successors, replace=False) for _ in range(n_regions)]
+        )
+        data = rng.random(rows.size) + 0.05
+        mat = sp.csr_array((data, (rows, cols)), shape=(n_regions, n_regions))
+        mat = sp.csr_array(sp.diags_array(1.0 / mat.sum(axis=1)) @ mat)
+        trans.append(mat)
+    log_e = rng.normal(-2.0, 1.0, size=(n_obs, n_regions))
+    prior = np.full(n_regions, -np.log(n_regions))
+    return RecognitionModel(
+        log_emission=log_e,
+        step_votes=rng.random((n_obs - 1, n_skills)),
+        applicability=rng.random((n_regions, n_skills)),
+        transitions=trans,
+        mean_duration=rng.uniform(2.0, 20.0, size=(n_regions, n_skills)),
+        log_prior=prior - logsumexp(prior),
+        skill_names=[f"skill{b}" for b in range(n_skills)],
+        theta=0.0,
+    )
+
+
+def best_of(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=10_000)
+    ap.add_argument("--skills", type=int, default=5)
+    ap.add_argument("--successors", type=int, default=10)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--joint", action="store_true", help="also hmmlearn on S*B states (S=100)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    from hmmlearn import _hmmc
+
+    rng = np.random.default_rng(args.seed)
+    print(f"# {platform.processor() or platform.machine()}, numpy {np.__version__}")
+    print(f"# T={args.steps}, B={args.skills}, ~{args.successors} successors per (state, skill)")
+    print(f"{'case':<44} {'time [s]':>10} {'per step [us]':>14}")
+    ratios = {}
+    model_1000 = None
+    for n_regions in (100, 1000):
+        model = make_model(n_regions, args.skills, args.steps, args.successors, rng)
+        if n_regions == 1000:
+            model_1000 = model
+        dense = sum(model.observation_transition(b).toarray() for b in range(args.skills))
+        dense /= dense.sum(axis=1, keepdims=True)
+        with np.errstate(divide="ignore"):
+            log_a = np.log(dense)
+        log_start = np.ascontiguousarray(model.log_prior)
+        log_e = np.ascontiguousarray(model.log_emission)
+        rep_ref = args.repeat if n_regions <= 100 else 1
+        ours = functools.partial(recognize, model, decoding="viterbi")
+        ref = functools.partial(_hmmc.viterbi, log_start, log_a, log_e)
+        # interleaved, best of each: the machine is shared, this keeps both under the same load
+        t_ours = best_of(ours, args.repeat)
+        t_ref = best_of(ref, rep_ref)
+        t_ours = min(t_ours, best_of(ours, args.repeat))
+        ratios[n_regions] = t_ref / t_ours
+        for name, t in [
+            (f"hmmlearn _hmmc.viterbi, dense S={n_regions}", t_ref),
+            (f"recognize(viterbi), S={n_regions} x B={args.skills}", t_ours),
+        ]:
+            print(f"{name:<44} {t:>10.3f} {t / args.steps * 1e6:>14.1f}")
+        print(f"{'  ratio hmmlearn / ours':<44} {ratios[n_regions]:>10.2f}")
+        if args.joint and n_regions == 100:
+            n_joint = n_regions * args.skills
+            joint = rng.random((n_joint, n_joint))
+            log_j = np.log(joint / joint.sum(axis=1, keepdims=True))
+            log_sj = np.full(n_joint, -np.log(n_joint))
+            log_ej = rng.normal(size=(args.steps, n_joint))
+            t_joint = best_of(functools.partial(_hmmc.viterbi, log_sj, log_j, log_ej), 1)
+            name = f"hmmlearn, dense joint S*B={n_joint}"
+            print(f"{name:<44} {t_joint:>10.3f} {t_joint / args.steps * 1e6:>14.1f}")
+            print(f"{'  ratio hmmlearn(joint) / ours':<44} {t_joint / t_ours:>10.2f}")
+    lin = {}
+    for n_obs in (2_500, 5_000, 10_000):
+        sub = RecognitionModel(
+            log_emission=model_1000.log_emission[:n_obs],
+            step_votes=model_1000.step_votes[: n_obs - 1],
+            applicability=model_1000.applicability,
+            transitions=model_1000.transitions,
+            mean_duration=model_1000.mean_duration,
+            log_prior=model_1000.log_prior,
+            skill_names=model_1000.skill_names,
+            theta=0.0,
+        )
+        lin[n_obs] = best_of(functools.partial(recognize, sub, decoding="viterbi"), args.repeat)
+        name = f"recognize(viterbi), S=1000, T={n_obs}"
+        print(f"{name:<44} {lin[n_obs]:>10.3f} {lin[n_obs] / n_obs * 1e6:>14.1f}")
+    linear = lin[10_000] / lin[5_000] / 2.0
+    print(f"{'  time(10000) / time(5000) / 2':<44} {linear:>10.3f}")
+    print(f"{'  time(5000) / time(2500) / 2':<44} {lin[5_000] / lin[2_500] / 2.0:>10.3f}")
+    print(
+        f"vs_hmmlearn_100={ratios[100]:.2f} vs_hmmlearn_1000={ratios[1000]:.2f} "
+        f"linear_T={linear:.3f}"
+    )
+
+
+if __name__ == "__main__":
+    main()
