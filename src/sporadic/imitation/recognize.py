@@ -691,17 +691,29 @@ def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _Segmen
     cont = np.empty((n_skills, n_regions))
     m = np.empty(n_regions)
     a_cont = prep.a_cont
+    # the hot loop: op.argmax inlined, ufuncs and buffers bound to locals (per-call overhead
+    # is most of the cost at small S)
+    add, maximum, equal = np.add, np.maximum, np.equal
+    take, src, w_leave = dflat.take, op.src, op.w
+    g = op._g
+    g_argmax, g_take, rowoff, idx = g.argmax, op._gflat.take, op._rowoff, op._idx
     k = u + 1
     while k < v:
         k1 = min(v, k + prep.chunk)
         gain = prep.gains(k, k1)
         for j in range(k1 - k):
             i = k + j - u - 1
-            np.add(delta, a_cont, out=cont)  # the skill keeps running in its region
-            op.argmax(dflat, pos[i], m)  # it ended; best (s', b') -> s, times 1/B
-            np.maximum(cont, m, out=delta)
-            np.equal(delta, cont, out=flags[i])
-            np.add(delta, gain[j], out=delta)
+            add(delta, a_cont, out=cont)  # the skill keeps running in its region
+            # it ended: best (s', b') -> s, times 1/B (MaxPlusOperator.argmax)
+            take(src, out=g, mode="wrap")
+            add(g, w_leave, out=g)
+            p_i = pos[i]
+            g_argmax(axis=1, out=p_i)
+            add(p_i, rowoff, out=idx)
+            g_take(idx, out=m, mode="wrap")
+            maximum(cont, m, out=delta)
+            equal(delta, cont, out=flags[i])
+            add(delta, gain[j], out=delta)
             if check_dead and delta.max() == -np.inf:
                 return k + j - 1
         k = k1
