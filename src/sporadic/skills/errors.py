@@ -86,6 +86,7 @@ def approach_ball_error(obs, *, target: tuple[float, float, float] = GRIP_TARGET
     Parameters
     ----------
     obs : Observation or ndarray of shape (..., 6) or (..., 10)
+        One observation or many.
     target : (x, y, w)
         Goal in image coordinates; default :data:`GRIP_TARGET`.
 

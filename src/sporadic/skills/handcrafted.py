@@ -36,13 +36,22 @@ from sporadic.skills.errors import (
     GOAL_DISTANCE,
     GRIP_TARGET,
     LIFT_TARGET,
+    NOT_HELD_PENALTY,
     approach_ball_error,
     approach_goal_error,
     lift_error,
 )
 from sporadic.world import CONTROL_DT, Observation
-from sporadic.world._mjcf import CHARGER_CENTER, PLATFORM_CENTER, PLATFORM_HEIGHT, PLATFORM_SIZE
-from sporadic.world._mjcf import BALL_RADIUS, CAMERA_FOVX, CAMERA_POS, FIELD_SIZE
+from sporadic.world._mjcf import (
+    BALL_RADIUS,
+    CAMERA_FOVX,
+    CAMERA_POS,
+    CHARGER_CENTER,
+    FIELD_SIZE,
+    PLATFORM_CENTER,
+    PLATFORM_HEIGHT,
+    PLATFORM_SIZE,
+)
 from sporadic.world.perception import GRIP_POINT
 
 _TAN_HALF_X = math.tan(math.radians(CAMERA_FOVX) / 2.0)
@@ -472,50 +481,101 @@ class ApproachGoal:
 
 
 class PushBall:
-    """Steer a ball captured between the open paddles towards the platform.
+    """Push a ball along the floor towards the platform (open paddles, lift down).
 
-    ``omega = 1.5 theta_z`` with ``v`` = 0.3 m/s while the ball stays wide in view; done
-    when the ball is lost (failure: it must be approached again) or when the robot is at
-    the platform (``d_z`` < :data:`GOAL_DISTANCE` + 0.2) or stalled against it. The ball
-    cannot climb the vertical side, so pushing never delivers.
+    Phases: ``retreat`` -- back off 1.2 s so the ball leaves the mouth; ``behind`` -- from
+    the ball's estimated position ``b`` (image width and
+    bearing, plus the triangulated pose) and the unit vector ``u`` from the ball to the
+    platform, drive to the point ``b - 0.6 u`` behind the ball (via a side point if the
+    ball is in the way); ``face`` -- turn to the ball; ``push`` -- drive at 0.25 m/s on
+    arcs that keep the ball centred (``omega = theta_z - 1.5 x_b``, at most 0.5 rad/s;
+    never on the spot, or the ball rolls out of the mouth). If the ball drifts off the
+    line to the platform by more than 45 deg, or out of view, retreat and go behind it again. Done
+    when the robot reaches the platform (``d_z`` < :data:`GOAL_DISTANCE` + 0.4), or timed
+    out. The ball cannot climb the vertical side, so pushing never delivers.
     """
 
     name = "push_ball"
 
-    def __init__(self):
+    def __init__(
+        self,
+        platform_center: Sequence[float] = PLATFORM_CENTER,
+        charger_center: Sequence[float] = CHARGER_CENTER,
+    ):
+        self.platform_center = tuple(platform_center)
+        self.charger_center = tuple(charger_center)
+        self._eye = ApproachBall(platform_center, charger_center)
         self.start(None)
 
     def error(self, obs: Observation) -> float:
         """Approach-goal distance and bearing (no held-ball term: nothing is lifted)."""
-        return float(approach_goal_error(obs) - (obs.h_b < 0.5 * PLATFORM_HEIGHT))
+        return float(
+            approach_goal_error(obs) - NOT_HELD_PENALTY * (obs.h_b < 0.5 * PLATFORM_HEIGHT)
+        )
 
     def start(self, obs: Observation | None) -> None:
-        """Reset the stall monitor."""
+        """Back to retreating from the ball, then getting behind it."""
         self.steps = 0
-        self.lost = False
         self.arrived = False
-        self._stall = 0
+        self._phase = "retreat"
+        self._phase_steps = 0
+        self._ball = None
+
+    def _next(self, phase: str) -> None:
+        self._phase = phase
+        self._phase_steps = 0
 
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
-        """Command (4,): open paddles, lift down, steer to the platform."""
+        """Command (4,) of the current phase."""
         self.steps += 1
-        if not obs.ball_in_view or obs.w_b < GRIP_WIDTH - 0.08:
-            self.lost = True
-            return _command(0.0, 0.0, 1.0, 0.0)
-        # Keep the ball centred while turning towards the platform.
-        omega = float(np.clip(1.2 * obs.theta_z - 1.0 * obs.x_b, -0.8, 0.8))
-        v = 0.3 * max(0.0, math.cos(obs.theta_z)) ** 2
-        if abs(actuators[0]) < 0.03 and v > 0.1:
-            self._stall += 1
-        else:
-            self._stall = 0
-        if obs.d_z < GOAL_DISTANCE + 0.2 or self._stall >= 20:
+        self._phase_steps += 1
+        pose = pose_from_landmarks(obs, self.platform_center, self.charger_center)
+        if obs.ball_in_view:
+            self._ball = self._eye._ball_estimate(obs, pose)
+        if obs.d_z < GOAL_DISTANCE + 0.4:
             self.arrived = True
-        return _command(v, omega, 1.0, 0.0)
+            return _command(0.0, 0.0, 1.0, 0.0)
+        if self._ball is None:
+            return _command(0.0, 0.8, 1.0, 0.0)
+        b = self._ball
+        u = np.asarray(self.platform_center, dtype=float) - b
+        u /= max(float(np.linalg.norm(u)), 1e-6)
+        if self._phase == "retreat":
+            if self._phase_steps >= 12:
+                self._next("behind")
+            return _command(-0.3, 0.0, 1.0, 0.0)
+        if self._phase == "behind":
+            stage = b - 0.6 * u
+            to_ball = b - pose[:2]
+            # If the ball lies between robot and stage point, pass it on the near side.
+            if float(np.dot(to_ball, u)) < 0.0 and float(np.linalg.norm(to_ball)) < 1.2:
+                side = np.array([-u[1], u[0]])
+                side = side if float(np.dot(pose[:2] - b, side)) > 0 else -side
+                stage = b + 0.7 * side - 0.3 * u
+            lim = 0.5 * FIELD_SIZE - 0.45
+            stage = np.clip(stage, -lim, lim)
+            v, omega, dist = _steer_to(pose, stage, v_max=0.5)
+            if dist < 0.15 or self._phase_steps > 100:
+                self._next("face")
+            return _command(v, omega, 1.0, 0.0)
+        if self._phase == "face":
+            _, omega, _ = _steer_to(pose, b)
+            heading = math.atan2(b[1] - pose[1], b[0] - pose[0]) - pose[2]
+            heading = (heading + math.pi) % (2 * math.pi) - math.pi
+            if abs(heading) < 0.08 or self._phase_steps > 60:
+                self._next("push")
+            return _command(0.0, omega, 1.0, 0.0)
+        # push
+        off_line = float(np.dot(np.array([math.cos(pose[2]), math.sin(pose[2])]), u))
+        if not obs.ball_in_view or off_line < math.cos(math.radians(45.0)):
+            self._next("retreat")
+            return _command(0.0, 0.0, 1.0, 0.0)
+        omega = float(np.clip(obs.theta_z - 1.5 * obs.x_b, -0.5, 0.5))
+        return _command(0.25, omega, 1.0, 0.0)
 
     def done(self, obs: Observation) -> bool:
-        """Ball lost, at the platform, or timed out."""
-        return self.lost or self.arrived or self.steps >= STEP_TIMEOUT
+        """At the platform, or timed out."""
+        return self.arrived or self.steps >= STEP_TIMEOUT
 
 
 class ScriptedDemonstrator:
@@ -607,9 +667,10 @@ class ScriptedDemonstrator:
 class PushDemonstrator:
     """Control variant: approach the ball, then push it towards the platform; never lift.
 
-    Rules: approach ball until the ball sits between the open paddles, push ball towards
-    the platform; if the ball is lost, approach it again; when at the platform, back off
-    for 2 s and approach again (the ball stays on the floor). :attr:`current_skill` is
+    Rules: approach ball until the ball sits between the open paddles, then push ball
+    towards the platform (it gets behind the ball again by itself when the ball drifts);
+    when at the platform, back off for 2 s and approach again (the ball stays on the
+    floor). :attr:`current_skill` is
     one of :attr:`labels`.
     """
 
@@ -624,7 +685,7 @@ class PushDemonstrator:
     ):
         self.skills = {
             "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
-            "push_ball": PushBall(),
+            "push_ball": PushBall(platform_center, charger_center),
         }
         self.reset(None)
 
@@ -644,11 +705,7 @@ class PushDemonstrator:
             self.current_skill = nxt
             self.skills[nxt].start(obs)
         elif name == "push_ball" and self.skills[name].done(obs):
-            if self.skills[name].arrived:
-                self.current_skill, self._back = "back_off", 0
-            else:
-                self.current_skill = "approach_ball"
-                self.skills["approach_ball"].start(obs)
+            self.current_skill, self._back = "back_off", 0
         elif name == "back_off" and self._back >= 20:
             self.current_skill = "approach_ball"
             self.skills["approach_ball"].start(obs)
@@ -697,8 +754,11 @@ def run_demonstration(
     Parameters
     ----------
     world : sporadic.world.World
+        The world, already reset.
     demonstrator : ScriptedDemonstrator or PushDemonstrator
+        Controller of robot ``robot``.
     robot : int
+        Index of the demonstrating robot.
     max_time, rest_time : float
         Episode length and how long a ball must rest on the platform (s).
     others : callable or None

@@ -40,7 +40,8 @@ TIMESTEP = 0.002
 CHASSIS_LENGTH = 0.485
 """Body length with bumpers (m), Pioneer 3-DX datasheet."""
 CHASSIS_WIDTH = 0.381
-"""Body width (m), Pioneer 3-DX datasheet (the top plate; the lower body sits between the wheels)."""
+"""Body width (m), Pioneer 3-DX datasheet (the top plate; the lower body sits between the
+wheels)."""
 CHASSIS_HEIGHT = 0.217
 """Body height (m), Pioneer 3-DX datasheet."""
 CHASSIS_FRONT = 0.185
@@ -258,9 +259,10 @@ def _robot_extras(i: int) -> tuple[str, str, str]:
     <position name="{r}_lift" joint="{r}_lift_joint" kp="{LIFT_KP}"
               forcelimited="true" forcerange="{-LIFT_FORCE_MAX} {LIFT_FORCE_MAX}"
               ctrllimited="true" ctrlrange="0 {LIFT_TRAVEL}"/>"""
-    excludes = "".join(
-        f'<exclude body1="{r}" body2="{r}_{part}"/>' for part in ("paddle_l", "paddle_r")
-    ) + f'<exclude body1="{r}_paddle_l" body2="{r}_paddle_r"/>'
+    excludes = (
+        "".join(f'<exclude body1="{r}" body2="{r}_{part}"/>' for part in ("paddle_l", "paddle_r"))
+        + f'<exclude body1="{r}_paddle_l" body2="{r}_paddle_r"/>'
+    )
     return equality, actuators, excludes
 
 
@@ -407,7 +409,8 @@ def build_mjcf(
     {walls}
     <body name="platform" pos="{_f(platform_center)} 0">
       <geom name="platform_geom" class="platform" type="box"
-            pos="0 0 {0.5 * platform_height:.6g}" size="{ph:.6g} {ph:.6g} {0.5 * platform_height:.6g}"/>
+            pos="0 0 {0.5 * platform_height:.6g}"
+            size="{ph:.6g} {ph:.6g} {0.5 * platform_height:.6g}"/>
       {rims}
     </body>
     <site name="charger" type="cylinder" pos="{_f(charger_center)} 0.001"

@@ -156,9 +156,7 @@ class EnergyDrive:
         self, dt: float, *, wheel_speed: float, gripper_travel: float, on_charger: bool
     ) -> None:
         """Drain for ``dt`` seconds of use, charge if ``on_charger``."""
-        db = -dt * (self.idle + self.drive * abs(wheel_speed)) - self.gripper * abs(
-            gripper_travel
-        )
+        db = -dt * (self.idle + self.drive * abs(wheel_speed)) - self.gripper * abs(gripper_travel)
         if on_charger:
             db += dt * self.charge
         self.battery = min(1.0, max(0.0, self.battery + db))

@@ -175,7 +175,9 @@ class PinholeCamera:
         Parameters
         ----------
         points_world : ndarray of shape (N, 3)
+            World points.
         cam_pose : (pos (3,), mat (3, 3))
+            Camera pose, MuJoCo convention.
 
         Returns
         -------
@@ -189,13 +191,17 @@ class PinholeCamera:
         rel[:, 2] *= -1.0
         return rel
 
-    def project(self, points_world: np.ndarray, cam_pose: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    def project(
+        self, points_world: np.ndarray, cam_pose: tuple[np.ndarray, np.ndarray]
+    ) -> np.ndarray:
         """Normalised image coordinates of world points.
 
         Parameters
         ----------
         points_world : ndarray of shape (N, 3)
+            World points.
         cam_pose : (pos (3,), mat (3, 3))
+            Camera pose, MuJoCo convention.
 
         Returns
         -------
@@ -222,8 +228,11 @@ class PinholeCamera:
         Parameters
         ----------
         centers_world : ndarray of shape (N, 3)
+            Sphere centres in world coordinates.
         radius : float
+            Sphere radius (m).
         cam_pose : (pos (3,), mat (3, 3))
+            Camera pose, MuJoCo convention.
 
         Returns
         -------
@@ -235,7 +244,9 @@ class PinholeCamera:
         c = self.to_camera(centers_world, cam_pose)
         return _sphere_kernel(c, radius, self.tan_half_x, self.tan_half_y)
 
-    def in_view(self, points_world: np.ndarray, cam_pose: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    def in_view(
+        self, points_world: np.ndarray, cam_pose: tuple[np.ndarray, np.ndarray]
+    ) -> np.ndarray:
         """Whether points project inside the image, shape (N,) of bool."""
         uv = self.project(points_world, cam_pose)
         return np.all(np.abs(uv) <= 1.0, axis=1)
@@ -304,7 +315,9 @@ def robot_camera_pose(robot_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pos, rot @ local
 
 
-def gripper_height(robot_pose: np.ndarray, ball_positions: np.ndarray, radius: float = BALL_RADIUS) -> float:
+def gripper_height(
+    robot_pose: np.ndarray, ball_positions: np.ndarray, radius: float = BALL_RADIUS
+) -> float:
     """``h_b``: bottom height of the ball at the gripper column (see the module docstring).
 
     Parameters
@@ -312,7 +325,9 @@ def gripper_height(robot_pose: np.ndarray, ball_positions: np.ndarray, radius: f
     robot_pose : array-like of shape (3,)
         x, y, yaw.
     ball_positions : ndarray of shape (n_balls, 3)
+        Ball centres.
     radius : float
+        Ball radius (m).
 
     Returns
     -------
@@ -370,9 +385,13 @@ def nearest_visible_ball(
     Parameters
     ----------
     camera : PinholeCamera
+        Intrinsics.
     cam_pose : (pos (3,), mat (3, 3))
+        Camera pose, MuJoCo convention.
     ball_positions : ndarray of shape (n_balls, 3)
+        Ball centres.
     radius : float
+        Ball radius (m).
     visible : callable ``visible(j) -> bool`` or None
         Occlusion test for ball ``j`` (e.g. an ``mj_ray`` check); None: nothing occludes.
 
@@ -426,8 +445,11 @@ def observation_from_poses(
     robot_pose : array-like of shape (3,)
         x, y, yaw.
     ball_positions : ndarray of shape (n_balls, 3)
+        Ball centres.
     platform_center, charger_center : array-like of shape (2,)
+        Landmark positions (m).
     battery : float
+        Battery level to report.
     camera : PinholeCamera or None
         Default: ``PinholeCamera()``.
     cam_pose : (pos, mat) or None
@@ -474,7 +496,9 @@ def observation_from_poses(
     )
 
 
-def grip_image_target(camera: PinholeCamera | None = None, radius: float = BALL_RADIUS) -> np.ndarray:
+def grip_image_target(
+    camera: PinholeCamera | None = None, radius: float = BALL_RADIUS
+) -> np.ndarray:
     """(x_b, y_b, w_b) of a ball resting on the floor at the grip point.
 
     This is where a ball sits in the image when the paddles can close on it: the goal of
@@ -492,7 +516,14 @@ def grip_image_target(camera: PinholeCamera | None = None, radius: float = BALL_
     return camera.project_spheres(c, radius, pose)[0, :3]
 
 
-def ray_visibility(model: mujoco.MjModel, data: mujoco.MjData, robot_root: int, ball_geoms: np.ndarray, ball_positions: np.ndarray, cam_pos: np.ndarray):
+def ray_visibility(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    robot_root: int,
+    ball_geoms: np.ndarray,
+    ball_positions: np.ndarray,
+    cam_pos: np.ndarray,
+):
     """An occlusion test for :func:`nearest_visible_ball` by ``mujoco.mj_ray``.
 
     The ray runs from the camera to the ball centre; the ball is visible when the first

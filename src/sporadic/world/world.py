@@ -247,7 +247,9 @@ class World:
         self._charger_xy = np.asarray(config.charger_center, dtype=float)
         self._index()
         self.task_drives = [TaskDrive() for _ in range(self.n_robots)]
-        self.energy_drives = [EnergyDrive(initial=config.initial_battery) for _ in range(self.n_robots)]
+        self.energy_drives = [
+            EnergyDrive(initial=config.initial_battery) for _ in range(self.n_robots)
+        ]
         self.reset(seed=0)
 
     # ------------------------------------------------------------------ indices
@@ -267,7 +269,9 @@ class World:
         self._wheel_qvel = np.array(
             [[m.jnt_dofadr[jid(f"robot{i}_wheel_{s}_joint")] for s in "lr"] for i in range(n)]
         )
-        self._paddle_qpos = np.array([m.jnt_qposadr[jid(f"robot{i}_paddle_l_joint")] for i in range(n)])
+        self._paddle_qpos = np.array(
+            [m.jnt_qposadr[jid(f"robot{i}_paddle_l_joint")] for i in range(n)]
+        )
         self._paddle_r_qpos = np.array(
             [m.jnt_qposadr[jid(f"robot{i}_paddle_r_joint")] for i in range(n)]
         )
