@@ -132,3 +132,45 @@ def test_votes_are_always_probabilities(own, x, method):
     vm = VoteModel(method).fit(own, [o + 1.0 for o in own])
     v = vm.vote_deltas(np.array(x))
     assert np.all((v > 0) & (v < 1))
+
+
+def test_state_factor_keeps_votes_calibrated_and_rejects_unused_states():
+    rng = np.random.default_rng(7)
+    n = 4000
+    own = rng.normal(-0.05, 0.01, n)
+    ctx = rng.normal(0.0, 1.0, (n, 3))
+    vm = VoteModel(k_neighbors=5).fit(own, contexts=ctx)
+    fresh_d = rng.normal(-0.05, 0.01, 20000)
+    fresh_c = rng.normal(0.0, 1.0, (20000, 3))
+    v = vm.vote_deltas(fresh_d, fresh_c)
+    for p in (0.05, 0.2, 0.5, 0.8):
+        assert abs(np.mean(v <= p) - p) < 0.03, p
+    # applicability alone is a calibrated p-value on the skill's own states
+    a = vm.applicability(fresh_c)
+    assert abs(np.mean(a <= 0.1) - 0.1) < 0.02
+    # a perfect step in a state the skill never visited gets a low vote
+    far = np.full((1, 3), 8.0)
+    assert vm.vote_deltas(np.array([-0.1]), far)[0] < 0.01
+    assert vm.vote_deltas(np.array([-0.1]), np.zeros((1, 3)))[0] > 0.5
+
+
+def test_state_factor_in_step_votes_and_save_load(tmp_path):
+    rng = np.random.default_rng(8)
+    obs = np.cumsum(rng.normal(size=(40, 10)) * 0.05, axis=0)
+    err = lambda o: np.linalg.norm(o[:, :2], axis=1)  # noqa: E731
+    e = err(obs)
+    vm = VoteModel(context_scale=np.ones(6)).fit(np.diff(e), contexts=obs[:-1, :6])
+    V = step_votes([(vm, err)], obs)
+    np.testing.assert_array_equal(V[:, 0], vm.vote(e[:-1], e[1:], obs[:-1, :6]))
+    p = tmp_path / "ctx.npz"
+    vm.save(p)
+    back = VoteModel.load(p)
+    np.testing.assert_array_equal(back.vote(e[:-1], e[1:], obs[:-1, :6]), V[:, 0])
+    with pytest.raises(ValueError, match="fitted with contexts"):
+        vm.vote(e[:-1], e[1:])
+    with pytest.raises(ValueError, match="fitted without contexts"):
+        VoteModel().fit(np.diff(e)).vote(e[:-1], e[1:], obs[:-1, :6])
+    with pytest.raises(ValueError, match="method='cdf' only"):
+        VoteModel("ratio").fit(np.diff(e), np.diff(e) + 1, contexts=obs[:-1, :6])
+    with pytest.raises(ValueError, match="contexts must have shape"):
+        VoteModel().fit(np.diff(e), contexts=obs[:5, :6])

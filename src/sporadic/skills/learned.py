@@ -34,8 +34,15 @@ __all__ = ["LearnedSkill"]
 _FORMAT = "sporadic.learned_skill/1"
 
 
-def _obs_vector(obs: Any) -> np.ndarray:
-    vec = obs.vector() if hasattr(obs, "vector") else obs
+def _obs_vector(obs: Any, n_obs: int) -> np.ndarray:
+    """An Observation as the vector the skill was trained on: the paper's o (6 fields) or
+    all fields (``Observation.full_vector``); arrays pass through."""
+    if hasattr(obs, "vector"):
+        vec = obs.vector()
+        if len(vec) != n_obs and hasattr(obs, "full_vector"):
+            vec = obs.full_vector()
+    else:
+        vec = obs
     return np.asarray(vec, dtype=np.float64).reshape(-1)
 
 
@@ -232,7 +239,7 @@ class LearnedSkill:
     def act(self, obs: Any, actuators: np.ndarray) -> np.ndarray:
         """The command for the current observation and actuator values, shape (n_act,)."""
         I = np.asarray(actuators, dtype=np.float64).reshape(1, -1)  # noqa: E741
-        return self.command(I, _obs_vector(obs).reshape(1, -1))[0]
+        return self.command(I, _obs_vector(obs, len(self.obs_names)).reshape(1, -1))[0]
 
     def done(self, obs: Any) -> bool:
         """True once the goal is reached or the error stopped improving (patience).

@@ -39,6 +39,24 @@ moves it the wrong way, gets a low one. Two calibrated ways to turn that into a 
     lower vote). Calibration: on a mixture with that prior, steps with vote ``p`` come from
     the skill a fraction ``p`` of the time (reliability).
 
+The state the step starts from (``"cdf"`` only, optional) -- "a skill that the robot
+never used in state s gets a low vote there" (DESIGN.md Sec. 3). Given the observations
+``c_i`` at which the skill's recorded steps started (its contexts), the applicability of
+a context ``c`` is the conformal p-value of its k-nearest-neighbour distance ``r(c)``
+(in a scaled space) among the leave-one-out distances ``r_i`` of the skill's own contexts:
+
+    .. math:: a(c) = \frac{1 + \#\{i : r_i \ge r(c)\}}{n + 1},
+
+uniform on the skill's own contexts, near ``1/(n+1)`` far from anywhere the skill has been
+used. The two p-values are combined by Fisher's method for two: the product
+:math:`x = v(\Delta e)\, a(c)` of two independent uniforms has
+:math:`P(x \le q) = q (1 - \ln q)`, so the vote
+
+    .. math:: v(\Delta e, c) = x (1 - \ln x)
+
+is again uniform on the skill's own steps (calibrated as above), and low when either the
+error change or the state does not fit the skill.
+
 Votes are per observed step; the error changes must be measured at the same step length
 as the executions the model was fitted on (one control step, ``CONTROL_DT``).
 """
@@ -143,7 +161,15 @@ class VoteModel:
     prior : float
         ``"ratio"`` only: prior probability that a step comes from this skill.
     max_points : int
-        The fitted distributions are summarised by at most this many quantiles.
+        The fitted distributions are summarised by at most this many quantiles (and at
+        most this many contexts are kept, evenly subsampled).
+    k_neighbors : int
+        ``k`` of the context's k-nearest-neighbour distance.
+    context_scale : array-like of shape (d,) or None
+        Per-column scale of the contexts (distances are measured in ``c / scale``); None
+        uses the standard deviation of the fitted contexts. Give one scale shared by all
+        skills (e.g. the spread of all the robot's observations) so that their
+        applicabilities are comparable.
 
     Attributes
     ----------
@@ -154,6 +180,13 @@ class VoteModel:
     bandwidth_, null_bandwidth_ : float
     n_ : int
         Number of own error changes fitted.
+    contexts_ : ndarray of shape (m, d) or None
+        Scaled contexts kept for the applicability (None: votes ignore the state).
+    context_radii_ : ndarray of shape (m,) or None
+        Their sorted leave-one-out k-NN distances.
+    context_scale_ : ndarray of shape (d,) or None
+    context_dim_ : int
+        ``d`` (0 without contexts).
 
     Examples
     --------
@@ -173,12 +206,16 @@ class VoteModel:
         bandwidth: float | None = None,
         prior: float = 0.5,
         max_points: int = 2000,
+        k_neighbors: int = 5,
+        context_scale: Any = None,
     ) -> None:
         self.method = method
         self.noise_std = noise_std
         self.bandwidth = bandwidth
         self.prior = prior
         self.max_points = max_points
+        self.k_neighbors = k_neighbors
+        self.context_scale = context_scale
 
     def _bw(self, x: np.ndarray) -> float:
         h = _silverman(x) if self.bandwidth is None else float(self.bandwidth)
@@ -187,17 +224,23 @@ class VoteModel:
         # the vote is (almost) a step function at that value
         return max(h, 1e-9 * max(1.0, float(np.max(np.abs(x)))))
 
-    def fit(self, delta_errors: Any, null_delta_errors: Any = None) -> VoteModel:
+    def fit(
+        self, delta_errors: Any, null_delta_errors: Any = None, *, contexts: Any = None
+    ) -> VoteModel:
         """Fit from the skill's own per-step error changes ``e_t - e_{t-1}``.
 
         Parameters
         ----------
         delta_errors : array-like of shape (n,)
             Error changes of steps where the skill was active (e.g. :func:`delta_errors`
-            of its executions).
+            of its executions; the steps where it made progress, if the vote should
+            say how well a step fits the skill's progress).
         null_delta_errors : array-like of shape (m,), optional
             Error changes of the skill's error on steps where it was not acting;
             required by ``method="ratio"``, ignored by ``"cdf"``.
+        contexts : array-like of shape (n, d), optional
+            The observation ``o_{t-1}`` each of those steps started from (``"cdf"``
+            only); then votes also need the context of the observed step.
 
         Returns
         -------
@@ -213,8 +256,11 @@ class VoteModel:
             raise ValueError(f"prior must lie in (0, 1); got {self.prior}")
         if int(self.max_points) != self.max_points or self.max_points < 2:
             raise ValueError(f"max_points must be an integer >= 2; got {self.max_points}")
+        if int(self.k_neighbors) != self.k_neighbors or self.k_neighbors < 1:
+            raise ValueError(f"k_neighbors must be a positive integer; got {self.k_neighbors}")
         own = _check_deltas(delta_errors, "delta_errors")
         self.n_ = int(own.shape[0])
+        self._fit_contexts(contexts)
         self.bandwidth_ = self._bw(own)
         self.points_ = _quantile_points(own, int(self.max_points))
         self.null_points_ = None
@@ -231,6 +277,70 @@ class VoteModel:
             self.null_points_ = _quantile_points(null, int(self.max_points))
             self._build_ratio_grid()
         return self
+
+    def _fit_contexts(self, contexts: Any) -> None:
+        self.contexts_ = self.context_radii_ = self.context_scale_ = None
+        self.context_dim_ = 0
+        if contexts is None:
+            return
+        if self.method != "cdf":
+            raise ValueError("contexts are supported with method='cdf' only")
+        C = np.asarray(contexts, dtype=np.float64)
+        if C.ndim != 2 or C.shape[0] != self.n_:
+            raise ValueError(
+                f"contexts must have shape ({self.n_}, d), one observation per error "
+                f"change; got {C.shape}"
+            )
+        if not np.all(np.isfinite(C)):
+            raise ValueError("contexts contain NaN or inf")
+        k = int(self.k_neighbors)
+        if C.shape[0] < k + 2:
+            raise ValueError(
+                f"contexts need at least k_neighbors + 2 = {k + 2} rows; got {C.shape[0]}"
+            )
+        if self.context_scale is None:
+            scale = C.std(axis=0)
+        else:
+            scale = np.asarray(self.context_scale, dtype=np.float64).reshape(-1)
+            if scale.shape != (C.shape[1],):
+                raise ValueError(
+                    f"context_scale has {scale.shape[0]} values for {C.shape[1]} context columns"
+                )
+        floor = 1e-9 * max(1.0, float(np.max(np.abs(scale))))
+        scale = np.where(scale > floor, scale, 1.0)
+        m = int(self.max_points)
+        if C.shape[0] > m:
+            C = C[np.linspace(0, C.shape[0] - 1, m).round().astype(np.int64)]
+        Cs = C / scale
+        from scipy.spatial import cKDTree
+
+        d, _ = cKDTree(Cs).query(Cs, k=k + 1)  # the nearest is the point itself
+        self.contexts_ = Cs
+        self.context_radii_ = np.sort(d[:, -1])
+        self.context_scale_ = scale
+        self.context_dim_ = int(C.shape[1])
+
+    def applicability(self, contexts: Any) -> np.ndarray:
+        """The conformal p-value ``a(c)`` of each context (see the module docstring)."""
+        self._check_fitted()
+        if self.contexts_ is None:
+            raise ValueError("this VoteModel was fitted without contexts")
+        C = np.atleast_2d(np.asarray(contexts, dtype=np.float64))
+        if C.shape[1] != self.context_dim_:
+            raise ValueError(
+                f"contexts have {C.shape[1]} columns; the model was fitted on "
+                f"{self.context_dim_}"
+            )
+        if not np.all(np.isfinite(C)):
+            raise ValueError("contexts contain NaN or inf")
+        from scipy.spatial import cKDTree
+
+        k = int(self.k_neighbors)
+        d, _ = cKDTree(self.contexts_).query(C / self.context_scale_, k=k)
+        r = d.reshape(C.shape[0], -1)[:, -1]
+        n = self.context_radii_.shape[0]
+        at_least = n - np.searchsorted(self.context_radii_, r, side="left")
+        return (1.0 + at_least) / (n + 1.0)
 
     # ------------------------------------------------------------------ kernels
     def _check_fitted(self) -> None:
@@ -275,9 +385,19 @@ class VoteModel:
         self._grid, self._post = grid, post
 
     # -------------------------------------------------------------------- votes
-    def vote_deltas(self, delta_errors: Any) -> np.ndarray:
-        """Votes for observed error changes ``e_t - e_{t-1}``, same shape, in (0, 1)."""
+    def vote_deltas(self, delta_errors: Any, contexts: Any = None) -> np.ndarray:
+        """Votes for observed error changes ``e_t - e_{t-1}``, same shape, in (0, 1).
+
+        ``contexts`` (shape (n, d), the observations the steps started from) is needed
+        if and only if the model was fitted with contexts.
+        """
         self._check_fitted()
+        if (contexts is None) != (self.contexts_ is None):
+            raise ValueError(
+                "this VoteModel was fitted with contexts: pass the observations o_{t-1} "
+                "of the steps" if contexts is None else
+                "this VoteModel was fitted without contexts; do not pass any"
+            )
         x = np.asarray(delta_errors, dtype=np.float64)
         shape = x.shape
         x = x.reshape(-1)
@@ -288,27 +408,50 @@ class VoteModel:
             )
         eps = 0.5 / (self.n_ + 1)
         if self.method == "cdf":
-            v = self._survival(self.points_, self.bandwidth_, x)
+            v = np.clip(self._survival(self.points_, self.bandwidth_, x), eps, 1.0 - eps)
         else:
-            v = np.interp(x, self._grid, self._post)
-        return np.clip(v, eps, 1.0 - eps).reshape(shape)
+            v = np.clip(np.interp(x, self._grid, self._post), eps, 1.0 - eps)
+        if contexts is not None:
+            a = self.applicability(contexts)
+            if a.shape[0] != x.shape[0]:
+                raise ValueError(
+                    f"got {a.shape[0]} contexts for {x.shape[0]} error changes"
+                )
+            q = v * a  # Fisher's combination of two p-values, in closed form
+            v = q * (1.0 - np.log(q))
+        return v.reshape(shape)
 
-    def vote(self, errors_t_minus_1: Any, errors_t: Any) -> np.ndarray:
-        """Votes for steps with errors ``e(o_{t-1})`` and ``e(o_t)``: arrays of shape (T-1,)."""
+    def vote(self, errors_t_minus_1: Any, errors_t: Any, contexts: Any = None) -> np.ndarray:
+        """Votes for steps with errors ``e(o_{t-1})`` and ``e(o_t)``: arrays of shape (T-1,).
+
+        ``contexts``: the observations ``o_{t-1}``, shape (T-1, d), for a model fitted
+        with contexts.
+        """
         a = np.asarray(errors_t_minus_1, dtype=np.float64)
         b = np.asarray(errors_t, dtype=np.float64)
         if a.shape != b.shape:
             raise ValueError(
                 f"errors_t_minus_1 has shape {a.shape} but errors_t has shape {b.shape}"
             )
-        return self.vote_deltas(b - a)
+        return self.vote_deltas(b - a, contexts)
 
-    def vote_episode(self, errors: Any) -> np.ndarray:
-        """Votes for every step of one episode's errors ``e(o_1..o_T)``: shape (T-1,)."""
+    def vote_episode(self, errors: Any, observations: Any = None) -> np.ndarray:
+        """Votes for every step of one episode's errors ``e(o_1..o_T)``: shape (T-1,).
+
+        ``observations`` (shape (T, >= d)) supplies the contexts ``o_{t-1}`` (their first
+        ``context_dim_`` columns) for a model fitted with contexts.
+        """
         e = np.asarray(errors, dtype=np.float64).reshape(-1)
         if e.shape[0] < 2:
             raise ValueError(f"an episode needs at least 2 observations; got {e.shape[0]}")
-        return self.vote(e[:-1], e[1:])
+        ctx = None
+        if self.contexts_ is not None:
+            if observations is None:
+                raise ValueError(
+                    "this VoteModel was fitted with contexts: pass the episode's observations"
+                )
+            ctx = _context_rows(observations, self.context_dim_)[:-1]
+        return self.vote(e[:-1], e[1:], ctx)
 
     # ---------------------------------------------------------------------- I/O
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -318,10 +461,15 @@ class VoteModel:
             "format": _FORMAT, "method": self.method, "noise_std": self.noise_std,
             "bandwidth": self.bandwidth, "prior": self.prior, "max_points": self.max_points,
             "n": self.n_, "bandwidth_": self.bandwidth_, "null_bandwidth_": self.null_bandwidth_,
+            "k_neighbors": self.k_neighbors,
         }
         arrays = {"points": self.points_}
         if self.null_points_ is not None:
             arrays["null_points"] = self.null_points_
+        if self.contexts_ is not None:
+            arrays["contexts"] = self.contexts_
+            arrays["context_radii"] = self.context_radii_
+            arrays["context_scale"] = self.context_scale_
         np.savez(path, meta=np.array(json.dumps(meta)), **arrays)
 
     @classmethod
@@ -336,8 +484,16 @@ class VoteModel:
             vm = cls(
                 meta["method"], noise_std=meta["noise_std"], bandwidth=meta["bandwidth"],
                 prior=meta["prior"], max_points=meta["max_points"],
+                k_neighbors=meta["k_neighbors"],
             )
             vm.n_ = int(meta["n"])
+            vm.contexts_ = vm.context_radii_ = vm.context_scale_ = None
+            vm.context_dim_ = 0
+            if "contexts" in f.files:
+                vm.contexts_ = f["contexts"].copy()
+                vm.context_radii_ = f["context_radii"].copy()
+                vm.context_scale_ = f["context_scale"].copy()
+                vm.context_dim_ = int(vm.contexts_.shape[1])
             vm.bandwidth_ = float(meta["bandwidth_"])
             vm.null_bandwidth_ = float(meta["null_bandwidth_"])
             vm.points_ = f["points"].copy()
@@ -345,6 +501,26 @@ class VoteModel:
         if vm.method == "ratio":
             vm._build_ratio_grid()
         return vm
+
+
+def _context_rows(observations: Any, d: int) -> np.ndarray:
+    """The first ``d`` columns of an episode's observations as an array (T, d)."""
+    if isinstance(observations, np.ndarray):
+        X = np.asarray(observations, dtype=np.float64)
+    else:
+        seq = list(observations)
+        if seq and hasattr(seq[0], "vector"):
+            vecs = [o.vector() for o in seq]
+            if len(vecs[0]) < d and hasattr(seq[0], "full_vector"):
+                vecs = [o.full_vector() for o in seq]
+            X = np.asarray(vecs, dtype=np.float64)
+        else:
+            X = np.asarray(seq, dtype=np.float64)
+    if X.ndim != 2 or X.shape[1] < d:
+        raise ValueError(
+            f"observations must give at least {d} context columns per step; got shape {X.shape}"
+        )
+    return X[:, :d]
 
 
 def step_votes(
@@ -359,7 +535,9 @@ def step_votes(
         One pair per skill ``b``; ``error_fn(observations) -> ndarray of shape (T,)``
         evaluates the skill's error on every observation of the episode.
     observations : ndarray of shape (T, n_obs) or sequence of T observations
-        Passed unchanged to every ``error_fn``.
+        Passed unchanged to every ``error_fn``; models fitted with contexts take the first
+        ``context_dim_`` columns of ``o_{t-1}`` (e.g. the paper's o: the first 6 fields of
+        an ``Observation.full_vector``).
 
     Returns
     -------
@@ -384,5 +562,5 @@ def step_votes(
                 f"error function {b} returned shape {e.shape} for {T} observations; it must "
                 "return one error per observation"
             )
-        out[:, b] = model.vote_episode(e)
+        out[:, b] = model.vote_episode(e, observations if model.context_dim_ else None)
     return out
