@@ -1,0 +1,63 @@
+"""``sporadic demo``: the paper's experiment end to end on a small budget.
+
+Stages, each written into the one run directory:
+
+1. *World*: one scripted demonstration (approach ball, lift ball, approach goal) recorded,
+   filmed from the overview camera and plotted with its true skill labels.
+
+The run directory ends with ``metrics.json``, ``figures/``, ``video/`` and ``report.html``
+(built by the CLI after the stage returns).
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from typing import Any
+
+from sporadic.experiments.registry import register
+from sporadic.experiments.rundir import RunDir
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    """Budget of ``sporadic demo``."""
+
+    seed: int = 0
+    """Seed of every random choice in the demo (starts, exploration, noise)."""
+    video_width: int = 480
+    """Width of the episode video (px, even)."""
+    video_height: int = 360
+    """Height of the episode video (px, even)."""
+    max_steps: int = 900
+    """Longest scripted demonstration, in 0.1 s control steps."""
+
+
+@register("demo", config=DemoConfig)
+def demo(config: DemoConfig, run: RunDir) -> dict[str, Any]:
+    """The paper's experiment end to end on a small budget (make demo)."""
+    from sporadic.experiments.world_demo import run_world_demo
+
+    log = run.logger
+    log.info("stage 1: scripted demonstration in the MuJoCo world (seed %d)", config.seed)
+    work = run.path / "world"
+    result = run_world_demo(
+        work,
+        seed=config.seed,
+        max_steps=config.max_steps,
+        video_size=(config.video_width, config.video_height),
+    )
+    shutil.copyfile(result.video, run.video_path("demonstration"))
+    shutil.copyfile(result.plot, run.figure_path("demonstration_perception"))
+    run.write_text(
+        "figures/demonstration_perception.txt",
+        "The demonstrator's perception o = (x_b, y_b, w_b, h_b, d_z, theta_z) over one "
+        "scripted episode, shaded by its true skill.\n"
+    )
+    metrics: dict[str, Any] = {
+        "demonstration_delivered": bool(result.delivered),
+        "demonstration_sim_time_s": float(result.sim_time),
+        "demonstration_tipped": bool(result.tipped),
+    }
+    log.info("demonstration: delivered=%s in %.1f s", result.delivered, result.sim_time)
+    return metrics
