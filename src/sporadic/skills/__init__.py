@@ -14,3 +14,17 @@ from sporadic.skills.votes import VOTE_METHODS as VOTE_METHODS
 from sporadic.skills.votes import VoteModel as VoteModel
 from sporadic.skills.votes import delta_errors as delta_errors
 from sporadic.skills.votes import step_votes as step_votes
+# skill protocol, error functions and the demonstrator's handcrafted skills (world physics)
+from sporadic.skills.base import Skill as Skill
+from sporadic.skills.errors import ERROR_FUNCTIONS as ERROR_FUNCTIONS
+from sporadic.skills.errors import approach_ball_error as approach_ball_error
+from sporadic.skills.errors import approach_charger_error as approach_charger_error
+from sporadic.skills.errors import approach_goal_error as approach_goal_error
+from sporadic.skills.errors import lift_error as lift_error
+from sporadic.skills.handcrafted import ApproachBall as ApproachBall
+from sporadic.skills.handcrafted import ApproachGoal as ApproachGoal
+from sporadic.skills.handcrafted import LiftBall as LiftBall
+from sporadic.skills.handcrafted import PushBall as PushBall
+from sporadic.skills.handcrafted import PushDemonstrator as PushDemonstrator
+from sporadic.skills.handcrafted import ScriptedDemonstrator as ScriptedDemonstrator
+from sporadic.skills.handcrafted import run_demonstration as run_demonstration
