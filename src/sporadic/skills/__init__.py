@@ -13,7 +13,13 @@ from sporadic.skills.traces import make_traces as make_traces
 from sporadic.skills.votes import VOTE_METHODS as VOTE_METHODS
 from sporadic.skills.votes import VoteModel as VoteModel
 from sporadic.skills.votes import delta_errors as delta_errors
+from sporadic.skills.votes import fit_skill_votes as fit_skill_votes
 from sporadic.skills.votes import step_votes as step_votes
+from sporadic.skills.explore import ExplorationConfig as ExplorationConfig
+from sporadic.skills.explore import execute as execute
+from sporadic.skills.explore import explore as explore
+from sporadic.skills.explore import learn_approach_ball as learn_approach_ball
+from sporadic.skills.explore import learn_approach_charger as learn_approach_charger
 # skill protocol, error functions and the demonstrator's handcrafted skills (world physics)
 from sporadic.skills.base import Skill as Skill
 from sporadic.skills.errors import ERROR_FUNCTIONS as ERROR_FUNCTIONS

@@ -171,11 +171,13 @@ def explore(
     n_traces : int
         Number of traces to record.
     config : ExplorationConfig
+        Command ranges, hold times, starting situations.
     rng : int, Generator or None
         Seeds the starting situations and the actions.
     progress : bool
         Show a rich progress bar.
     robot : int
+        Index of the exploring robot.
 
     Returns
     -------
@@ -401,6 +403,7 @@ def execute(
     Parameters
     ----------
     world : World
+        In the state to start from.
     skill : Skill
         Anything with the skill protocol (``start``, ``act``, ``done``, ``error``).
     max_time : float
@@ -408,6 +411,7 @@ def execute(
     success : callable, optional
         ``success(obs) -> bool``; the run succeeds (and stops) the first time it holds.
     robot : int
+        Index of the robot that runs the skill.
     stop_on_done : bool
         Stop when ``skill.done(obs)``.
     """

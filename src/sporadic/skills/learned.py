@@ -35,8 +35,11 @@ _FORMAT = "sporadic.learned_skill/1"
 
 
 def _obs_vector(obs: Any, n_obs: int) -> np.ndarray:
-    """An Observation as the vector the skill was trained on: the paper's o (6 fields) or
-    all fields (``Observation.full_vector``); arrays pass through."""
+    """An Observation as the vector the skill was trained on.
+
+    The paper's o (6 fields) or all fields (``Observation.full_vector``); arrays pass
+    through.
+    """
     if hasattr(obs, "vector"):
         vec = obs.vector()
         if len(vec) != n_obs and hasattr(obs, "full_vector"):

@@ -71,7 +71,7 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtr
 
-__all__ = ["VOTE_METHODS", "VoteModel", "delta_errors", "step_votes"]
+__all__ = ["VOTE_METHODS", "VoteModel", "delta_errors", "fit_skill_votes", "step_votes"]
 
 VOTE_METHODS = ("cdf", "ratio")
 _FORMAT = "sporadic.vote_model/1"
@@ -564,3 +564,67 @@ def step_votes(
             )
         out[:, b] = model.vote_episode(e, observations if model.context_dim_ else None)
     return out
+
+
+def fit_skill_votes(
+    episodes: Sequence[Any],
+    error_fn: Callable[[Any], Any],
+    *,
+    active: Sequence[Any] | None = None,
+    progress_only: bool = True,
+    context_dim: int | None = 6,
+    **kwargs: Any,
+) -> VoteModel:
+    """A :class:`VoteModel` for one skill from recorded episodes of the robot itself.
+
+    Parameters
+    ----------
+    episodes : sequence of ndarray of shape (T_k, n_obs)
+        Observation sequences (e.g. ``Observation.full_vector`` per step) in which the
+        skill ran, at the control step.
+    error_fn : callable
+        The skill's vectorised error function, ``(T, n_obs) -> (T,)``.
+    active : sequence of bool arrays of shape (T_k - 1,), optional
+        Which steps ``o_{t-1} -> o_t`` of each episode the skill produced (e.g. from the
+        robot's own record of which skill ran); None: all steps (pure executions).
+    progress_only : bool
+        Fit on the active steps that lowered the error only ("when it is active and
+        making progress"): then a step that leaves the error where it was gets a low vote.
+    context_dim : int or None
+        Use the first ``context_dim`` observation columns of ``o_{t-1}`` as the state
+        factor (6: the paper's o); None ignores the state.
+    **kwargs
+        Passed to :class:`VoteModel` (``k_neighbors``, ``context_scale``, ``noise_std``...).
+
+    Returns
+    -------
+    VoteModel
+        Fitted.
+    """
+    eps = list(episodes)
+    if not eps:
+        raise ValueError("fit_skill_votes needs at least one episode")
+    if active is not None and len(active) != len(eps):
+        raise ValueError(f"active has {len(active)} masks for {len(eps)} episodes")
+    deltas, ctxs = [], []
+    for k, O in enumerate(eps):
+        O = np.asarray(O, dtype=np.float64)  # noqa: E741
+        if O.ndim != 2 or O.shape[0] < 2:
+            raise ValueError(f"episode {k} must have shape (T >= 2, n_obs); got {O.shape}")
+        e = np.asarray(error_fn(O), dtype=np.float64)
+        d = np.diff(e)
+        m = np.ones(d.shape[0], dtype=bool)
+        if active is not None:
+            m = np.asarray(active[k], dtype=bool)
+            if m.shape != d.shape:
+                raise ValueError(
+                    f"active[{k}] has shape {m.shape}; expected {d.shape} (one per step)"
+                )
+        if progress_only:
+            m = m & (d < 0)
+        deltas.append(d[m])
+        if context_dim:
+            ctxs.append(O[:-1, :context_dim][m])
+    D = np.concatenate(deltas)
+    C = np.concatenate(ctxs) if context_dim else None
+    return VoteModel(**kwargs).fit(D, contexts=C)
