@@ -142,3 +142,13 @@ def test_scripted_demonstrator_delivers_on_20_seeds(world):
         assert not r.tipped and not r.diverged
         ok += r.success
     assert ok >= 19
+
+
+def test_demonstrator_uses_the_map_of_a_moved_platform():
+    from sporadic.world import WorldConfig
+
+    w = World(WorldConfig(platform_center=(-2.0, 2.5), charger_center=(3.5, -3.5)))
+    w.reset(seed=4)
+    r = run_demonstration(w, ScriptedDemonstrator.from_world(w))
+    assert r.success
+    assert w.ball_position(0)[:2] == pytest.approx([-2.0, 2.5], abs=0.5)

@@ -630,6 +630,12 @@ class ScriptedDemonstrator:
         }
         self.reset(None)
 
+    @classmethod
+    def from_world(cls, world) -> ScriptedDemonstrator:
+        """A demonstrator with the map (platform, charger) of ``world``'s configuration."""
+        cfg = world.config
+        return cls(cfg.platform_center, cfg.charger_center, cfg.platform_size)
+
     def reset(self, obs: Observation | None) -> None:
         """Start a new episode with approach ball."""
         self.finished = False
@@ -688,6 +694,12 @@ class PushDemonstrator:
             "push_ball": PushBall(platform_center, charger_center),
         }
         self.reset(None)
+
+    @classmethod
+    def from_world(cls, world) -> PushDemonstrator:
+        """A demonstrator with the map (platform, charger) of ``world``'s configuration."""
+        cfg = world.config
+        return cls(cfg.platform_center, cfg.charger_center, cfg.platform_size)
 
     def reset(self, obs: Observation | None) -> None:
         """Start a new episode with approach ball."""
