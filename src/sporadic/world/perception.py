@@ -537,7 +537,9 @@ def ray_visibility(
     def visible(j: int) -> bool:
         pnt = np.array(cam_pos, dtype=float)
         target = ball_positions[j]
-        for _ in range(4):
+        # Each own geom on the way costs up to two hits (in and out), so a ray through the
+        # carriage and a paddle needs more than a handful of restarts.
+        for _ in range(2 * model.ngeom + 1):
             vec = target - pnt
             dist = mujoco.mj_ray(model, data, pnt, vec, None, 1, robot_root, geomid)
             g = int(geomid[0])
