@@ -415,8 +415,8 @@ def build_mjcf(
     </body>
     <site name="charger" type="cylinder" pos="{_f(charger_center)} 0.001"
           size="{charger_radius:.6g} 0.001" rgba="0.1 0.8 0.2 1"/>
-    <camera name="overview" pos="0 {-1.05 * field_size:.6g} {0.95 * field_size:.6g}"
-            xyaxes="1 0 0 0 0.67 0.74" fovy="50"/>
+    <camera name="overview" pos="0 {-0.68 * field_size:.6g} {0.9 * field_size:.6g}"
+            xyaxes="1 0 0 0 0.8 0.6" fovy="60"/>
     {"".join(robots)}
     {"".join(balls)}
   </worldbody>
