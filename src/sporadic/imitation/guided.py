@@ -1,0 +1,1022 @@
+r"""Guided exploration: learn the missing skill from the hints of RECOGNIZE (DESIGN.md Sec. 6).
+
+The paper stops at the hints; this module closes the loop. From a missing link
+:math:`\psi \in \Psi` with the observations :math:`o_a` at its start and :math:`o_b` at its
+end, the imitator builds
+
+* an **exploration goal** (:func:`exploration_goal`): an error function over the
+  perception dimensions the gap changed significantly and that its own skills do not
+  already move (for the demonstrator's lift: ``h_b``), with the target values taken from
+  :math:`o_b`;
+* a **start condition** (:func:`start_condition`): the region where the gap began and
+  :math:`o_a`, which it reaches with its own skills along the path :math:`\Gamma` explained
+  (:func:`gap_hints`).
+
+It then explores there (:class:`GapExplorer`): random actions over *all* actuators held for
+random times, recorded as traces; the skill pipeline (:class:`~sporadic.skills.SkillLearner`:
+cut, cluster, PCA, polynomial) on the goal's error gives a new
+:class:`~sporadic.skills.LearnedSkill` (:func:`learn_gap_skill`), which joins the strategy
+layer as a new SMDP action, with :math:`\Gamma` credited or not (:func:`integrate_skill`).
+:class:`UnguidedExplorer` is the baseline without hints.
+
+Rules, with the reasons
+-----------------------
+Significance (:func:`exploration_goal`)
+    A perception dimension ``j`` changed in the gap when
+    :math:`|o_{b,j} - o_{a,j}| / \sigma_j >` ``threshold`` (default :data:`GOAL_THRESHOLD`),
+    where :math:`\sigma_j` is the dimension's step-to-step noise in the episode (1.4826
+    times the median absolute deviation of its second differences, divided by
+    :math:`\sqrt 2`, the jitter of one reading), never below the field's resolution
+    :data:`FIELD_RESOLUTION`. :math:`o_a` and :math:`o_b` are medians over ``window``
+    observations at the gap's ends, so one noisy reading does not make or hide a change.
+Own skills' dimensions
+    A dimension counts as *moved by the imitator's own skills* when, inside the stretches
+    its skills explained (the transitions of :math:`\Gamma`; by default everything outside
+    the missing links), its 5 %-95 % range exceeds ``threshold`` noise units. Such
+    dimensions are left out of the goal -- the gap is about what the imitator cannot do, and
+    a ball that leaves the camera's view when lifted (``x_b, y_b, w_b`` drop to 0) is not
+    what is to be learned. If every changed dimension is moved by own skills (a gap that is
+    a new *way* of doing a known kind of change, e.g. an unexplained drive), the changed
+    dimensions are kept all the same.
+The goal's error
+    :math:`e(o) = \sqrt{\frac1k \sum_j ((o_j - o_{b,j}) / \Delta_j)^2}` over the ``k`` goal
+    dimensions, :math:`\Delta_j = |o_{b,j} - o_{a,j}|`: 1 at the gap's start, 0 at its end,
+    dimensions weighted alike. Angles (``theta_z``) are wrapped.
+Start condition
+    The egocentric ball state :data:`START_DIMS` (``x_b, y_b, w_b, h_b``) of the imitator
+    must be within :data:`START_TOLERANCE` of :math:`o_a`. The platform's range and bearing
+    say *where on the field* the demonstrator was, which the imitator's own start (its
+    ball lies elsewhere) cannot match, so they are not part of it; the decoded region
+    ``region_start`` is kept and reported (``StartCondition.region``).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sporadic.imitation.recognize import MissingLink, Recognition, homogeneous_subgaps
+from sporadic.world import OBS_FIELDS, Observation
+from sporadic.world.perception import OBS_ALL_FIELDS
+
+__all__ = [
+    "ANGLE_FIELDS",
+    "FIELD_RESOLUTION",
+    "GOAL_THRESHOLD",
+    "START_DIMS",
+    "START_TOLERANCE",
+    "ExplorationBatch",
+    "ExplorationGoal",
+    "GapExplorationConfig",
+    "GapExplorer",
+    "GapHint",
+    "GapSkillFit",
+    "StartCondition",
+    "exploration_goal",
+    "gap_hints",
+    "learn_gap_skill",
+    "moved_dimensions",
+    "noise_scale",
+    "start_condition",
+    "subgap_links",
+]
+
+GOAL_THRESHOLD: float = 8.0
+"""Noise units a dimension must change by (or range over) to count (see the module docstring)."""
+
+FIELD_RESOLUTION: dict[str, float] = {
+    "x_b": 0.01,
+    "y_b": 0.01,
+    "w_b": 0.01,
+    "h_b": 0.005,
+    "d_z": 0.02,
+    "theta_z": 0.01,
+}
+"""Smallest noise scale of each perception field (image fractions, m, rad): a noise-free
+episode does not make every rounding error significant."""
+
+ANGLE_FIELDS: frozenset[str] = frozenset({"theta_z", "theta_c"})
+"""Fields whose differences are wrapped to (-pi, pi]."""
+
+START_DIMS: tuple[str, ...] = ("x_b", "y_b", "w_b", "h_b")
+"""Fields the start condition checks: the ball as the robot sees and holds it."""
+
+START_TOLERANCE: dict[str, float] = {"x_b": 0.15, "y_b": 0.15, "w_b": 0.15, "h_b": 0.05}
+"""Largest absolute difference from ``o_a`` per start field (image fractions, m)."""
+
+_IDX6 = {name: k for k, name in enumerate(OBS_FIELDS)}
+_IDX10 = {name: k for k, name in enumerate(OBS_ALL_FIELDS)}
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def _diff(a: np.ndarray, b: np.ndarray, names: Sequence[str]) -> np.ndarray:
+    """``a - b`` per named column, angles wrapped (broadcasts over leading axes)."""
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    for k, n in enumerate(names):
+        if n in ANGLE_FIELDS:
+            d[..., k] = _wrap(d[..., k])
+    return d
+
+
+def _columns(obs: Any, names: Sequence[str], what: str = "obs") -> tuple[np.ndarray, bool]:
+    """The named fields of an Observation (scalar) or an array (..., 6) / (..., 10)."""
+    if isinstance(obs, Observation):
+        return np.array([float(getattr(obs, n)) for n in names]), True
+    a = np.asarray(obs, dtype=np.float64)
+    if a.ndim == 0 or a.shape[-1] not in (6, 10):
+        raise ValueError(
+            f"{what} must be an Observation or an array of shape (..., 6) in OBS_FIELDS order "
+            f"or (..., 10) in OBS_ALL_FIELDS order; got shape {a.shape}"
+        )
+    idx = _IDX6 if a.shape[-1] == 6 else _IDX10
+    missing = [n for n in names if n not in idx]
+    if missing:
+        raise ValueError(f"{what} has no fields {missing} (shape {a.shape})")
+    return a[..., [idx[n] for n in names]], False
+
+
+def _as_obs_matrix(subjective_obs: Any) -> np.ndarray:
+    """(T, 6) subjective observations from an array or anything with an ``obs`` array."""
+    raw = getattr(subjective_obs, "obs", subjective_obs)
+    try:
+        arr = np.asarray(raw, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            "subjective_obs must be an array of shape (T, 6) in OBS_FIELDS order (or a "
+            f"SubjectiveEpisode); got {type(subjective_obs).__name__}"
+        ) from exc
+    if arr.ndim != 2 or arr.shape[1] not in (6, 10):
+        raise ValueError(
+            f"subjective_obs must have shape (T, 6) in OBS_FIELDS order or (T, 10) in "
+            f"OBS_ALL_FIELDS order; got {arr.shape}"
+        )
+    if arr.shape[1] == 10:
+        arr = arr[:, [_IDX10[n] for n in OBS_FIELDS]]
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        t, j = (int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(
+            f"subjective_obs[{t}, {j}] ({OBS_FIELDS[j]}) is {arr[t, j]}; the observations must "
+            "be finite (the perspective transform fills unseen frames with finite values)"
+        )
+    return arr
+
+
+def _check_link(link: Any, n_obs: int) -> MissingLink:
+    if not isinstance(link, MissingLink):
+        raise TypeError(
+            f"link must be a sporadic.imitation.MissingLink (an entry of "
+            f"Recognition.missing_links); got {type(link).__name__}"
+        )
+    a, b = link.t_start, link.t_end
+    if not (isinstance(a, numbers.Integral) and isinstance(b, numbers.Integral)):
+        raise TypeError(f"link.t_start and link.t_end must be ints; got {a!r}, {b!r}")
+    if b <= a:
+        raise ValueError(
+            f"link spans observations {a}..{b}: a missing link needs t_end > t_start (at least "
+            "one unexplained step); a zero-length link has no change to learn from"
+        )
+    if a < 0 or b >= n_obs:
+        raise ValueError(
+            f"link spans observations {a}..{b} but the episode has {n_obs} observations "
+            f"(indices 0..{n_obs - 1}); pass the subjective observations the link came from"
+        )
+    return link
+
+
+def noise_scale(subjective_obs: Any) -> np.ndarray:
+    """Per-field noise of one reading, shape (6,) in :data:`~sporadic.world.OBS_FIELDS` order.
+
+    ``1.4826 * MAD(second differences) / sqrt(2)`` per field (a steady change has no second
+    difference, so only jitter counts), never below :data:`FIELD_RESOLUTION`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> o = np.zeros((50, 6)); o[:, 3] = np.linspace(0.0, 0.4, 50)
+    >>> noise_scale(o).tolist() == [FIELD_RESOLUTION[n] for n in OBS_FIELDS]
+    True
+    """
+    o = _as_obs_matrix(subjective_obs)
+    floor = np.array([FIELD_RESOLUTION[n] for n in OBS_FIELDS])
+    if o.shape[0] < 4:
+        return floor
+    d = _diff(o[1:], o[:-1], OBS_FIELDS)
+    second = np.diff(d, axis=0)
+    mad = np.median(np.abs(second - np.median(second, axis=0)), axis=0)
+    return np.maximum(1.4826 * mad / math.sqrt(2.0), floor)
+
+
+def moved_dimensions(
+    subjective_obs: Any,
+    spans: Sequence[tuple[int, int]],
+    *,
+    scale: np.ndarray | None = None,
+    threshold: float = GOAL_THRESHOLD,
+) -> tuple[str, ...]:
+    r"""Fields that the imitator's own skills move: large ranges inside explained spans.
+
+    Parameters
+    ----------
+    subjective_obs : ndarray of shape (T, 6)
+        Observations (e.g. the subjective episode, or the imitator's own runs).
+    spans : sequence of (first, last)
+        Inclusive observation ranges explained by own skills (e.g. the transitions of
+        :math:`\Gamma`, ``(t.t_start, t.t_end)``).
+    scale : ndarray of shape (6,), optional
+        Noise per field (default :func:`noise_scale`).
+    threshold : float
+        Noise units the 5 %-95 % range of a field within one span must exceed.
+
+    Returns
+    -------
+    tuple of str
+        In :data:`~sporadic.world.OBS_FIELDS` order.
+    """
+    o = _as_obs_matrix(subjective_obs)
+    sc = noise_scale(o) if scale is None else np.asarray(scale, dtype=np.float64)
+    moved = np.zeros(len(OBS_FIELDS), dtype=bool)
+    for a, b in spans:
+        a, b = max(0, int(a)), min(o.shape[0] - 1, int(b))
+        if b <= a:
+            continue
+        seg = o[a : b + 1]
+        ref = seg[0]
+        rel = ref + _diff(seg, ref, OBS_FIELDS)  # unwrap angles around the span's start
+        lo, hi = np.percentile(rel, [5.0, 95.0], axis=0)
+        moved |= (hi - lo) / sc > threshold
+    return tuple(n for n, m in zip(OBS_FIELDS, moved, strict=True) if m)
+
+
+@dataclass(frozen=True, eq=False)
+class ExplorationGoal:
+    r"""An error function over the perception dimensions a gap changed.
+
+    :math:`e(o) = \sqrt{\frac1k \sum_j ((o_j - \mathrm{target}_j) / \mathrm{span}_j)^2}`:
+    1 at the gap's start :math:`o_a`, 0 at its end :math:`o_b`. Usable wherever a skill's error
+    is: on an :class:`~sporadic.world.Observation` (float) or an array ``(..., 6)`` /
+    ``(..., 10)`` (array of the leading shape), so it can drive the skill pipeline on traces.
+
+    Attributes
+    ----------
+    dims : tuple of str
+        The goal's fields.
+    target : ndarray of shape (k,)
+        :math:`o_b` on them.
+    origin : ndarray of shape (k,)
+        :math:`o_a` on them.
+    span : ndarray of shape (k,)
+        :math:`|o_b - o_a|` on them (> 0).
+    change : ndarray of shape (6,)
+        :math:`(o_b - o_a) / \sigma` for every field of :data:`~sporadic.world.OBS_FIELDS`.
+    scale : ndarray of shape (6,)
+        The noise :math:`\sigma` per field.
+    moved : tuple of str
+        Fields the imitator's own skills move (left out unless nothing else changed).
+    threshold : float
+        The significance threshold used.
+    """
+
+    dims: tuple[str, ...]
+    target: np.ndarray
+    origin: np.ndarray
+    span: np.ndarray
+    change: np.ndarray
+    scale: np.ndarray
+    moved: tuple[str, ...] = ()
+    threshold: float = GOAL_THRESHOLD
+
+    @property
+    def name(self) -> str:
+        """``"goal_" + "_".join(dims)``, e.g. ``"goal_h_b"``."""
+        return "goal_" + "_".join(self.dims)
+
+    def error(self, obs: Any) -> Any:
+        """The goal's error on one observation (float) or an array of them."""
+        cols, scalar = _columns(obs, self.dims)
+        rel = _diff(cols, self.target, self.dims) / self.span
+        e = np.sqrt(np.mean(rel * rel, axis=-1))
+        return float(e) if scalar or np.ndim(e) == 0 else e
+
+    __call__ = error
+
+    def __repr__(self) -> str:
+        parts = ", ".join(
+            f"{n}: {o:.3g} -> {t:.3g}" for n, o, t in zip(self.dims, self.origin, self.target,
+                                                         strict=True)
+        )
+        return f"ExplorationGoal({parts})"
+
+
+def _end_values(o: np.ndarray, t: int, window: int, forward: bool) -> np.ndarray:
+    """Median of up to ``window`` observations ending (or starting) at index ``t``."""
+    if forward:
+        seg = o[t : min(o.shape[0], t + window)]
+    else:
+        seg = o[max(0, t - window + 1) : t + 1]
+    ref = o[t]
+    return ref + np.median(_diff(seg, ref, OBS_FIELDS), axis=0)
+
+
+def exploration_goal(
+    link: MissingLink,
+    subjective_obs: Any,
+    *,
+    explained: Sequence[tuple[int, int]] | None = None,
+    moved: Sequence[str] | None = None,
+    scale: np.ndarray | None = None,
+    threshold: float = GOAL_THRESHOLD,
+    window: int = 3,
+) -> ExplorationGoal:
+    r"""The exploration goal of a missing link (see the module docstring for the rules).
+
+    Parameters
+    ----------
+    link : MissingLink
+        From ``Recognition.missing_links`` (:math:`\Psi`); ``t_start < t_end``.
+    subjective_obs : ndarray of shape (T, 6) or SubjectiveEpisode
+        The subjective observations the link was found in.
+    explained : sequence of (first, last), optional
+        Observation ranges explained by own skills (the spans of :math:`\Gamma`); default:
+        everything before and after the link.
+    moved : sequence of str, optional
+        Fields own skills move; overrides ``explained``.
+    scale : ndarray of shape (6,), optional
+        Noise per field; default :func:`noise_scale` of the episode.
+    threshold : float
+        Significance in noise units.
+    window : int
+        Observations whose median gives :math:`o_a` (ending at ``t_start``) and
+        :math:`o_b` (starting at ``t_end``).
+
+    Returns
+    -------
+    ExplorationGoal
+
+    Raises
+    ------
+    ValueError
+        On a zero-length link, NaN observations, or a gap in which nothing changed
+        significantly.
+
+    Examples
+    --------
+    A lift: ``h_b`` rises 0 -> 0.38 m inside the gap while the ball leaves the view
+    (``w_b`` drops), which approach ball, before the gap, also moves:
+
+    >>> import numpy as np
+    >>> from sporadic.imitation import MissingLink
+    >>> o = np.zeros((40, 6)); o[:, 4] = 2.0
+    >>> o[:15, 2] = np.linspace(0.1, 0.55, 15); o[15:20, 2] = 0.55
+    >>> o[20:30, 3] = np.linspace(0.0, 0.38, 10); o[30:, 3] = 0.38
+    >>> goal = exploration_goal(MissingLink(19, 31, 0, 1, "votes"), o)
+    >>> goal.dims, round(goal.error(o[19]), 3), round(goal.error(o[35]), 3)
+    (('h_b',), 1.0, 0.0)
+    """
+    o = _as_obs_matrix(subjective_obs)
+    link = _check_link(link, o.shape[0])
+    if isinstance(threshold, bool) or not isinstance(threshold, numbers.Real) or threshold <= 0:
+        raise ValueError(f"threshold must be a number > 0 (noise units); got {threshold!r}")
+    if isinstance(window, bool) or not isinstance(window, numbers.Integral) or window < 1:
+        raise ValueError(f"window must be an int >= 1 (observations); got {window!r}")
+    sc = noise_scale(o) if scale is None else np.asarray(scale, dtype=np.float64)
+    if sc.shape != (len(OBS_FIELDS),) or not np.all(np.isfinite(sc)) or sc.min() <= 0:
+        raise ValueError(f"scale must hold 6 finite values > 0 (OBS_FIELDS order); got {scale!r}")
+    o_a = _end_values(o, link.t_start, int(window), forward=False)
+    o_b = _end_values(o, link.t_end, int(window), forward=True)
+    delta = _diff(o_b, o_a, OBS_FIELDS)
+    change = delta / sc
+    significant = np.abs(change) > threshold
+    if moved is None:
+        if explained is None:
+            explained = [(0, link.t_start), (link.t_end, o.shape[0] - 1)]
+        moved = moved_dimensions(o, explained, scale=sc, threshold=threshold)
+    else:
+        unknown = [m for m in moved if m not in OBS_FIELDS]
+        if unknown:
+            raise ValueError(
+                f"moved names unknown fields {unknown}; expected names from {OBS_FIELDS}"
+            )
+    moved = tuple(moved)
+    own = np.array([n in moved for n in OBS_FIELDS])
+    chosen = significant & ~own
+    if not chosen.any():
+        chosen = significant
+    if not chosen.any():
+        top = int(np.argmax(np.abs(change)))
+        raise ValueError(
+            f"nothing changed significantly in the gap {link.t_start}..{link.t_end}: the "
+            f"largest change is {OBS_FIELDS[top]} by {abs(change[top]):.2g} noise units "
+            f"(threshold {threshold}); a gap without a visible effect gives no exploration goal"
+        )
+    idx = np.flatnonzero(chosen)
+    dims = tuple(OBS_FIELDS[k] for k in idx)
+    return ExplorationGoal(
+        dims=dims,
+        target=o_b[idx].copy(),
+        origin=o_a[idx].copy(),
+        span=np.abs(delta[idx]),
+        change=change,
+        scale=sc,
+        moved=moved,
+        threshold=float(threshold),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class StartCondition:
+    """Where a gap began: the decoded region and :math:`o_a` (see the module docstring).
+
+    Attributes
+    ----------
+    region : int
+        ``region_start`` of the missing link (the imitator's region at :math:`o_a`).
+    obs : ndarray of shape (6,)
+        :math:`o_a` in :data:`~sporadic.world.OBS_FIELDS` order.
+    dims : tuple of str
+        The fields checked (default :data:`START_DIMS`).
+    tolerance : ndarray of shape (len(dims),)
+        Largest absolute difference per checked field.
+    """
+
+    region: int
+    obs: np.ndarray
+    dims: tuple[str, ...] = START_DIMS
+    tolerance: np.ndarray = field(
+        default_factory=lambda: np.array([START_TOLERANCE[n] for n in START_DIMS])
+    )
+
+    def distance(self, obs: Any) -> Any:
+        """Largest difference from :math:`o_a` in units of the tolerance (<= 1: reached)."""
+        cols, scalar = _columns(obs, self.dims)
+        ref = self.obs[[_IDX6[n] for n in self.dims]]
+        d = np.max(np.abs(_diff(cols, ref, self.dims)) / self.tolerance, axis=-1)
+        return float(d) if scalar or np.ndim(d) == 0 else d
+
+    def matches(self, obs: Any) -> bool:
+        """Whether ``obs`` (one Observation or a (6,) / (10,) vector) is at the start."""
+        return bool(self.distance(obs) <= 1.0)
+
+    __call__ = matches
+
+
+def start_condition(
+    link: MissingLink,
+    subjective_obs: Any,
+    *,
+    dims: Sequence[str] = START_DIMS,
+    tolerance: Sequence[float] | None = None,
+    window: int = 3,
+) -> StartCondition:
+    """The start condition of a missing link: ``region_start`` and :math:`o_a`.
+
+    Parameters
+    ----------
+    link : MissingLink
+        The gap (``t_start < t_end``).
+    subjective_obs : ndarray of shape (T, 6) or SubjectiveEpisode
+        The observations it was found in.
+    dims : sequence of str
+        Fields to check (default :data:`START_DIMS`).
+    tolerance : sequence of float, optional
+        Per checked field; default :data:`START_TOLERANCE`.
+    window : int
+        Observations ending at ``t_start`` whose median is :math:`o_a`.
+    """
+    o = _as_obs_matrix(subjective_obs)
+    link = _check_link(link, o.shape[0])
+    dims = tuple(dims)
+    unknown = [d for d in dims if d not in OBS_FIELDS]
+    if not dims or unknown:
+        raise ValueError(f"dims must name fields of {OBS_FIELDS}; got {dims!r}")
+    if tolerance is None:
+        tol = np.array([START_TOLERANCE.get(d, 10 * FIELD_RESOLUTION[d]) for d in dims])
+    else:
+        tol = np.asarray(tolerance, dtype=np.float64)
+        if tol.shape != (len(dims),) or not np.all(np.isfinite(tol)) or tol.min() <= 0:
+            raise ValueError(f"tolerance must hold {len(dims)} values > 0; got {tolerance!r}")
+    o_a = _end_values(o, link.t_start, int(window), forward=False)
+    return StartCondition(region=int(link.region_start), obs=o_a, dims=dims, tolerance=tol)
+
+
+def subgap_links(
+    link: MissingLink,
+    subjective_obs: Any,
+    *,
+    regions: np.ndarray | None = None,
+    epsilon: float = 0.1,
+    min_len: int = 3,
+) -> tuple[MissingLink, ...]:
+    r"""The :math:`\epsilon`-homogeneous sub-gaps of a missing link as missing links (Sec. 6).
+
+    :func:`~sporadic.imitation.homogeneous_subgaps` on the observation changes inside the
+    gap (angles wrapped, each field divided by its noise :func:`noise_scale` so that one
+    tolerance fits all), each run becoming a :class:`MissingLink` over its own observation
+    span, with the regions ``regions[t]`` at its ends when given (else the link's).
+
+    Returns
+    -------
+    tuple of MissingLink
+        In time order; together they span the link.
+    """
+    o = _as_obs_matrix(subjective_obs)
+    link = _check_link(link, o.shape[0])
+    seg = o[link.t_start : link.t_end + 1]
+    deltas = _diff(seg[1:], seg[:-1], OBS_FIELDS) / noise_scale(o)
+    runs = homogeneous_subgaps(deltas, epsilon=epsilon, min_len=min_len, tol=3.0)
+    out = []
+    for r in runs:
+        a, b = link.t_start + r.start, link.t_start + r.end
+        ra = link.region_start if regions is None else int(regions[a])
+        rb = link.region_end if regions is None else int(regions[b])
+        out.append(MissingLink(a, b, ra, rb, link.cause))
+    return tuple(out)
+
+
+@dataclass(frozen=True, eq=False)
+class GapHint:
+    r"""Everything the imitator takes from one missing link to explore it.
+
+    Attributes
+    ----------
+    link : MissingLink
+        The (sub-)gap.
+    goal : ExplorationGoal
+    start : StartCondition
+    path : tuple of int
+        Skill ids of :math:`\Gamma`'s transitions before the gap, in order, consecutive
+        repeats merged: the way the demonstrator got to the start, in the imitator's terms.
+    parent : int
+        Index of the missing link in ``Recognition.missing_links`` it came from.
+    """
+
+    link: MissingLink
+    goal: ExplorationGoal
+    start: StartCondition
+    path: tuple[int, ...]
+    parent: int = 0
+
+
+def _path_before(recognition: Recognition, t: int) -> tuple[int, ...]:
+    path: list[int] = []
+    for tr in recognition.transitions:
+        if tr.t_end <= t and (not path or path[-1] != tr.skill):
+            path.append(int(tr.skill))
+    return tuple(path)
+
+
+def gap_hints(
+    recognition: Recognition,
+    subjective_obs: Any,
+    *,
+    subgaps: bool = False,
+    epsilon: float = 0.1,
+    min_len: int = 3,
+    threshold: float = GOAL_THRESHOLD,
+) -> tuple[GapHint, ...]:
+    r"""Exploration hints from RECOGNIZE's output: one per missing link (or per sub-gap).
+
+    The imitator's own skills' dimensions come from :math:`\Gamma`'s spans; the path to the
+    start from :math:`\Gamma`'s transitions before the gap. With ``subgaps`` every missing
+    link is split into its :math:`\epsilon`-homogeneous runs (:func:`subgap_links`) and a
+    run in which nothing changed significantly (e.g. the robot standing while its paddles
+    close, which no sensor sees) is dropped.
+
+    Parameters
+    ----------
+    recognition : Recognition
+        Output of :func:`~sporadic.imitation.recognize`.
+    subjective_obs : ndarray of shape (T, 6) or SubjectiveEpisode
+        The observations it was computed from.
+    subgaps : bool
+        Split every missing link into its homogeneous runs (the two-gap case).
+    epsilon, min_len : float, int
+        See :func:`~sporadic.imitation.homogeneous_subgaps`.
+    threshold : float
+        Significance (noise units) of :func:`exploration_goal`.
+
+    Returns
+    -------
+    tuple of GapHint
+        In time order; empty when there is no missing link.
+    """
+    if not isinstance(recognition, Recognition):
+        raise TypeError(f"recognition must be a Recognition; got {type(recognition).__name__}")
+    o = _as_obs_matrix(subjective_obs)
+    if o.shape[0] != recognition.labels.shape[0]:
+        raise ValueError(
+            f"subjective_obs has {o.shape[0]} observations but the recognition covers "
+            f"{recognition.labels.shape[0]}; pass the observations it was computed from"
+        )
+    spans = [(t.t_start, t.t_end) for t in recognition.transitions]
+    scale = noise_scale(o)
+    moved = moved_dimensions(o, spans, scale=scale, threshold=threshold)
+    hints = []
+    for k, link in enumerate(recognition.missing_links):
+        links = (
+            subgap_links(link, o, regions=recognition.regions, epsilon=epsilon, min_len=min_len)
+            if subgaps
+            else (link,)
+        )
+        for sub in links:
+            try:
+                goal = exploration_goal(sub, o, moved=moved, scale=scale, threshold=threshold)
+            except ValueError:
+                if subgaps:
+                    continue
+                raise
+            hints.append(
+                GapHint(
+                    link=sub,
+                    goal=goal,
+                    start=start_condition(sub, o),
+                    path=_path_before(recognition, sub.t_start),
+                    parent=k,
+                )
+            )
+    return tuple(hints)
+
+
+# =========================================================================== exploration
+@dataclass(frozen=True)
+class GapExplorationConfig:
+    """How the imitator explores, guided or not (the same rules for both).
+
+    An action ``A`` is a change of the actuator values applied at every control step,
+    ``command_t = I_t + A`` with ``I_t`` the measured actuator values -- exactly how a
+    :class:`~sporadic.skills.LearnedSkill` with delta actions applies the action it
+    computes, so that what is learned is what will be executed. It is drawn uniformly in
+    ``[delta_low, delta_high]`` over all four actuators and held for a random time.
+    """
+
+    delta_low: tuple[float, float, float, float] = (-0.04, -0.12, -0.5, -0.04)
+    """Lowest change per control step of (v m/s, omega rad/s, paddle, lift m)."""
+    delta_high: tuple[float, float, float, float] = (0.04, 0.12, 0.5, 0.04)
+    """Highest change per control step, same order."""
+    hold: tuple[float, float] = (1.0, 4.0)
+    """Range (s) of the time an action is held, uniform."""
+    actions_per_try: int = 2
+    """Actions chained in one try (later ones start from where the earlier ones left)."""
+    tries_per_episode: int = 6
+    """Tries before the world is reset to a new random situation."""
+    rest_time: float = 1.0
+    """Seconds between tries with the gripper at rest (paddles open, lift down, standing):
+    the posture the imitator's skills start from."""
+    reach_time: float = 60.0
+    """Simulated seconds a skill of the path may run to reach the start condition."""
+
+    def __post_init__(self) -> None:
+        lo, hi = np.asarray(self.delta_low, float), np.asarray(self.delta_high, float)
+        if lo.shape != (4,) or hi.shape != (4,) or np.any(lo > hi) or not np.all(np.isfinite(lo)):
+            raise ValueError(
+                f"delta_low and delta_high need 4 finite values each with low <= high; got "
+                f"{self.delta_low}, {self.delta_high}"
+            )
+        if not 0 < self.hold[0] <= self.hold[1]:
+            raise ValueError(f"hold must be a range 0 < low <= high (s); got {self.hold}")
+        for name in ("actions_per_try", "tries_per_episode"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be an int >= 1; got {v!r}")
+        if self.rest_time < 0 or self.reach_time <= 0:
+            raise ValueError(
+                f"rest_time must be >= 0 and reach_time > 0 (s); got {self.rest_time}, "
+                f"{self.reach_time}"
+            )
+
+
+@dataclass(frozen=True)
+class ExplorationBatch:
+    """What one call of :meth:`GapExplorer.run` (or :meth:`UnguidedExplorer.run`) did.
+
+    Attributes
+    ----------
+    traces : Traces or None
+        The recorded traces (None if none was recorded).
+    errors : ndarray of shape (sum(lengths),) or None
+        The error of every step of ``traces`` (unguided: 1 until a delivery, then 0).
+    seconds : float
+        Simulated seconds spent, all of it: reaching the start, resting, acting.
+    reach_seconds : float
+        The part spent reaching start situations.
+    n_tries, n_reached : int
+        Tries, and tries in which the start condition was reached.
+    """
+
+    traces: Any
+    errors: np.ndarray | None
+    seconds: float
+    reach_seconds: float
+    n_tries: int
+    n_reached: int
+
+    @property
+    def n_traces(self) -> int:
+        """Number of traces recorded."""
+        return 0 if self.traces is None else self.traces.n_traces
+
+
+def _generator(rng: int | np.random.Generator | None) -> np.random.Generator:
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if rng is None or (isinstance(rng, numbers.Integral) and not isinstance(rng, bool)):
+        return np.random.default_rng(rng)
+    raise TypeError(f"rng must be an int, a numpy Generator or None; got {type(rng).__name__}")
+
+
+class _Recorder:
+    """Random held actions in a world, recorded as traces (the shared core of both explorers)."""
+
+    def __init__(self, world: Any, config: GapExplorationConfig, rng: np.random.Generator,
+                 robot: int) -> None:
+        if not isinstance(config, GapExplorationConfig):
+            raise TypeError(f"config must be a GapExplorationConfig; got {type(config).__name__}")
+        self.world, self.config, self.rng, self.robot = world, config, rng, robot
+        self.lo = np.asarray(config.delta_low, dtype=np.float64)
+        self.hi = np.asarray(config.delta_high, dtype=np.float64)
+        self.dt = float(world.config.control_dt)
+        self.cmd = np.zeros((world.n_robots, 4))
+        self.cmd[:, 2] = 1.0
+        self.A: list[np.ndarray] = []
+        self.I: list[np.ndarray] = []
+        self.O: list[np.ndarray] = []
+        self.deliveries: list[np.ndarray] = []
+
+    def step(self, command: np.ndarray) -> tuple[bool, int]:
+        """One control step; (ok, deliveries credited to the robot). ok False: tipped/diverged."""
+        from sporadic.world import SimulationDiverged
+
+        self.cmd[self.robot] = command
+        try:
+            rep = self.world.step(self.cmd)
+        except SimulationDiverged:
+            return False, 0
+        if rep.tipped[self.robot]:
+            return False, 0
+        return True, sum(1 for _, r in rep.deliveries if r == self.robot)
+
+    def rest(self, seconds: float) -> tuple[bool, int]:
+        """Stand with the gripper at rest for ``seconds``; (ok, steps)."""
+        n = int(round(seconds / self.dt))
+        for k in range(n):
+            ok, _ = self.step(np.array([0.0, 0.0, 1.0, 0.0]))
+            if not ok:
+                return False, k + 1
+        return True, n
+
+    def action(self) -> tuple[bool, int]:
+        """One random held action, recorded; (ok, steps). A failed trace is dropped."""
+        w, i = self.world, self.robot
+        A = self.rng.uniform(self.lo, self.hi)
+        n = max(1, int(round(self.rng.uniform(*self.config.hold) / self.dt)))
+        Is, Os, got = [w.actuator_values(i)], [w.perceive(i).full_vector()], [0]
+        for k in range(n):
+            ok, delivered = self.step(w.actuator_values(i) + A)
+            if not ok:
+                return False, k + 1
+            Is.append(w.actuator_values(i))
+            Os.append(w.perceive(i).full_vector())
+            got.append(got[-1] + delivered)
+        self.A.append(A)
+        self.I.append(np.array(Is))
+        self.O.append(np.array(Os))
+        self.deliveries.append(np.array(got))
+        return True, n
+
+    def take(self) -> tuple[Any, np.ndarray | None]:
+        """The traces recorded since the last call, and their delivery counts per step."""
+        from sporadic.skills.traces import Traces
+        from sporadic.world import ACTUATOR_NAMES
+
+        if not self.A:
+            return None, None
+        tr = Traces.from_list(
+            list(zip(self.A, self.I, self.O, strict=True)),
+            act_names=ACTUATOR_NAMES, obs_names=OBS_ALL_FIELDS, action_kind="delta",
+        )
+        got = np.concatenate(self.deliveries)
+        self.A, self.I, self.O, self.deliveries = [], [], [], []
+        return tr, got
+
+
+class GapExplorer:
+    """Guided exploration of one gap: reach its start condition, then act at random there.
+
+    A *try*: (after the first try of an episode) rest for ``rest_time``; if the start
+    condition does not hold, reach it with the path's skills (each run by
+    :func:`sporadic.skills.execute` until the start condition holds or the skill ends; the
+    last one is given one more run); then ``actions_per_try`` random actions, each recorded
+    as a trace. After ``tries_per_episode`` tries, or a failed reach, a tipped robot or a
+    diverged simulation, the world is reset to a new random situation
+    (``World.reset(seed=rng)``).
+
+    Parameters
+    ----------
+    world : World
+        Robot ``robot`` explores (the world is reset by the explorer).
+    path : sequence of Skill
+        The imitator's skills that lead to the start (:attr:`GapHint.path`).
+    start : StartCondition
+    config : GapExplorationConfig
+    rng : int, Generator or None
+    robot : int
+
+    Notes
+    -----
+    This is an adapter over the trace format of :mod:`sporadic.skills.explore`, which
+    resets the world to its own start situations in every episode and holds a command
+    ``I_0 + A`` fixed; here the start is reached by skills and the action is re-applied
+    to the measured actuator values at every step (see :class:`GapExplorationConfig`).
+    """
+
+    def __init__(
+        self,
+        world: Any,
+        path: Sequence[Any],
+        start: StartCondition,
+        *,
+        config: GapExplorationConfig | None = None,
+        rng: int | np.random.Generator | None = None,
+        robot: int = 0,
+    ) -> None:
+        if not isinstance(start, StartCondition):
+            raise TypeError(f"start must be a StartCondition; got {type(start).__name__}")
+        path = list(path)
+        if not path:
+            raise ValueError(
+                "path is empty: give the skills that lead to the start condition (GapHint.path "
+                "mapped to skill objects); with no explained step before the gap, use the "
+                "imitator's first skill"
+            )
+        self.path = path
+        self.start = start
+        self.config = GapExplorationConfig() if config is None else config
+        self._rec = _Recorder(world, self.config, _generator(rng), robot)
+        self.world, self.robot = world, robot
+        self._tries_in_episode = self.config.tries_per_episode  # forces a reset first
+
+    def _reach(self) -> tuple[bool, float]:
+        from sporadic.skills.explore import execute
+
+        w, i = self.world, self.robot
+        spent = 0.0
+        if self.start.matches(w.perceive(i)):
+            return True, spent
+        runs = [*self.path, self.path[-1]]
+        for skill in runs:
+            ex = execute(w, skill, max_time=self.config.reach_time, success=self.start.matches,
+                         robot=i)
+            spent += ex.time
+            if ex.success:
+                return True, spent
+            if ex.reason in ("tipped", "diverged"):
+                return False, spent
+        return False, spent
+
+    def run(self, n_tries: int) -> ExplorationBatch:
+        """Explore for ``n_tries`` tries; returns the traces and what it cost."""
+        if isinstance(n_tries, bool) or not isinstance(n_tries, numbers.Integral) or n_tries < 1:
+            raise ValueError(f"n_tries must be an int >= 1; got {n_tries!r}")
+        rec, cfg, dt = self._rec, self.config, self._rec.dt
+        seconds = reach = 0.0
+        reached = 0
+        for _ in range(int(n_tries)):
+            if self._tries_in_episode >= cfg.tries_per_episode:
+                self.world.reset(seed=rec.rng)
+                self._tries_in_episode = 0
+            elif cfg.rest_time > 0:
+                ok, n = rec.rest(cfg.rest_time)
+                seconds += n * dt
+                if not ok:
+                    self._tries_in_episode = cfg.tries_per_episode
+                    continue
+            self._tries_in_episode += 1
+            ok, spent = self._reach()
+            seconds += spent
+            reach += spent
+            if not ok:
+                self._tries_in_episode = cfg.tries_per_episode
+                continue
+            reached += 1
+            for _ in range(cfg.actions_per_try):
+                ok, n = rec.action()
+                seconds += n * dt
+                if not ok:
+                    self._tries_in_episode = cfg.tries_per_episode
+                    break
+        traces, _ = rec.take()
+        return ExplorationBatch(traces, None, seconds, reach, int(n_tries), reached)
+
+
+# ============================================================================== learning
+@dataclass(frozen=True)
+class GapSkillFit:
+    """A skill learned for a gap, with its learner (:func:`learn_gap_skill`).
+
+    Attributes
+    ----------
+    skill : LearnedSkill
+    learner : SkillLearner
+        The fitted pipeline (kept traces, clusters, PCA, degrees).
+    n_improving : int
+        Traces that improved the goal's error by at least ``min_improvement``.
+    """
+
+    skill: Any
+    learner: Any
+    n_improving: int
+
+
+def learn_gap_skill(
+    traces: Any,
+    goal: ExplorationGoal,
+    *,
+    name: str | None = None,
+    errors: np.ndarray | None = None,
+    situation: Sequence[str] | None = None,
+    config: GapExplorationConfig | None = None,
+    min_improvement: float = 0.1,
+    goal_error: float = 0.1,
+    patience: int = 10,
+    random_state: int | np.random.Generator | None = None,
+    **learner_kwargs: Any,
+) -> GapSkillFit | None:
+    """Learn a skill for a gap with the pipeline of Sec. 3.2 on the goal's error.
+
+    The :class:`~sporadic.skills.SkillLearner` cuts every trace at its lowest goal error,
+    drops those that improve by less than ``min_improvement`` (in goal-error units: 0.1 is a
+    tenth of the way from :math:`o_a` to :math:`o_b`), clusters with average linkage, runs PCA
+    on the situation and fits the polynomials; the result is wrapped as a
+    :class:`~sporadic.skills.LearnedSkill` that ends at ``goal_error`` or after
+    ``patience`` steps without progress.
+
+    Parameters
+    ----------
+    traces : Traces
+        Exploration traces (perception with all fields, ``OBS_ALL_FIELDS``).
+    goal : ExplorationGoal
+        Its error drives the cut (unless ``errors`` are given).
+    name : str, optional
+        Skill name; default ``"learned_" + "_".join(goal.dims)``.
+    errors : ndarray of shape (sum(lengths),), optional
+        Per-step errors to cut by instead of the goal's (the unguided baseline's reward).
+    situation : sequence of str, optional
+        Situation columns; default all actuators and the goal's fields.
+    config : GapExplorationConfig, optional
+        The exploration's action ranges: the degree search stops below a held-out error of
+        a quarter of each actuator's half range (default ``GapExplorationConfig()``).
+    min_improvement, goal_error, patience :
+        See above.
+    random_state : int, Generator or None
+        Seed of the held-out split.
+    **learner_kwargs :
+        Override other :class:`~sporadic.skills.SkillLearner` arguments.
+
+    Returns
+    -------
+    GapSkillFit or None
+        None when fewer than two traces improve enough (explore more).
+    """
+    from sporadic.skills.pipeline import SkillLearner, segment_argmin
+    from sporadic.world import ACTUATOR_NAMES
+
+    if not isinstance(goal, ExplorationGoal):
+        raise TypeError(f"goal must be an ExplorationGoal; got {type(goal).__name__}")
+    if traces is None:
+        return None
+    cfg = GapExplorationConfig() if config is None else config
+    e = goal.error(traces.O) if errors is None else np.asarray(errors, dtype=np.float64)
+    best = segment_argmin(e, traces.lengths)
+    first = traces.offsets[:-1]
+    n_improving = int(np.sum(e[first] - e[first + best] > min_improvement))
+    if n_improving < 2:
+        return None
+    half = 0.5 * (np.asarray(cfg.delta_high) - np.asarray(cfg.delta_low))
+    kwargs: dict[str, Any] = {
+        "variance": 0.95,
+        "error_threshold": np.maximum(0.25 * half, 1e-6).tolist(),
+        "max_degree": 2,
+        "cluster_threshold": 0.5,
+        "situation": tuple(situation) if situation is not None else (*ACTUATOR_NAMES, *goal.dims),
+        "min_improvement": float(min_improvement),
+        "random_state": random_state,
+    }
+    kwargs.update(learner_kwargs)
+    learner = SkillLearner(**kwargs)
+    try:
+        learner.fit(traces, e)
+    except ValueError:
+        return None
+    skill = learner.to_skill(
+        name or "learned_" + "_".join(goal.dims), goal, goal_error=goal_error,
+        patience=patience, error_name=goal.name,
+    )
+    return GapSkillFit(skill, learner, n_improving)
