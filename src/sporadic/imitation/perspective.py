@@ -1,0 +1,346 @@
+r"""The perspective transform (Alg. 1, line 1): another robot's episode seen through one's own eyes.
+
+The imitator observes the demonstrator from outside (:class:`~sporadic.world.ObservedEpisode`):
+its pose, the balls' positions and its well-being, with noise and with gaps where it was out
+of sight. RECOGNIZE needs the *subjective* observations :math:`o_1 .. o_T`, what the imitator's
+own sensors would have read in the demonstrator's place. :func:`perspective_transform`
+computes them with the imitator's own perception model, the functions of
+:mod:`sporadic.world.perception`:
+
+* ``x_b, y_b, w_b`` -- the imitator's :class:`~sporadic.world.PinholeCamera`, mounted as on its
+  own body (:func:`~sporadic.world.robot_camera_pose` of the demonstrator's pose), applied to
+  the observed balls (:func:`~sporadic.world.perception.nearest_visible_ball`). Occlusion: the
+  imitator knows the map, so a ball whose line of sight from the camera crosses the platform
+  (an axis-aligned box, taller than the camera) is hidden, as ``mj_ray`` hides it in the
+  world. Other robots are not modelled as occluders (the imitator does not know their
+  shape as seen from there); this is the only systematic difference from the
+  demonstrator's own perception.
+* ``h_b`` -- :func:`~sporadic.world.perception.gripper_height`: the bottom height of the ball
+  horizontally nearest the grip point (computable from pose and ball positions alone).
+* ``d_z, theta_z`` -- :func:`~sporadic.world.perception.range_bearing` of the platform
+  centre from the pose.
+
+Gaps (frames where the demonstrator was not seen) are handled explicitly:
+
+* A gap of at most ``max_gap`` frames between two seen frames is *bridged*: pose (with the
+  yaw unwrapped), balls and well-being are interpolated linearly in time, and the frames
+  count as valid (``valid[t]`` True, ``observed[t]`` False).
+* A longer gap, or frames before the first / after the last seen frame, are *invalid*:
+  they are filled by the same interpolation (or by holding the nearest seen frame) only so
+  that every array is finite, and ``valid[t]`` is False. :func:`sporadic.imitation.build_recognition_model`
+  gives invalid frames an uninformative emission (the same for every region) and the
+  steps touching them neutral votes (the same for every skill, at least theta), so that
+  the imitator neither guesses a region from what it did not see nor declares a missing
+  link where it was not looking.
+
+Observation noise: the observed pose and balls carry Gaussian noise (``ObserverConfig``),
+which per-step error changes amplify (a 2 cm jitter on the pose is a 3 cm jitter on a
+step's change of ``d_z``, as large as the progress of a slow drive). ``smooth`` applies a
+centred moving average of that many frames to the pose (unwrapped yaw) and the balls over
+each run of valid frames before the transform (shrinking at the run's ends); 1 switches it
+off. It is the imitator's own estimate of the demonstrator's track, not extra knowledge.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sporadic.world import ObservedEpisode, PinholeCamera, WorldConfig
+from sporadic.world._mjcf import BALL_RADIUS
+from sporadic.world.perception import (
+    OBS_FIELDS,
+    gripper_height,
+    nearest_visible_ball,
+    range_bearing,
+    robot_camera_pose,
+)
+
+__all__ = ["SubjectiveEpisode", "perspective_transform", "platform_occludes"]
+
+
+@dataclass(frozen=True, eq=False)
+class SubjectiveEpisode:
+    """The demonstrator's episode as the imitator's own perception.
+
+    Attributes
+    ----------
+    times : ndarray of shape (T,)
+        Simulated time (s) of each frame.
+    obs : ndarray of shape (T, 6)
+        Subjective observations in :data:`~sporadic.world.OBS_FIELDS` order; finite
+        everywhere (invalid frames hold interpolated or held values, see ``valid``).
+    ball_in_view : ndarray of shape (T,), dtype bool
+        Whether the imitator's camera would see a ball there (when False, x_b = y_b = w_b = 0).
+    observed : ndarray of shape (T,), dtype bool
+        Whether the demonstrator was actually seen at that frame.
+    valid : ndarray of shape (T,), dtype bool
+        Seen, or inside a bridged short gap; invalid frames carry no information.
+    wellbeing : ndarray of shape (T,)
+        The demonstrator's observed well-being :math:`e_t` (gaps interpolated).
+    charger : ndarray of shape (T, 2)
+        ``d_c`` (m) and ``theta_c`` (rad) of the charging spot from the pose (the imitator
+        knows the map). The battery is not observable from outside.
+    """
+
+    times: np.ndarray
+    obs: np.ndarray
+    ball_in_view: np.ndarray
+    observed: np.ndarray
+    valid: np.ndarray
+    wellbeing: np.ndarray
+    charger: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.times.shape[0])
+
+    @property
+    def step_valid(self) -> np.ndarray:
+        """(T-1,) bool: step t -> t+1 has valid frames at both ends."""
+        return self.valid[:-1] & self.valid[1:]
+
+    def window(self, start: int, stop: int) -> SubjectiveEpisode:
+        """Frames ``start:stop`` as a new episode."""
+        sl = slice(start, stop)
+        return SubjectiveEpisode(
+            self.times[sl], self.obs[sl], self.ball_in_view[sl], self.observed[sl],
+            self.valid[sl], self.wellbeing[sl], self.charger[sl],
+        )
+
+    def field(self, name: str) -> np.ndarray:
+        """One perception field over the episode, shape (T,).
+
+        ``name`` is one of :data:`~sporadic.world.OBS_FIELDS`, ``"ball_in_view"`` (0.0 / 1.0),
+        ``"d_c"`` or ``"theta_c"``. The battery is not observable: asking for it raises.
+        """
+        if name in OBS_FIELDS:
+            return self.obs[:, OBS_FIELDS.index(name)]
+        if name == "ball_in_view":
+            return self.ball_in_view.astype(float)
+        if name == "d_c":
+            return self.charger[:, 0]
+        if name == "theta_c":
+            return self.charger[:, 1]
+        raise ValueError(
+            f"field {name!r} cannot be seen from outside; observable fields are "
+            f"{OBS_FIELDS + ('ball_in_view', 'd_c', 'theta_c')}"
+        )
+
+
+def platform_occludes(
+    cam_pos: np.ndarray,
+    targets: np.ndarray,
+    platform_center: tuple[float, float] | np.ndarray,
+    platform_size: float,
+    platform_height: float,
+) -> np.ndarray:
+    """Whether the segment from ``cam_pos`` to each target crosses the platform box.
+
+    The platform is the axis-aligned box ``|x - cx|, |y - cy| <= size / 2``,
+    ``0 <= z <= height`` (slab test).
+
+    Parameters
+    ----------
+    cam_pos : array-like of shape (3,)
+    targets : ndarray of shape (N, 3)
+    platform_center : (2,)
+    platform_size, platform_height : float
+
+    Returns
+    -------
+    ndarray of shape (N,), dtype bool
+
+    Examples
+    --------
+    >>> platform_occludes([0.0, 0.0, 0.27], np.array([[3.0, 0.0, 0.11], [0.0, 3.0, 0.11]]),
+    ...                   (1.5, 0.0), 1.0, 0.3).tolist()
+    [True, False]
+    """
+    p = np.asarray(cam_pos, dtype=float).reshape(3)
+    q = np.asarray(targets, dtype=float).reshape(-1, 3)
+    h = 0.5 * float(platform_size)
+    lo = np.array([platform_center[0] - h, platform_center[1] - h, 0.0])
+    hi = np.array([platform_center[0] + h, platform_center[1] + h, float(platform_height)])
+    d = q - p
+    t0 = np.zeros(q.shape[0])
+    t1 = np.ones(q.shape[0])
+    hit = np.ones(q.shape[0], dtype=bool)
+    for k in range(3):
+        dk = d[:, k]
+        par = np.abs(dk) < 1e-12
+        inside = (p[k] >= lo[k]) & (p[k] <= hi[k])
+        hit &= ~par | inside
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a = (lo[k] - p[k]) / dk
+            b = (hi[k] - p[k]) / dk
+        near = np.where(par, -np.inf, np.minimum(a, b))
+        far = np.where(par, np.inf, np.maximum(a, b))
+        t0 = np.maximum(t0, near)
+        t1 = np.minimum(t1, far)
+    return hit & (t0 <= t1)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    padded = np.concatenate(([False], mask, [False]))
+    edges = np.flatnonzero(padded[1:] != padded[:-1])
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def _moving_average(x: np.ndarray, window: int) -> np.ndarray:
+    """Centred moving average along axis 0, the window shrinking symmetrically at the ends."""
+    n = x.shape[0]
+    if window <= 1 or n < 3:
+        return x.copy()
+    half = window // 2
+    c = np.concatenate([np.zeros((1,) + x.shape[1:]), np.cumsum(x, axis=0)])
+    out = np.empty_like(x)
+    for t in range(n):
+        r = min(half, t, n - 1 - t)
+        out[t] = (c[t + r + 1] - c[t - r]) / (2 * r + 1)
+    return out
+
+
+def _fill(times: np.ndarray, known: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Linear interpolation of ``values`` (T, ...) in time from the ``known`` frames,
+    holding the first/last known value outside them."""
+    flat = values.reshape(values.shape[0], -1)
+    out = np.empty_like(flat)
+    tk = times[known]
+    for j in range(flat.shape[1]):
+        out[:, j] = np.interp(times, tk, flat[known, j])
+    return out.reshape(values.shape)
+
+
+def perspective_transform(
+    observed: ObservedEpisode,
+    world_config: WorldConfig | None = None,
+    *,
+    camera: PinholeCamera | None = None,
+    radius: float = BALL_RADIUS,
+    max_gap: int = 5,
+    smooth: int = 1,
+    occlusion: bool = True,
+) -> SubjectiveEpisode:
+    r"""What the imitator's own sensors would have read in the demonstrator's place.
+
+    Parameters
+    ----------
+    observed : ObservedEpisode
+        What the imitator saw of the demonstrator (pose, balls, well-being, visible mask).
+    world_config : WorldConfig, optional
+        The map the imitator knows (platform centre, size, height); default ``WorldConfig()``.
+    camera : PinholeCamera, optional
+        The imitator's own camera; default ``PinholeCamera()`` (the robots' camera).
+    radius : float
+        Ball radius (m).
+    max_gap : int >= 0
+        Longest run of unseen frames that is bridged by interpolation (see the module
+        docstring); longer gaps are invalid frames.
+    smooth : int >= 1
+        Width (frames) of the centred moving average applied to the seen track; 1: none.
+    occlusion : bool
+        Hide balls behind the platform (see the module docstring).
+
+    Returns
+    -------
+    SubjectiveEpisode
+
+    Raises
+    ------
+    ValueError
+        If the episode has fewer than 2 frames, or the demonstrator was never seen.
+
+    Examples
+    --------
+    A demonstrator 2 m in front of a ball, seen by a perfect tracker:
+
+    >>> from sporadic.world import ObservedEpisode
+    >>> ep = ObservedEpisode(times=[0.1, 0.2], visible=np.array([True, True]),
+    ...     pose=[[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]], balls=[[[2.0, 0.0, 0.11]]] * 2,
+    ...     wellbeing=[0.5, 0.5])
+    >>> sub = perspective_transform(ep)
+    >>> sub.obs.shape, sub.ball_in_view.tolist(), round(float(sub.obs[0, 0]), 6)
+    ((2, 6), [True, True], 0.0)
+    """
+    if not isinstance(observed, ObservedEpisode):
+        raise TypeError(
+            f"observed must be an ObservedEpisode (sporadic.world.observe_episode or "
+            f"Observer.episode()); got {type(observed).__name__}"
+        )
+    n = len(observed)
+    if n < 2:
+        raise ValueError(
+            f"observed episode has {n} frame(s); the perspective transform (and RECOGNIZE) "
+            "needs at least 2"
+        )
+    for name, v in (("max_gap", max_gap), ("smooth", smooth)):
+        if isinstance(v, bool) or not isinstance(v, int | np.integer):
+            raise TypeError(f"{name} must be an int; got {type(v).__name__}")
+    if max_gap < 0:
+        raise ValueError(f"max_gap must be >= 0 frames; got {max_gap}")
+    if smooth < 1:
+        raise ValueError(f"smooth must be >= 1 frame (1 = no smoothing); got {smooth}")
+    cfg = world_config or WorldConfig()
+    camera = camera or PinholeCamera()
+    seen = np.asarray(observed.visible, dtype=bool)
+    if not seen.any():
+        raise ValueError(
+            "the demonstrator was never seen in this episode (visible is all False); there "
+            "is nothing to recognise"
+        )
+    times = np.asarray(observed.times, dtype=float)
+    pose = np.array(observed.pose, dtype=float)
+    # unwrap over seen frames only: the zeros of unseen frames must not create jumps
+    idx = np.flatnonzero(seen)
+    pose[idx, 2] = np.unwrap(pose[idx, 2])
+    balls = np.array(observed.balls, dtype=float)
+    wb = np.array(observed.wellbeing, dtype=float)
+
+    valid = seen.copy()
+    for a, b in _runs(~seen):
+        if a > 0 and b < n and b - a <= max_gap:
+            valid[a:b] = True
+    pose = _fill(times, seen, pose)
+    balls = _fill(times, seen, balls)
+    wb = np.clip(_fill(times, seen, wb), 0.0, 1.0)
+    if smooth > 1:
+        for a, b in _runs(valid):
+            pose[a:b] = _moving_average(pose[a:b], smooth)
+            balls[a:b] = _moving_average(balls[a:b], smooth)
+
+    platform = np.asarray(cfg.platform_center, dtype=float)
+    charger_xy = np.asarray(cfg.charger_center, dtype=float)
+    obs = np.zeros((n, len(OBS_FIELDS)))
+    charger = np.zeros((n, 2))
+    in_view = np.zeros(n, dtype=bool)
+    for t in range(n):
+        p = pose[t].copy()
+        p[2] = math.remainder(p[2], 2.0 * math.pi)
+        cam_pose = robot_camera_pose(p)
+        bt = balls[t]
+        visible = None
+        if occlusion and bt.shape[0]:
+            hidden = platform_occludes(
+                cam_pose[0], bt, cfg.platform_center, cfg.platform_size, cfg.platform_height
+            )
+            visible = lambda j, hidden=hidden: not bool(hidden[j])  # noqa: E731
+        seen_ball = nearest_visible_ball(camera, cam_pose, bt, radius, visible)
+        d_z, th_z = range_bearing(p, platform)
+        obs[t, 3] = gripper_height(p, bt, radius)
+        obs[t, 4] = d_z
+        obs[t, 5] = th_z
+        charger[t] = range_bearing(p, charger_xy)
+        if seen_ball is not None:
+            obs[t, :3] = seen_ball[1]
+            in_view[t] = True
+    return SubjectiveEpisode(
+        times=times,
+        obs=obs,
+        ball_in_view=in_view,
+        observed=seen,
+        valid=valid,
+        wellbeing=wb,
+        charger=charger,
+    )
