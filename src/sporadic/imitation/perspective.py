@@ -27,8 +27,9 @@ Gaps (frames where the demonstrator was not seen) are handled explicitly:
   count as valid (``valid[t]`` True, ``observed[t]`` False).
 * A longer gap, or frames before the first / after the last seen frame, are *invalid*:
   they are filled by the same interpolation (or by holding the nearest seen frame) only so
-  that every array is finite, and ``valid[t]`` is False. :func:`sporadic.imitation.build_recognition_model`
-  gives invalid frames an uninformative emission (the same for every region) and the
+  that every array is finite, and ``valid[t]`` is False.
+  :func:`sporadic.imitation.build.build_recognition_model` gives invalid frames an
+  uninformative emission (the same for every region) and the
   steps touching them neutral votes (the same for every skill, at least theta), so that
   the imitator neither guesses a region from what it did not see nor declares a missing
   link where it was not looking.
@@ -144,9 +145,15 @@ def platform_occludes(
     Parameters
     ----------
     cam_pos : array-like of shape (3,)
+        Start of the line of sight (the camera).
     targets : ndarray of shape (N, 3)
+        Its ends (ball centres).
     platform_center : (2,)
-    platform_size, platform_height : float
+        Centre (x, y) of the platform.
+    platform_size : float
+        Side of the square platform (m).
+    platform_height : float
+        Height of its top (m).
 
     Returns
     -------
@@ -203,8 +210,10 @@ def _moving_average(x: np.ndarray, window: int) -> np.ndarray:
 
 
 def _fill(times: np.ndarray, known: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Linear interpolation of ``values`` (T, ...) in time from the ``known`` frames,
-    holding the first/last known value outside them."""
+    """Interpolate ``values`` (T, ...) linearly in time from the ``known`` frames.
+
+    Outside the known frames the first / last known value is held.
+    """
     flat = values.reshape(values.shape[0], -1)
     out = np.empty_like(flat)
     tk = times[known]
