@@ -10,6 +10,7 @@ from sporadic.skills.pipeline import (
     cluster_representatives,
     cluster_traces,
     cut_traces,
+    polynomial_design,
     select_polynomial_degree,
     trace_features,
 )
@@ -327,3 +328,19 @@ def test_component_split_gives_exactly_the_plain_average_linkage_partition():
         np.testing.assert_array_equal(a, b)
         pairs = set(zip(a.tolist(), ref.tolist(), strict=True))
         assert len(pairs) == len(set(a.tolist())) == len(set(ref.tolist())), t
+
+
+def test_unreachable_threshold_picks_the_simplest_degree_within_one_standard_error():
+    rng = np.random.default_rng(30)
+    Z = rng.normal(size=(400, 2))
+    y = 0.8 * Z[:, 0] - 0.3 * Z[:, 1] + rng.normal(0, 0.5, 400)  # linear + big noise
+    sel = select_polynomial_degree(Z[:300], y[:300], Z[300:], y[300:], threshold=0.01,
+                                   max_degree=3)
+    assert not sel.converged and sel.degree == 1
+    e, se = sel.heldout_errors, sel.heldout_se
+    assert e[1] <= e.min() + se[int(np.argmin(e))]
+    assert e[0] > e.min() + se[int(np.argmin(e))]  # degree 0 is clearly worse
+    # the standard error matches the closed form on the residuals
+    p, c = sel.trials[1]
+    q = (polynomial_design(Z[300:], p) @ c - y[300:]) ** 2
+    np.testing.assert_allclose(se[1], q.std(ddof=1) / (2 * np.sqrt(q.mean()) * 10.0))

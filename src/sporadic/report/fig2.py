@@ -26,7 +26,7 @@ def plot_fig2(
     path: str | os.PathLike[str],
     *,
     actuator: int | str = 0,
-    dims: tuple[int, int] = (0, 1),
+    dims: tuple[int, int] | str = "auto",
     grid: int = 30,
     dpi: int = 110,
 ) -> str:
@@ -40,9 +40,11 @@ def plot_fig2(
         Output PNG path (its directory must exist).
     actuator : int or str
         Index or name (``learner.act_names_``) of the actuator component ``a_i``.
-    dims : (int, int)
-        The two PCA dimensions on the axes; the others are held at 0 (their mean). With a
-        single kept PCA dimension the panels show curves instead.
+    dims : (int, int) or "auto"
+        The two PCA dimensions on the axes; the others are held at 0 (their mean).
+        ``"auto"``: the two along which the chosen polynomial varies most over the
+        training points (each varied alone). With a single kept PCA dimension the panels
+        show curves instead.
     grid : int
         Grid points per axis of the surface.
     dpi : int
@@ -65,11 +67,21 @@ def plot_fig2(
         if not 0 <= i < len(names):
             raise ValueError(f"actuator index {i} out of range for {len(names)} actuators")
     k = int(learner.n_components_)
-    if k >= 2:
+    sel = learner.selections_[i]
+    if k >= 2 and isinstance(dims, str):
+        if dims != "auto":
+            raise ValueError(f"dims must be two PCA dimensions or 'auto'; got {dims!r}")
+        spread = []
+        for j in range(k):
+            Zj = np.zeros_like(learner.Z_)
+            Zj[:, j] = learner.Z_[:, j]
+            spread.append(float(np.var(polynomial_design(Zj, learner.powers_[i])
+                                       @ learner.coefs_[i])))
+        d0, d1 = sorted(int(j) for j in np.argsort(spread)[::-1][:2])
+    elif k >= 2:
         d0, d1 = (int(d) for d in dims)
         if d0 == d1 or not (0 <= d0 < k and 0 <= d1 < k):
             raise ValueError(f"dims must be two different PCA dimensions below {k}; got {dims}")
-    sel = learner.selections_[i]
     trials = sel.trials[: sel.degree + 1]
     Z, y, train = learner.Z_, learner.targets_[:, i], learner.train_mask_
     n = len(trials)

@@ -138,10 +138,12 @@ APPROACH_BALL_EXPLORATION = ExplorationConfig(
 ball must end up between open paddles)."""
 
 APPROACH_CHARGER_EXPLORATION = ExplorationConfig(
-    command_low=(-0.3, -1.5, 1.0, 0.0), command_high=(0.8, 1.5, 1.0, 0.0), hold=(0.5, 3.0),
+    command_low=(0.0, -1.5, 1.0, 0.0), command_high=(0.8, 1.5, 1.0, 0.0), hold=(0.5, 3.0),
     actions_per_episode=6, start="anywhere", stop_when_ball_lost=False,
 )
-"""Approach charger: drive and turn at random from anywhere on the field."""
+"""Approach charger: drive forward and turn at random from anywhere on the field. Without
+reversing, a trace facing away from the charger improves only by turning towards it (with
+reversing, backing up improves too, and the mean improving action does neither well)."""
 
 _STARTS = ("ball_in_view", "anywhere")
 
@@ -317,7 +319,7 @@ def _learn(
     t0 = time.perf_counter()
     traces = explore(world, n_traces, config=config, rng=gen, progress=progress)
     t1 = time.perf_counter()
-    kwargs = {"situation": situation, "random_state": gen}
+    kwargs = {"situation": situation, "cluster_threshold": 0.75, "random_state": gen}
     kwargs.update(learner_kwargs)
     skill, learner = learn_skill(
         traces, error, name=name, learner=SkillLearner(**kwargs), goal_error=goal_error,
@@ -342,7 +344,9 @@ def learn_approach_ball(
     """Explore and learn the imitator's approach-ball skill from Eq. 1.
 
     ``learner_kwargs`` override the :class:`SkillLearner` hyperparameters (situation
-    columns default to :data:`APPROACH_BALL_SITUATION`). The skill ends at Eq. 1 error
+    columns default to :data:`APPROACH_BALL_SITUATION`, ``cluster_threshold`` to 0.75,
+    about the median nearest-neighbour distance of the z-scored trace attributes, so
+    that clustering merges about a third of the traces). The skill ends at Eq. 1 error
     ``goal_error`` or after ``patience`` steps without improvement.
     """
     return _learn(
@@ -363,7 +367,13 @@ def learn_approach_charger(
     patience: int = 30,
     **learner_kwargs: Any,
 ) -> LearnedResult:
-    """Explore and learn the approach-charger skill from the error over ``d_c, theta_c``."""
+    """Explore and learn the approach-charger skill from the error over ``d_c, theta_c``.
+
+    As :func:`learn_approach_ball`, with :data:`APPROACH_CHARGER_SITUATION` and
+    ``min_improvement=0.3`` by default: only traces that lowered the error by 0.3 (about
+    0.3 m closer) are kept, since small improvements come from nearly any action here.
+    """
+    learner_kwargs = {"min_improvement": 0.3, **learner_kwargs}
     return _learn(
         world, n_traces, config, approach_charger_error, name="approach_charger",
         situation=APPROACH_CHARGER_SITUATION, rng=rng, progress=progress,

@@ -147,15 +147,28 @@ def cut_traces(
 
 
 # ------------------------------------------------------------------------ step 2: cluster
-def trace_features(traces: Traces) -> np.ndarray:
+def trace_features(
+    traces: Traces, act_columns: Any = None, obs_columns: Any = None
+) -> np.ndarray:
     """The clustering attributes ``(A, I_0, O_0, O_end)`` of every trace.
+
+    Parameters
+    ----------
+    traces : Traces
+        The (cut) traces.
+    act_columns, obs_columns : array-like of int, optional
+        Only these actuator / perception columns (e.g. the situation's: "actuators that
+        don't influence the effect can be ignored"); None takes all.
 
     Returns
     -------
     ndarray of shape (N, 2 * n_act + 2 * n_obs)
+        (with all columns).
     """
+    ia = slice(None) if act_columns is None else np.asarray(act_columns, dtype=np.int64)
+    io = slice(None) if obs_columns is None else np.asarray(obs_columns, dtype=np.int64)
     I0, O0 = traces.starts()
-    return np.hstack([traces.A, I0, O0, traces.ends()])
+    return np.hstack([traces.A[:, ia], I0[:, ia], O0[:, io], traces.ends()[:, io]])
 
 
 def _standardize(X: np.ndarray) -> np.ndarray:
@@ -475,15 +488,18 @@ class DegreeSelection:
         The chosen degree.
     heldout_errors : ndarray of shape (n_tried,)
         Held-out RMSE of the degrees ``0 .. n_tried - 1`` that were tried.
+    heldout_se : ndarray of shape (n_tried,)
+        Standard error of each held-out RMSE (delta method on the squared residuals).
     converged : bool
         Whether the chosen degree's held-out error fell below the threshold (otherwise
-        every degree up to the maximum was tried and the best held-out one was chosen).
+        every degree up to the maximum was tried; see :func:`select_polynomial_degree`).
     trials : tuple of (powers, coef)
         The polynomial fitted on the training part for each degree tried (Fig. 2).
     """
 
     degree: int
     heldout_errors: np.ndarray
+    heldout_se: np.ndarray
     converged: bool
     trials: tuple[tuple[np.ndarray, np.ndarray], ...]
 
@@ -500,8 +516,13 @@ def select_polynomial_degree(
     """Try degrees 0, 1, ..., ``max_degree``; stop at the first with held-out RMSE < threshold.
 
     Held-out RMSE: ``sqrt(mean((f_d(Z_test) - y_test) ** 2))`` with ``f_d`` fitted on the
-    training part. If no degree gets below ``threshold``, the degree with the smallest
-    held-out error is chosen and ``converged`` is False.
+    training part. If no degree gets below ``threshold`` (``converged`` False), the
+    simplest degree whose held-out RMSE is within one standard error of the smallest is
+    chosen (the "one-standard-error rule"): a higher degree must beat a lower one by more
+    than the held-out estimate's own noise, otherwise the simpler polynomial wins -- the
+    paper's "simplest reasonable hypothesis" when the threshold is out of reach. The
+    standard error of an RMSE ``r`` from ``n`` squared residuals ``q_i`` is
+    ``sd(q) / (2 r sqrt(n))``.
     """
     if int(max_degree) != max_degree or max_degree < 0:
         raise ValueError(
@@ -509,17 +530,24 @@ def select_polynomial_degree(
             "actions)"
         )
     errors: list[float] = []
+    ses: list[float] = []
     trials = []
+    n = max(1, y_test.shape[0])
     for d in range(int(max_degree) + 1):
         powers, coef = fit_polynomial(Z_train, y_train, d)
         pred = polynomial_design(Z_test, powers) @ coef
-        err = float(np.sqrt(np.mean((pred - y_test) ** 2)))
+        q = (pred - y_test) ** 2
+        err = float(np.sqrt(np.mean(q)))
+        sd = float(np.std(q, ddof=1)) if q.shape[0] > 1 else 0.0
         errors.append(err)
+        ses.append(sd / (2.0 * err * np.sqrt(n)) if err > 0 else 0.0)
         trials.append((powers, coef))
         if err < threshold:
-            return DegreeSelection(d, np.array(errors), True, tuple(trials))
-    best = int(np.argmin(errors))
-    return DegreeSelection(best, np.array(errors), False, tuple(trials))
+            return DegreeSelection(d, np.array(errors), np.array(ses), True, tuple(trials))
+    e = np.array(errors)
+    best = int(np.argmin(e))
+    chosen = int(np.flatnonzero(e <= e[best] + ses[best])[0])
+    return DegreeSelection(chosen, e, np.array(ses), False, tuple(trials))
 
 
 # -------------------------------------------------------------------------- the estimator
@@ -555,6 +583,12 @@ class SkillLearner:
         Error decrease a trace must achieve to be kept (see :func:`cut_traces`).
     standardize : bool
         z-score the clustering attributes and the situation before clustering and PCA.
+    cluster_on : {"situation", "all"}
+        Cluster on ``(A, I_0, O_0, O_end)`` restricted to the situation's actuator and
+        perception columns (``"situation"``; the same as ``"all"`` when ``situation`` is
+        None), or on every column. Restricting matters with z-scoring: a column that
+        only holds sensor noise (a fixed actuator, a battery level) would otherwise
+        weigh as much as the ball's position.
     random_state : int, Generator or None
         Seed of the held-out split.
 
@@ -579,6 +613,8 @@ class SkillLearner:
         Per actuator, the monomial exponents and coefficients of the final polynomial.
     heldout_errors_ : list of ndarray
         Per actuator, the held-out RMSE of every degree tried.
+    heldout_se_ : list of ndarray
+        Their standard errors.
     converged_ : ndarray of bool, shape (n_act,)
     selections_ : list of DegreeSelection
         Per actuator, the full degree search (trial polynomials, for Fig. 2).
@@ -612,6 +648,7 @@ class SkillLearner:
         situation: Sequence[str] | None = None,
         min_improvement: float = 0.0,
         standardize: bool = True,
+        cluster_on: str = "situation",
         random_state: int | np.random.Generator | None = None,
     ) -> None:
         self.variance = variance
@@ -623,6 +660,7 @@ class SkillLearner:
         self.situation = situation
         self.min_improvement = min_improvement
         self.standardize = standardize
+        self.cluster_on = cluster_on
         self.random_state = random_state
 
     def get_params(self) -> dict[str, Any]:
@@ -632,7 +670,7 @@ class SkillLearner:
             for k in (
                 "variance", "error_threshold", "max_degree", "cluster_threshold",
                 "n_clusters", "holdout", "situation", "min_improvement", "standardize",
-                "random_state",
+                "cluster_on", "random_state",
             )
         }
 
@@ -701,11 +739,22 @@ class SkillLearner:
         if not isinstance(traces, Traces):
             raise TypeError(f"traces must be a Traces; got {type(traces).__name__}")
         thr = self._check_params(traces.n_act)
+        if self.cluster_on not in ("situation", "all"):
+            raise ValueError(
+                f"cluster_on must be 'situation' or 'all'; got {self.cluster_on!r}"
+            )
         sit_idx = self._situation_index(traces)
         rng = np.random.default_rng(self.random_state)
 
         kept, kept_index = cut_traces(traces, errors, min_improvement=self.min_improvement)
-        feats = trace_features(kept)
+        if self.cluster_on == "situation":
+            n_act = traces.n_act
+            acts = sit_idx[sit_idx < n_act]
+            feats = trace_features(
+                kept, acts if acts.size else None, sit_idx[sit_idx >= n_act] - n_act
+            )
+        else:
+            feats = trace_features(kept)
         labels = cluster_traces(
             feats, threshold=self.cluster_threshold, n_clusters=self.n_clusters,
             standardize=self.standardize,
@@ -756,6 +805,7 @@ class SkillLearner:
         self.selections_ = selections
         self.degrees_ = np.array([s.degree for s in selections], dtype=np.int64)
         self.heldout_errors_ = [s.heldout_errors for s in selections]
+        self.heldout_se_ = [s.heldout_se for s in selections]
         self.converged_ = np.array([s.converged for s in selections])
         self.powers_ = powers
         self.coefs_ = coefs

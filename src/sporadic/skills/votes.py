@@ -607,11 +607,11 @@ def fit_skill_votes(
     if active is not None and len(active) != len(eps):
         raise ValueError(f"active has {len(active)} masks for {len(eps)} episodes")
     deltas, ctxs = [], []
-    for k, O in enumerate(eps):
-        O = np.asarray(O, dtype=np.float64)  # noqa: E741
-        if O.ndim != 2 or O.shape[0] < 2:
-            raise ValueError(f"episode {k} must have shape (T >= 2, n_obs); got {O.shape}")
-        e = np.asarray(error_fn(O), dtype=np.float64)
+    for k, ep in enumerate(eps):
+        obs = np.asarray(ep, dtype=np.float64)
+        if obs.ndim != 2 or obs.shape[0] < 2:
+            raise ValueError(f"episode {k} must have shape (T >= 2, n_obs); got {obs.shape}")
+        e = np.asarray(error_fn(obs), dtype=np.float64)
         d = np.diff(e)
         m = np.ones(d.shape[0], dtype=bool)
         if active is not None:
@@ -624,7 +624,7 @@ def fit_skill_votes(
             m = m & (d < 0)
         deltas.append(d[m])
         if context_dim:
-            ctxs.append(O[:-1, :context_dim][m])
+            ctxs.append(obs[:-1, :context_dim][m])
     D = np.concatenate(deltas)
     C = np.concatenate(ctxs) if context_dim else None
     return VoteModel(**kwargs).fit(D, contexts=C)
