@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from sporadic.skills import LearnedSkill
+from sporadic.skills.base import Skill
 from sporadic.skills.errors import ERROR_FUNCTIONS, approach_ball_error
 from sporadic.skills.explore import (
     APPROACH_BALL_EXPLORATION,
@@ -65,6 +66,7 @@ def test_exploration_config_errors(world):
 
 def test_learned_approach_ball_brings_the_ball_into_the_gripper(world, learned):
     L = learned.learner
+    assert isinstance(learned.skill, Skill)  # the protocol of skills/base.py
     assert L.situation_columns_ == ("v", "omega", "x_b", "y_b", "w_b")
     assert L.n_traces_kept_ < L.n_traces_in_ == 500
     assert 1 <= L.n_components_ <= 5 and L.explained_variance_ >= 0.95
