@@ -1,0 +1,775 @@
+r"""The paper's experiment (Sec. 5): an imitator recognises a demonstrator's lift as a missing link.
+
+Stages
+------
+1. :func:`train_imitator` -- the imitator's own life. It learns *approach ball* from
+   exploration traces by the skill pipeline (:func:`sporadic.skills.learn_approach_ball`),
+   has a handcrafted *approach goal* (:class:`PlatformApproach`: the demonstrator's
+   :class:`~sporadic.skills.ApproachGoal` without a held ball, so it ends at the platform's
+   edge) and no lift. Its strategy comes from living in the world with those two skills
+   (:class:`~sporadic.strategy.agent.Agent`: regions, SMDP, per-drive strategies). Its
+   votes are calibrated on its own executions (the agent's per-step error records). The
+   trained imitator is saved in a cache directory and reused by every demonstration seed.
+2. :func:`observe_demonstration` -- a world with the demonstrator (robot 0) and the imitator
+   (robot 1). The demonstrator starts facing a ball (1.5-4 m away, clear of the platform)
+   and runs :class:`~sporadic.skills.ScriptedDemonstrator` (``"lift"``: approach ball ->
+   lift ball -> approach goal) or :class:`~sporadic.skills.PushDemonstrator` (``"push"``,
+   the control: approach ball -> push ball, only behaviour the imitator has too). The
+   imitator stands at a vantage point from which it sees the demonstrator, the ball and
+   the platform, and turns on the spot to keep the demonstrator in view (towards where it
+   last saw it). It observes with noise (:class:`~sporadic.world.ObserverConfig` defaults)
+   and gaps. It watches until the demonstrator's visible well-being rises (the delivery:
+   Alg. 1's :math:`e_1 < e_T`) -- for the push control, until the demonstrator stops at the
+   platform -- or ``max_steps``. The true labels are recorded for scoring only.
+3. :func:`recognize_episode` -- perspective transform, the RECOGNIZE input from the
+   imitator's knowledge (:mod:`sporadic.imitation.build`), and a decoder (``"viterbi"``,
+   ``"online"``) or a baseline (``"argmax"``: per-step arg-max of the votes;
+   ``"greedy"``: plain Viterbi on the greedy policy's transitions).
+4. :func:`episode_metrics` -- scored against the truth: approach ball <-> B, lift <-> missing
+   link, approach goal (push ball) <-> G.
+
+Metrics
+-------
+``agreement``
+    Per true class (approach ball, lift, approach goal), the fraction of its steps that
+    recognition labelled with the corresponding class (B, missing link, G); the mean over
+    the classes present (macro average). Every step counts, also the unseen ones.
+``link_found``
+    Whether some missing link overlaps the true lift span.
+``link_iou``
+    The largest intersection-over-union of a missing link's steps with the lift's steps.
+``extra_links``
+    Number of missing links that do not overlap the lift.
+``false_link``
+    Push control: whether any missing link was declared (``false_links`` is its mean).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sporadic.experiments.registry import register
+from sporadic.experiments.rundir import RunDir, atomic_write_json
+from sporadic.imitation import recognize, recognize_argmax, recognize_greedy
+from sporadic.imitation.build import (
+    ImitatorKnowledge,
+    SkillVotes,
+    build_recognition_model,
+    change_noise,
+    greedy_policy,
+)
+from sporadic.imitation.perspective import (
+    SubjectiveEpisode,
+    perspective_transform,
+    platform_occludes,
+)
+from sporadic.imitation.recognize import Recognition, RecognitionModel
+from sporadic.skills.errors import LIFT_TARGET, approach_ball_error, approach_goal_error
+from sporadic.skills.handcrafted import (
+    IDLE,
+    ApproachGoal,
+    PushDemonstrator,
+    ScriptedDemonstrator,
+)
+from sporadic.skills.learned import LearnedSkill
+from sporadic.strategy import load_strategy, save_strategy
+from sporadic.world import (
+    Episode,
+    EpisodeRecorder,
+    ObservedEpisode,
+    Observer,
+    ObserverConfig,
+    World,
+    WorldConfig,
+)
+from sporadic.world.perception import robot_camera_pose
+
+__all__ = [
+    "DECODERS",
+    "METHODS",
+    "Demonstration",
+    "EpisodeRecognition",
+    "PaperConfig",
+    "PlatformApproach",
+    "TrainedImitator",
+    "episode_metrics",
+    "observe_demonstration",
+    "recognize_episode",
+    "run_paper_demo",
+    "summarize_metrics",
+    "train_imitator",
+]
+
+DECODERS = ("viterbi", "online")
+"""The two RECOGNIZE decoders."""
+METHODS = ("viterbi", "online", "argmax", "greedy")
+"""Decoders and baselines, in table order."""
+VARIANTS = ("lift", "push")
+"""Demonstration variants."""
+
+TRUE_CLASSES = {
+    "approach_ball": "B",
+    "lift_ball": "link",
+    "approach_goal": "G",
+    "push_ball": "G",
+}
+"""Ground-truth label -> the class recognition should give (B, G or missing link)."""
+SKILL_CLASSES = {"approach_ball": "B", "approach_goal": "G"}
+"""The imitator's skill names -> their class."""
+
+
+# --------------------------------------------------------------------------- config
+
+
+@dataclass(frozen=True)
+class PaperConfig:
+    """The paper's experiment (small-budget defaults suitable for a demo)."""
+
+    seed: int = 0
+    """Seed of the demonstration episodes (start, vantage point, observation noise)."""
+    imitator_seed: int = 0
+    """Seed of the imitator's training; the same trained imitator serves every seed."""
+    approach_ball_traces: int = 1000
+    """Exploration traces for learning approach ball (Sec. 3.2)."""
+    life_seconds: float = 1500.0
+    """Simulated seconds the imitator lives with its skills to learn its strategy."""
+    runs_per_episode: int = 8
+    """Skill runs after which an episode of the imitator's life is reset."""
+    skill_timeout: float = 60.0
+    """Simulated seconds after which one of the imitator's skill runs is stopped."""
+    smooth: int = 5
+    """Frames of the moving average on the observed track (perspective transform)."""
+    max_gap: int = 5
+    """Longest run of unseen frames that is bridged by interpolation."""
+    vote_window: int = 9
+    """Steps (odd) of the median error change a vote is computed from."""
+    vote_prior: float = 0.5
+    """Prior of "the skill" against "standing still" in the votes."""
+    noise_draws: int = 8
+    """Draws of the bootstrap of the observation noise (per episode)."""
+    theta: float = 0.5
+    """Missing-link threshold on the votes."""
+    min_gap: int = 3
+    """Shortest unexplained run (steps) that counts as a missing link (viterbi)."""
+    min_explained: int = 3
+    """Shortest explained run between two missing links that survives (viterbi)."""
+    max_steps: int = 1200
+    """Longest observed episode (control steps of 0.1 s)."""
+    ball_distance: tuple[float, float] = (1.5, 4.0)
+    """Range (m) of the ball's distance from the demonstrator at the start."""
+    ball_clearance: float = 1.5
+    """Smallest distance (m) of the ball from the platform's edge at the start."""
+    vantage_distance: tuple[float, float] = (1.5, 5.0)
+    """Range (m) of the imitator's distance from the ball."""
+    observation_noise: bool = True
+    """Observe with the default noise of :class:`~sporadic.world.ObserverConfig`."""
+
+
+def _training_key(cfg: PaperConfig) -> str:
+    keys = ("imitator_seed", "approach_ball_traces", "life_seconds", "runs_per_episode",
+            "skill_timeout", "vote_window", "vote_prior")
+    blob = json.dumps({k: getattr(cfg, k) for k in keys}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+# --------------------------------------------------------------------------- imitator
+
+
+class PlatformApproach(ApproachGoal):
+    """The imitator's approach goal: the handcrafted one without a held ball.
+
+    The same stages as :class:`~sporadic.skills.ApproachGoal` (stage at a face of the
+    platform, align, creep in), with open paddles and the lift down, and no held-ball
+    check (the imitator cannot lift). With the lift down its paddles meet the platform's
+    side, so it ends at the platform's edge: when the drive stalls there for 1 s (or would
+    release). Its error is the same approach-goal error (whose held-ball term is then
+    always on: a constant).
+    """
+
+    name = "approach_goal"
+
+    def act(self, obs, actuators):  # noqa: D102 - see the class docstring
+        cmd = super().act(dataclasses.replace(obs, h_b=max(obs.h_b, LIFT_TARGET)), actuators)
+        if self._phase not in ("stage", "align", "drive") or (
+            self._phase == "drive" and self._stall >= 10
+        ):
+            self.succeeded = True
+        cmd[2], cmd[3] = 1.0, 0.0
+        return cmd
+
+    def done(self, obs) -> bool:
+        """At the platform's edge (``succeeded``) or timed out."""
+        return self.succeeded or self.failed or self.steps >= 900
+
+
+IMITATOR_ERRORS = (approach_ball_error, approach_goal_error)
+"""The imitator's error functions, in skill order (approach ball, approach goal)."""
+
+
+@dataclass
+class TrainedImitator:
+    """A trained imitator: its skills and what recognition uses of it.
+
+    Attributes
+    ----------
+    knowledge : ImitatorKnowledge
+        Regions, SMDP, skills' error functions and votes.
+    approach_ball : LearnedSkill
+        The learned skill.
+    stats : dict
+        How it was trained (times, runs, regions, ...).
+    path : Path or None
+        Where it is saved.
+    """
+
+    knowledge: ImitatorKnowledge
+    approach_ball: LearnedSkill
+    stats: dict
+    path: Path | None = None
+
+    def save(self, path: str | Path) -> Path:
+        """Save into directory ``path`` (skill npz, strategy, votes npz, ``imitator.json``)."""
+        d = Path(path)
+        d.mkdir(parents=True, exist_ok=True)
+        self.approach_ball.save(d / "approach_ball.npz")
+        save_strategy(self.knowledge.layer, d / "strategy")
+        for name, sv in zip(self.knowledge.skill_names, self.knowledge.votes, strict=True):
+            sv.save(d / f"votes_{name}.npz")
+        atomic_write_json(d / "imitator.json", {
+            "fields": list(self.knowledge.fields),
+            "skill_names": list(self.knowledge.skill_names),
+            "control_dt": self.knowledge.control_dt,
+            "stats": self.stats,
+        })
+        self.path = d
+        return d
+
+    @classmethod
+    def load(cls, path: str | Path) -> TrainedImitator:
+        """Read what :meth:`save` wrote."""
+        d = Path(path)
+        meta = json.loads((d / "imitator.json").read_text())
+        layer = load_strategy(d / "strategy")
+        names = tuple(meta["skill_names"])
+        votes = tuple(SkillVotes.load(d / f"votes_{n}.npz") for n in names)
+        skill = LearnedSkill.load(d / "approach_ball.npz", error=approach_ball_error)
+        knowledge = ImitatorKnowledge(
+            layer=layer, fields=tuple(meta["fields"]), skill_names=names,
+            error_fns=IMITATOR_ERRORS, votes=votes, control_dt=float(meta["control_dt"]),
+        )
+        return cls(knowledge, skill, dict(meta["stats"]), d)
+
+
+def _own_error_traces(agent, skill: int) -> tuple[np.ndarray, np.ndarray]:
+    """Skill ``skill``'s error over each of the agent's own runs of it: (errors, lengths)."""
+    a = agent.step_arrays()
+    errs, lengths = [], []
+    for r in np.unique(a["run"][a["skill"] == skill]):
+        m = a["run"] == r
+        e = np.r_[a["error_before"][m, skill][:1], a["error_after"][m, skill]]
+        errs.append(e)
+        lengths.append(e.shape[0])
+    return np.concatenate(errs), np.asarray(lengths)
+
+
+def train_imitator(
+    cfg: PaperConfig | None = None,
+    seed: int | None = None,
+    *,
+    cache_dir: str | Path | None = None,
+    log=None,
+) -> TrainedImitator:
+    """Train the imitator (or load it from ``cache_dir`` if it was trained with this budget).
+
+    Parameters
+    ----------
+    cfg : PaperConfig, optional
+    seed : int, optional
+        Overrides ``cfg.imitator_seed``.
+    cache_dir : path, optional
+        Directory of saved imitators; each budget and seed gets ``imitator-<key>/``.
+    log : logging.Logger, optional
+
+    Returns
+    -------
+    TrainedImitator
+    """
+    from sporadic.skills.explore import learn_approach_ball, place_ball_in_view
+    from sporadic.strategy.agent import Agent
+
+    cfg = cfg or PaperConfig()
+    if seed is not None:
+        cfg = dataclasses.replace(cfg, imitator_seed=int(seed))
+    target = None
+    if cache_dir is not None:
+        target = Path(cache_dir) / f"imitator-{_training_key(cfg)}"
+        if (target / "imitator.json").is_file():
+            if log:
+                log.info("imitator: loaded from %s", target)
+            return TrainedImitator.load(target)
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(cfg.imitator_seed)
+    learned = learn_approach_ball(n_traces=cfg.approach_ball_traces, rng=rng)
+    t1 = time.perf_counter()
+    if log:
+        log.info("imitator: approach ball learned from %d traces in %.1f s wall (%s)",
+                 cfg.approach_ball_traces, t1 - t0, learned.skill)
+    world = World(WorldConfig())
+    agent = Agent(world, [learned.skill, PlatformApproach()], skill_timeout=cfg.skill_timeout,
+                  seed=rng)
+    episodes = 0
+    while agent.age < cfg.life_seconds:
+        # the imitator's day starts where it sees a ball (it has no search skill)
+        place_ball_in_view(world, agent.rng)
+        agent.begin_episode()
+        for _ in range(cfg.runs_per_episode):
+            agent.step()
+            if agent.episode_end is not None:
+                break
+        episodes += 1
+    agent.layer.replan()
+    t2 = time.perf_counter()
+    votes = []
+    for b in range(agent.n_skills):
+        e, n = _own_error_traces(agent, b)
+        votes.append(SkillVotes(window=cfg.vote_window, prior=cfg.vote_prior).fit(e, n))
+    ra = agent.run_arrays()
+    stats = {
+        "training_key": _training_key(cfg),
+        "imitator_seed": cfg.imitator_seed,
+        "explore_wall_s": round(t1 - t0, 2),
+        "life_wall_s": round(t2 - t1, 2),
+        "life_sim_s": round(float(agent.age), 1),
+        "episodes": episodes,
+        "runs": len(agent.runs),
+        "runs_per_skill": [int(np.sum(ra["skill"] == b)) for b in range(agent.n_skills)],
+        "regions": int(agent.layer.abstraction.n_regions_),
+        "calibration_steps": [int(v.changes_.shape[0]) for v in votes],
+        "approach_ball_degrees": list(learned.skill.degrees),
+    }
+    knowledge = ImitatorKnowledge(
+        layer=agent.layer, fields=tuple(agent.fields), skill_names=tuple(agent.skill_names),
+        error_fns=IMITATOR_ERRORS, votes=tuple(votes), control_dt=agent.dt,
+    )
+    imitator = TrainedImitator(knowledge, learned.skill, stats)
+    if log:
+        log.info("imitator: lived %.0f s simulated (%d runs, %d regions) in %.1f s wall",
+                 agent.age, len(agent.runs), stats["regions"], t2 - t1)
+    if target is not None:
+        imitator.save(target)
+    return imitator
+
+
+# --------------------------------------------------------------------------- observing
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """One observed demonstration.
+
+    Attributes
+    ----------
+    variant : {"lift", "push"}
+    seed : int
+    episode : Episode
+        The recording (both robots; robot 0 is the demonstrator, its true labels in
+        ``episode.labels[:, 0]``).
+    observed : ObservedEpisode
+        What the imitator saw of the demonstrator (the only input of recognition).
+    labels : ndarray of shape (T,) of str
+        The demonstrator's true skill per recorded step (the skill that produced it).
+    delivered : bool
+        Whether the demonstrator delivered the ball (lift) within the episode.
+    """
+
+    variant: str
+    seed: int
+    episode: Episode
+    observed: ObservedEpisode
+    labels: np.ndarray
+    delivered: bool
+
+
+def _platform_gap(xy: np.ndarray, cfg: WorldConfig) -> float:
+    q = np.abs(np.asarray(xy, float) - np.asarray(cfg.platform_center)) - 0.5 * cfg.platform_size
+    return float(np.hypot(max(q[0], 0.0), max(q[1], 0.0)))
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def _sight_clear(frm: np.ndarray, to: np.ndarray, wcfg: WorldConfig, z: float) -> bool:
+    cam = np.array([frm[0], frm[1], 0.27])
+    tgt = np.array([[to[0], to[1], z]])
+    return not bool(platform_occludes(cam, tgt, wcfg.platform_center, wcfg.platform_size,
+                                      wcfg.platform_height)[0])
+
+
+def _scenario(cfg: PaperConfig, wcfg: WorldConfig, rng: np.random.Generator):
+    """(demonstrator pose, ball xy, imitator pose) of a demonstration start."""
+    half = 0.5 * wcfg.field_size
+    platform = np.asarray(wcfg.platform_center, dtype=float)
+    for _ in range(10000):
+        d = np.array([rng.uniform(-half + 0.6, half - 0.6), rng.uniform(-half + 0.6, half - 0.6),
+                      rng.uniform(-math.pi, math.pi)])
+        if _platform_gap(d[:2], wcfg) < 1.0:
+            continue
+        r = rng.uniform(*cfg.ball_distance)
+        bearing = d[2] + math.radians(rng.uniform(-20.0, 20.0))
+        ball = d[:2] + r * np.array([math.cos(bearing), math.sin(bearing)])
+        if np.any(np.abs(ball) > half - 0.5) or _platform_gap(ball, wcfg) < cfg.ball_clearance:
+            continue
+        cam = robot_camera_pose(d)[0]
+        if platform_occludes(cam, np.array([[ball[0], ball[1], 0.11]]), wcfg.platform_center,
+                             wcfg.platform_size, wcfg.platform_height)[0]:
+            continue
+        for _ in range(200):
+            xy = rng.uniform(-half + 0.6, half - 0.6, size=2)
+            dist = float(np.linalg.norm(xy - ball))
+            if not cfg.vantage_distance[0] <= dist <= cfg.vantage_distance[1]:
+                continue
+            if np.linalg.norm(xy - d[:2]) < 1.2 or _platform_gap(xy, wcfg) < 1.0:
+                continue
+            if np.linalg.norm(xy - platform) > 7.0:
+                continue
+            if _segment_distance(xy, ball, platform) < 1.2 or _segment_distance(xy, d[:2], ball) < 1.0:
+                continue
+            if not (_sight_clear(xy, ball, wcfg, 0.11) and _sight_clear(xy, d[:2], wcfg, 0.11)):
+                continue
+            yaw = math.atan2(d[1] - xy[1], d[0] - xy[0])
+            return d, ball, np.array([xy[0], xy[1], yaw])
+    raise RuntimeError("could not place a demonstration scenario; widen the distance ranges")
+
+
+def observe_demonstration(
+    imitator: TrainedImitator | None,
+    seed: int,
+    variant: str = "lift",
+    cfg: PaperConfig | None = None,
+) -> Demonstration:
+    """Run one demonstration and record what the imitator sees of it (see the module docstring).
+
+    Parameters
+    ----------
+    imitator : TrainedImitator or None
+        Not consulted while observing (the imitator only turns to watch); accepted so that
+        the stage reads as "the imitator observes".
+    seed : int
+        Seeds the start, the vantage point and the observation noise.
+    variant : {"lift", "push"}
+    cfg : PaperConfig, optional
+
+    Returns
+    -------
+    Demonstration
+    """
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {VARIANTS}; got {variant!r}")
+    cfg = cfg or PaperConfig()
+    wcfg = WorldConfig(n_robots=2, n_balls=1)
+    world = World(wcfg)
+    rng = np.random.default_rng([int(seed), VARIANTS.index(variant)])
+    demo_pose, ball, imit_pose = _scenario(cfg, wcfg, rng)
+    world.reset(seed=rng, robot_poses=[demo_pose, imit_pose], ball_positions=[ball])
+    demo = (ScriptedDemonstrator if variant == "lift" else PushDemonstrator).from_world(world)
+    ocfg = ObserverConfig() if cfg.observation_noise else ObserverConfig(
+        pose_noise_xy=0.0, pose_noise_yaw=0.0, ball_noise=0.0, wellbeing_noise=0.0)
+    observer = Observer(target=0, observer=1, config=ocfg, seed=rng)
+    rec = EpisodeRecorder(meta={"seed": int(seed), "variant": variant})
+    obs = world.perceive(0)
+    demo.reset(obs)
+    last_seen: np.ndarray | None = None
+    delivered = False
+    for _ in range(cfg.max_steps):
+        cmd = np.zeros((2, 4))
+        cmd[:, 2] = 1.0
+        cmd[0] = demo.act(obs, world.actuator_values(0))
+        label = "" if demo.current_skill == IDLE else demo.current_skill
+        if variant == "push" and label == "back_off":
+            break  # the push reached the platform: the demonstrator's attempt is over
+        me = world.robot_pose(1)
+        if last_seen is None:
+            omega = 1.0
+        else:
+            bearing = math.remainder(
+                math.atan2(last_seen[1] - me[1], last_seen[0] - me[0]) - me[2], 2 * math.pi)
+            omega = float(np.clip(3.0 * bearing, -2.0, 2.0))
+        cmd[1] = [0.0, omega, 1.0, 0.0]
+        report = world.step(cmd)
+        rec.record(world, cmd, [label, ""], report=report)
+        if observer.observe(world):
+            last_seen = observer.episode().pose[-1, :2]
+        if report.tipped.any():
+            break
+        if report.deliveries:
+            delivered = True
+            break  # the demonstrator's well-being rose: the episode is worth imitating
+        obs = world.perceive(0)
+    episode = rec.episode()
+    return Demonstration(variant, int(seed), episode, observer.episode(), episode.labels[:, 0],
+                         delivered)
+
+
+# --------------------------------------------------------------------------- recognising
+
+
+@dataclass
+class EpisodeRecognition:
+    """Recognition of one demonstration by one method, with its scores.
+
+    Attributes
+    ----------
+    method : str
+        ``"viterbi"``, ``"online"``, ``"argmax"`` or ``"greedy"``.
+    recognition : Recognition
+    model : RecognitionModel
+    subjective : SubjectiveEpisode
+    metrics : dict
+    """
+
+    method: str
+    recognition: Recognition
+    model: RecognitionModel
+    subjective: SubjectiveEpisode
+    metrics: dict = field(default_factory=dict)
+
+
+def _transform(cfg: PaperConfig):
+    wcfg = WorldConfig()
+    return lambda ep: perspective_transform(ep, wcfg, max_gap=cfg.max_gap, smooth=cfg.smooth)
+
+
+def prepare_model(
+    imitator: TrainedImitator, demo: Demonstration, cfg: PaperConfig | None = None
+) -> tuple[RecognitionModel, SubjectiveEpisode]:
+    """Perspective transform, noise bootstrap and the RECOGNIZE input for one demonstration."""
+    cfg = cfg or PaperConfig()
+    transform = _transform(cfg)
+    sub = transform(demo.observed)
+    k = imitator.knowledge
+    noise = change_noise(demo.observed, transform, k.error_fns, window=cfg.vote_window,
+                         n_draws=cfg.noise_draws, rng=np.random.default_rng([demo.seed, 7]))
+    model = build_recognition_model(k, sub, noise=noise, theta=cfg.theta)
+    return model, sub
+
+
+def recognize_episode(
+    imitator: TrainedImitator,
+    demo: Demonstration,
+    methods: Sequence[str] = METHODS,
+    cfg: PaperConfig | None = None,
+) -> dict[str, EpisodeRecognition]:
+    """Recognise one demonstration with each method and score it.
+
+    Parameters
+    ----------
+    imitator : TrainedImitator
+    demo : Demonstration
+    methods : sequence of str
+        From :data:`METHODS`.
+    cfg : PaperConfig, optional
+
+    Returns
+    -------
+    dict
+        Method name -> :class:`EpisodeRecognition`.
+    """
+    cfg = cfg or PaperConfig()
+    bad = [m for m in methods if m not in METHODS]
+    if bad:
+        raise ValueError(f"unknown methods {bad}; choose from {METHODS}")
+    model, sub = prepare_model(imitator, demo, cfg)
+    out = {}
+    for m in methods:
+        if m in DECODERS:
+            rec = recognize(model, decoding=m, min_gap=cfg.min_gap,
+                            min_explained=cfg.min_explained)
+        elif m == "argmax":
+            rec = recognize_argmax(model)
+        else:
+            rec = recognize_greedy(model, greedy_policy(imitator.knowledge.layer, (1.0, 0.0)))
+        out[m] = EpisodeRecognition(m, rec, model, sub, episode_metrics(rec, demo.labels))
+    return out
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    padded = np.concatenate(([False], mask, [False]))
+    edges = np.flatnonzero(padded[1:] != padded[:-1])
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def step_classes(labels: np.ndarray) -> np.ndarray:
+    """True class of every step t -> t+1 (the label that produced observation t+1), (T-1,)."""
+    lab = np.asarray(labels)
+    return np.array([TRUE_CLASSES.get(str(x), "other") for x in lab[1:]], dtype=object)
+
+
+def predicted_classes(rec: Recognition) -> np.ndarray:
+    """Recognised class of every step t -> t+1: B, G or link, shape (T-1,)."""
+    names = rec.skill_names
+    return np.array(
+        ["link" if i < 0 else SKILL_CLASSES.get(names[i], names[i]) for i in rec.labels[:-1]],
+        dtype=object,
+    )
+
+
+def episode_metrics(rec: Recognition, labels: np.ndarray) -> dict[str, Any]:
+    """Scores of one recognition against the true labels (see the module docstring)."""
+    truth = step_classes(labels)
+    pred = predicted_classes(rec)
+    per_class = {}
+    for c in ("B", "link", "G"):
+        sel = truth == c
+        if sel.any():
+            per_class[c] = float(np.mean(pred[sel] == c))
+    lift = _runs(truth == "link")
+    links = [(g.t_start, g.t_end) for g in rec.missing_links]
+    out: dict[str, Any] = {
+        "agreement": float(np.mean(list(per_class.values()))) if per_class else float("nan"),
+        "n_links": len(links),
+        "n_steps": int(truth.shape[0]),
+    }
+    out.update({f"recall_{c}": v for c, v in per_class.items()})
+    if lift:
+        la, lb = lift[0][0], lift[-1][1]
+        ious, overlap = [], []
+        for a, b in links:
+            inter = max(0, min(b, lb) - max(a, la))
+            ious.append(inter / (max(b, lb) - min(a, la)))
+            overlap.append(inter > 0)
+        out["link_found"] = bool(any(overlap))
+        out["link_iou"] = float(max(ious)) if ious else 0.0
+        out["extra_links"] = int(sum(1 for o in overlap if not o))
+        out["lift_span"] = [int(la), int(lb)]
+    else:
+        out["false_link"] = bool(links)
+    return out
+
+
+def summarize_metrics(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """Means over episodes: agreement, link_found, link_iou, extra_links (lift episodes) and
+    false_links (push episodes), for one method.
+    """
+    lift = [r for r in rows if "link_found" in r]
+    push = [r for r in rows if "false_link" in r]
+
+    def mean(key, rs):
+        vals = [float(r[key]) for r in rs if key in r]
+        return float(np.mean(vals)) if vals else float("nan")
+
+    return {
+        "agreement": mean("agreement", lift),
+        "link_found": mean("link_found", lift),
+        "link_iou": mean("link_iou", lift),
+        "extra_links": mean("extra_links", lift),
+        "false_links": mean("false_link", push),
+        "push_agreement": mean("agreement", push),
+        "n_lift": len(lift),
+        "n_push": len(push),
+    }
+
+
+# --------------------------------------------------------------------------- the demo
+
+
+def run_paper_demo(out_dir: str | Path, cfg: PaperConfig | None = None, *, log=None,
+                   cache_dir: str | Path | None = None) -> dict[str, Any]:
+    """The whole experiment on a small budget: train, observe one lift and one push episode,
+    recognise, draw Fig. 5, write ``paper_demo.json``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Directory for the files (created): ``imitator-*/`` (the trained imitator, unless
+        ``cache_dir`` is given), ``lift.npz`` and ``push.npz`` (the recorded episodes),
+        ``fig5.png``, ``paper_demo.json``.
+    cfg : PaperConfig, optional
+    log : logging.Logger, optional
+    cache_dir : path, optional
+        Where trained imitators are kept (default ``out_dir``).
+
+    Returns
+    -------
+    dict
+        Metrics per method and variant, and the imitator's training stats.
+    """
+    from sporadic.report.fig5 import plot_fig5
+
+    cfg = cfg or PaperConfig()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    imitator = train_imitator(cfg, cache_dir=cache_dir or out, log=log)
+    results: dict[str, Any] = {"imitator": imitator.stats}
+    recs = {}
+    for variant in VARIANTS:
+        demo = observe_demonstration(imitator, cfg.seed, variant, cfg)
+        demo.episode.save(out / f"{variant}.npz")
+        r = recognize_episode(imitator, demo, METHODS, cfg)
+        recs[variant] = (demo, r)
+        results[variant] = {
+            "steps": len(demo.episode), "delivered": demo.delivered,
+            "visible_fraction": round(demo.observed.visible_fraction, 3),
+            **{m: r[m].metrics for m in METHODS},
+        }
+        if log:
+            m = r["viterbi"].metrics
+            log.info("%s episode: %d steps, viterbi %s", variant, len(demo.episode),
+                     {k: m[k] for k in m if k in ("agreement", "link_iou", "n_links",
+                                                   "false_link")})
+    demo, r = recs["lift"]
+    plot_fig5(demo.labels, {m: r[m].recognition for m in DECODERS}, out / "fig5.png",
+              dt=imitator.knowledge.control_dt)
+    results["wall_s"] = round(time.perf_counter() - t0, 1)
+    atomic_write_json(out / "paper_demo.json", results)
+    return results
+
+
+# --------------------------------------------------------------------------- CLI stages
+
+
+@register("observe", config=PaperConfig)
+def observe_stage(config: PaperConfig, run: RunDir) -> dict[str, Any]:
+    """Observe one lift demonstration and one push control (training the imitator if needed)."""
+    imitator = train_imitator(config, cache_dir=run.models_dir, log=run.logger)
+    metrics: dict[str, Any] = {}
+    for variant in VARIANTS:
+        demo = observe_demonstration(imitator, config.seed, variant, config)
+        demo.episode.save(run.path / f"{variant}.npz")
+        metrics[f"{variant}_steps"] = len(demo.episode)
+        metrics[f"{variant}_visible_fraction"] = round(demo.observed.visible_fraction, 3)
+        if variant == "lift":
+            metrics["lift_delivered"] = demo.delivered
+    return metrics
+
+
+@register("recognize", config=PaperConfig)
+def recognize_stage(config: PaperConfig, run: RunDir) -> dict[str, Any]:
+    """The paper's experiment: train, observe, RECOGNIZE (both decoders, two baselines), Fig. 5."""
+    res = run_paper_demo(run.path / "paper", config, log=run.logger, cache_dir=run.models_dir)
+    fig = run.path / "paper" / "fig5.png"
+    target = run.figure_path("fig5")
+    target.write_bytes(fig.read_bytes())
+    run.set_caption(target, "Fig. 5: the demonstrator's true skills against what the imitator "
+                    "understood (B, G, missing link), for both decoders.")
+    flat: dict[str, Any] = {}
+    for variant in VARIANTS:
+        for m in METHODS:
+            for k, v in res[variant][m].items():
+                if isinstance(v, bool | int | float):
+                    flat[f"{variant}_{m}_{k}"] = v
+    flat["wall_s"] = res["wall_s"]
+    return flat
