@@ -114,8 +114,11 @@ DECODERS = ("viterbi", "online")
 """The two RECOGNIZE decoders."""
 METHODS = ("viterbi", "online", "argmax", "greedy")
 """Decoders and baselines, in table order."""
-VARIANTS = ("lift", "push")
-"""Demonstration variants."""
+VARIANTS = ("lift", "push", "pushball")
+"""Demonstration variants: ``lift`` (the scripted demonstrator), ``push`` (the control made
+of the imitator's kinds of skill, :class:`SkillsetDemonstrator`) and ``pushball``
+(:class:`~sporadic.skills.PushDemonstrator`, whose push retreats and drives round behind
+the ball: behaviour the imitator does not have)."""
 
 TRUE_CLASSES = {
     "approach_ball": "B",
@@ -147,6 +150,8 @@ class PaperConfig:
     """Skill runs after which an episode of the imitator's life is reset."""
     skill_timeout: float = 60.0
     """Simulated seconds after which one of the imitator's skill runs is stopped."""
+    region_radius: float = 0.35
+    """Novelty radius of the imitator's regions (normalised units of its region vector)."""
     smooth: int = 5
     """Frames of the moving average on the observed track (perspective transform)."""
     max_gap: int = 5
@@ -177,7 +182,7 @@ class PaperConfig:
 
 def _training_key(cfg: PaperConfig) -> str:
     keys = ("imitator_seed", "approach_ball_traces", "life_seconds", "runs_per_episode",
-            "skill_timeout", "vote_window", "vote_prior")
+            "skill_timeout", "region_radius", "vote_window", "vote_prior")
     blob = json.dumps({k: getattr(cfg, k) for k in keys}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
@@ -294,11 +299,13 @@ def train_imitator(
     Parameters
     ----------
     cfg : PaperConfig, optional
+        The budget (default ``PaperConfig()``).
     seed : int, optional
         Overrides ``cfg.imitator_seed``.
     cache_dir : path, optional
         Directory of saved imitators; each budget and seed gets ``imitator-<key>/``.
     log : logging.Logger, optional
+        Progress messages.
 
     Returns
     -------
@@ -326,7 +333,7 @@ def train_imitator(
                  cfg.approach_ball_traces, t1 - t0, learned.skill)
     world = World(WorldConfig())
     agent = Agent(world, [learned.skill, PlatformApproach()], skill_timeout=cfg.skill_timeout,
-                  seed=rng)
+                  novelty_radius=cfg.region_radius, seed=rng)
     episodes = 0
     while agent.age < cfg.life_seconds:
         # the imitator's day starts where it sees a ball (it has no search skill)
@@ -371,6 +378,56 @@ def train_imitator(
 
 
 # --------------------------------------------------------------------------- observing
+
+
+class SkillsetDemonstrator:
+    """Control demonstrator made of the imitator's own kinds of skill.
+
+    Approach ball (the demonstrator's handcrafted :class:`~sporadic.skills.ApproachBall`),
+    then approach goal without lifting (:class:`PlatformApproach`), which pushes the ball
+    between its open paddles towards the platform and stops at the platform's edge; if the
+    approach fails it approaches the ball again. Labels ``approach_ball`` and
+    ``approach_goal``; :attr:`finished` once at the platform's edge.
+    """
+
+    labels = ("approach_ball", "approach_goal")
+
+    def __init__(self, platform_center, charger_center, platform_size):
+        from sporadic.skills.handcrafted import ApproachBall
+
+        self.skills = {
+            "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
+            "approach_goal": PlatformApproach(platform_center, charger_center, platform_size),
+        }
+        self.reset(None)
+
+    @classmethod
+    def from_world(cls, world) -> SkillsetDemonstrator:
+        """The demonstrator for a world's map."""
+        c = world.config
+        return cls(c.platform_center, c.charger_center, c.platform_size)
+
+    def reset(self, obs) -> None:
+        """Start with approach ball."""
+        self.finished = False
+        self.current_skill = "approach_ball"
+        self.skills["approach_ball"].start(obs)
+
+    def act(self, obs, actuators):
+        """Command (4,) for this step; updates :attr:`current_skill` first."""
+        name = self.current_skill
+        skill = self.skills[name]
+        if not self.finished and skill.done(obs):
+            if name == "approach_ball":
+                self.current_skill = "approach_goal" if skill.succeeded else "approach_ball"
+            else:
+                self.finished = bool(skill.succeeded)
+                self.current_skill = "approach_goal" if skill.succeeded else "approach_ball"
+            self.skills[self.current_skill].start(obs)
+        if self.finished:
+            return np.array([0.0, 0.0, 1.0, 0.0])
+        return self.skills[self.current_skill].act(obs, np.asarray(actuators, dtype=float))
+
 
 
 @dataclass(frozen=True)
@@ -445,7 +502,8 @@ def _scenario(cfg: PaperConfig, wcfg: WorldConfig, rng: np.random.Generator):
                 continue
             if np.linalg.norm(xy - platform) > 7.0:
                 continue
-            if _segment_distance(xy, ball, platform) < 1.2 or _segment_distance(xy, d[:2], ball) < 1.0:
+            if (_segment_distance(xy, ball, platform) < 1.2
+                    or _segment_distance(xy, d[:2], ball) < 1.0):
                 continue
             if not (_sight_clear(xy, ball, wcfg, 0.11) and _sight_clear(xy, d[:2], wcfg, 0.11)):
                 continue
@@ -469,8 +527,10 @@ def observe_demonstration(
         the stage reads as "the imitator observes".
     seed : int
         Seeds the start, the vantage point and the observation noise.
-    variant : {"lift", "push"}
+    variant : {"lift", "push", "pushball"}
+        Which demonstrator (see :data:`VARIANTS`).
     cfg : PaperConfig, optional
+        Scenario and episode length.
 
     Returns
     -------
@@ -484,7 +544,8 @@ def observe_demonstration(
     rng = np.random.default_rng([int(seed), VARIANTS.index(variant)])
     demo_pose, ball, imit_pose = _scenario(cfg, wcfg, rng)
     world.reset(seed=rng, robot_poses=[demo_pose, imit_pose], ball_positions=[ball])
-    demo = (ScriptedDemonstrator if variant == "lift" else PushDemonstrator).from_world(world)
+    demo = {"lift": ScriptedDemonstrator, "push": SkillsetDemonstrator,
+            "pushball": PushDemonstrator}[variant].from_world(world)
     ocfg = ObserverConfig() if cfg.observation_noise else ObserverConfig(
         pose_noise_xy=0.0, pose_noise_yaw=0.0, ball_noise=0.0, wellbeing_noise=0.0)
     observer = Observer(target=0, observer=1, config=ocfg, seed=rng)
@@ -498,7 +559,7 @@ def observe_demonstration(
         cmd[:, 2] = 1.0
         cmd[0] = demo.act(obs, world.actuator_values(0))
         label = "" if demo.current_skill == IDLE else demo.current_skill
-        if variant == "push" and label == "back_off":
+        if label == "back_off" or (variant == "push" and demo.finished):
             break  # the push reached the platform: the demonstrator's attempt is over
         me = world.robot_pose(1)
         if last_seen is None:
@@ -577,10 +638,13 @@ def recognize_episode(
     Parameters
     ----------
     imitator : TrainedImitator
+        Its knowledge builds the RECOGNIZE input.
     demo : Demonstration
+        Only ``demo.observed`` is used for recognition; ``demo.labels`` for scoring.
     methods : sequence of str
         From :data:`METHODS`.
     cfg : PaperConfig, optional
+        Perspective, vote and decoder settings.
 
     Returns
     -------
@@ -660,8 +724,10 @@ def episode_metrics(rec: Recognition, labels: np.ndarray) -> dict[str, Any]:
 
 
 def summarize_metrics(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
-    """Means over episodes: agreement, link_found, link_iou, extra_links (lift episodes) and
-    false_links (push episodes), for one method.
+    """Means over the episodes of one method.
+
+    ``agreement``, ``link_found``, ``link_iou`` and ``extra_links`` over the lift episodes,
+    ``false_links`` and ``push_agreement`` over the control episodes.
     """
     lift = [r for r in rows if "link_found" in r]
     push = [r for r in rows if "false_link" in r]
@@ -687,17 +753,21 @@ def summarize_metrics(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
 
 def run_paper_demo(out_dir: str | Path, cfg: PaperConfig | None = None, *, log=None,
                    cache_dir: str | Path | None = None) -> dict[str, Any]:
-    """The whole experiment on a small budget: train, observe one lift and one push episode,
-    recognise, draw Fig. 5, write ``paper_demo.json``.
+    """Run the whole experiment on a small budget.
+
+    Train (or load) the imitator, observe one episode of each variant, recognise them with
+    every method, draw Fig. 5 of the lift episode, write ``paper_demo.json``.
 
     Parameters
     ----------
     out_dir : path
         Directory for the files (created): ``imitator-*/`` (the trained imitator, unless
-        ``cache_dir`` is given), ``lift.npz`` and ``push.npz`` (the recorded episodes),
-        ``fig5.png``, ``paper_demo.json``.
+        ``cache_dir`` is given), ``<variant>.npz`` (the recorded episodes), ``fig5.png``,
+        ``paper_demo.json``.
     cfg : PaperConfig, optional
+        The budget (default ``PaperConfig()``).
     log : logging.Logger, optional
+        Progress messages.
     cache_dir : path, optional
         Where trained imitators are kept (default ``out_dir``).
 

@@ -316,13 +316,17 @@ def change_noise(
     Parameters
     ----------
     observed : ObservedEpisode
+        What the imitator saw (its ``config`` holds the noise).
     transform : callable
         ``transform(observed) -> SubjectiveEpisode`` (the same one recognition uses).
     error_fns : sequence of callable
         Vectorised error functions over (T, 6) observations, one per skill.
     window : odd int
+        Window of the changes (:func:`window_changes`).
     n_draws : int >= 2
+        Bootstrap draws.
     rng : int, Generator or None
+        Source of the bootstrap noise.
 
     Returns
     -------
@@ -382,6 +386,7 @@ def marginal_log_emission(
     Parameters
     ----------
     abstraction : NearestNeighbourAbstraction
+        The imitator's regions.
     values : ndarray of shape (T, d)
         Region vectors; the entries of unobserved dimensions are ignored (may be NaN).
     observed : sequence of bool, length d
@@ -532,6 +537,7 @@ def build_recognition_model(
     Parameters
     ----------
     knowledge : ImitatorKnowledge
+        What the imitator knows (checked for consistency first).
     subjective : SubjectiveEpisode
         The demonstrator's episode after the perspective transform.
     noise : float or ndarray of shape (T - 1, B)

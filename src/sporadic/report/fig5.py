@@ -77,6 +77,7 @@ def plot_fig5(
     dt : float
         Seconds per observation (the x axis is time).
     title : str, optional
+        Figure title.
 
     Returns
     -------

@@ -1,0 +1,247 @@
+"""Building the RECOGNIZE input from the imitator's knowledge: oracles, calibration, errors."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from sporadic.imitation import RecognitionModel, recognize
+from sporadic.imitation.build import (
+    APPLICABILITY_FLOOR,
+    ImitatorKnowledge,
+    SkillVotes,
+    applicability,
+    build_recognition_model,
+    change_noise,
+    greedy_policy,
+    marginal_log_emission,
+    window_changes,
+)
+from sporadic.imitation.perspective import SubjectiveEpisode, perspective_transform
+from sporadic.skills.errors import approach_ball_error, approach_goal_error
+from sporadic.strategy import NearestNeighbourAbstraction, StrategyLayer
+from sporadic.world import ObservedEpisode, ObserverConfig
+
+FIELDS = ("ball_in_view", "w_b", "d_z", "d_c", "battery")
+LOW = [0.0, 0.0, 0.0, 0.0, 0.0]
+HIGH = [1.0, 0.5, 10.0, 10.0, 0.6]
+
+
+# --------------------------------------------------------------------------- changes
+
+
+@pytest.mark.parametrize("window", [1, 3, 9])
+def test_window_changes_equal_a_brute_force_median(window):
+    rng = np.random.default_rng(window)
+    e = np.cumsum(rng.normal(-0.05, 0.1, size=40))
+    d = np.diff(e)
+    h = window // 2
+    brute = [np.median(d[max(0, t - h): t + h + 1]) for t in range(d.size)]
+    assert window_changes(e, window) == pytest.approx(brute)
+
+
+def test_window_changes_reject_bad_input():
+    with pytest.raises(ValueError, match="odd"):
+        window_changes([1.0, 2.0, 3.0], window=4)
+    with pytest.raises(ValueError, match="at least 2"):
+        window_changes([1.0])
+    with pytest.raises(ValueError, match="finite"):
+        window_changes([1.0, np.nan, 2.0])
+
+
+# --------------------------------------------------------------------------- votes
+
+
+def _fitted_votes(rng, window=3):
+    runs = [5.0 + np.cumsum(-rng.uniform(0.02, 0.08, size=40)) for _ in range(50)]
+    return SkillVotes(window=window).fit(np.concatenate(runs), lengths=[40] * 50)
+
+
+def test_votes_are_calibrated_posteriors_against_standing_still():
+    """Steps of the skill and standing-still steps, seen with noise sigma, in equal parts:
+    among the steps with vote p, a fraction p are the skill's (reliability)."""
+    rng = np.random.default_rng(0)
+    sv = _fitted_votes(rng, window=1)
+    sigma = 0.03
+    n = 40000
+    is_skill = rng.random(n) < 0.5
+    true = np.where(is_skill, rng.choice(sv.changes_, n), 0.0)
+    seen = true + rng.normal(0.0, sigma, n)
+    v = sv.vote(seen, sigma)
+    bins = np.linspace(0, 1, 6)
+    idx = np.clip(np.digitize(v, bins) - 1, 0, 4)
+    for k in range(5):
+        sel = idx == k
+        if sel.sum() > 500:
+            assert abs(is_skill[sel].mean() - v[sel].mean()) < 0.06
+
+
+def test_votes_fall_with_less_progress_and_rise_with_less_noise():
+    sv = _fitted_votes(np.random.default_rng(1))
+    v = sv.vote(np.array([-0.08, -0.05, -0.01, 0.0, 0.05]), 0.01)
+    assert np.all(np.diff(v) <= 1e-12)
+    assert v[1] > 0.99 and v[3] < 0.05
+    # the same small change is more telling when the observation is cleaner
+    assert sv.vote([-0.02], 0.002)[0] > sv.vote([-0.02], 0.05)[0]
+
+
+def test_votes_round_trip_and_errors(tmp_path):
+    sv = _fitted_votes(np.random.default_rng(2))
+    sv.save(tmp_path / "v.npz")
+    back = SkillVotes.load(tmp_path / "v.npz")
+    x = np.linspace(-0.1, 0.1, 11)
+    assert back.vote(x, 0.01) == pytest.approx(sv.vote(x, 0.01))
+    with pytest.raises(RuntimeError, match="not fitted"):
+        SkillVotes().vote([0.0], 0.1)
+    with pytest.raises(ValueError, match="progress"):
+        SkillVotes(window=1).fit(np.arange(10.0))  # the error only ever rises
+    with pytest.raises(ValueError, match="lengths"):
+        SkillVotes().fit(np.arange(10.0), lengths=[3, 3])
+    with pytest.raises(ValueError, match="finite"):
+        sv.vote([np.nan], 0.1)
+
+
+# --------------------------------------------------------------------------- emissions
+
+
+def _abstraction(rng, n=30):
+    ab = NearestNeighbourAbstraction.from_ranges(LOW, HIGH, novelty_radius=0.3)
+    pts = rng.uniform(LOW, HIGH, size=(n, 5))
+    pts[:, 0] = rng.integers(0, 2, n)
+    ab.extend(pts)
+    return ab
+
+
+def test_marginal_emission_with_everything_seen_is_the_abstractions_emission():
+    rng = np.random.default_rng(3)
+    ab = _abstraction(rng)
+    x = rng.uniform(LOW, HIGH, size=(12, 5))
+    assert marginal_log_emission(ab, x, [True] * 5) == pytest.approx(ab.log_emission(x))
+
+
+def test_marginal_emission_equals_the_abstraction_on_the_seen_dimensions():
+    rng = np.random.default_rng(4)
+    ab = _abstraction(rng)
+    seen = [True, True, True, True, False]
+    sub = NearestNeighbourAbstraction.from_ranges(LOW[:4], HIGH[:4], novelty_radius=0.3,
+                                                  bandwidth=ab.effective_bandwidth)
+    for r in range(ab.n_regions_):
+        for p in ab.prototypes_[ab.labels_ == r]:
+            sub.add_prototype(p[:4], region=r if r < sub.n_regions_ else None)
+    x = rng.uniform(LOW, HIGH, size=(8, 5))
+    x[:, 4] = np.nan  # the battery is not observed
+    assert marginal_log_emission(ab, x, seen) == pytest.approx(sub.log_emission(x[:, :4]))
+
+
+# --------------------------------------------------------------------------- SMDP parts
+
+
+def test_applicability_formula():
+    a = applicability(np.array([[0.0, 1.0, 9.0]]))
+    assert a.tolist()[0] == pytest.approx([APPLICABILITY_FLOOR, 0.525, 0.905])
+    with pytest.raises(ValueError):
+        applicability(np.array([[-1.0]]))
+
+
+def _knowledge(rng):
+    ab = NearestNeighbourAbstraction.from_ranges(LOW, HIGH, novelty_radius=0.3)
+    layer = StrategyLayer(ab, n_skills=2)
+    for _ in range(40):
+        start = np.array([1.0, rng.uniform(0.05, 0.2), rng.uniform(2, 8), 5.0, 0.5])
+        mid = np.array([1.0, 0.47, start[2] + rng.normal(0, 0.3), 5.0, 0.5])
+        end = np.array([1.0, 0.47, 0.9, 5.0, 0.5])
+        layer.record(start, 0, mid, [0.0, 0.0], rng.uniform(3, 8))
+        layer.record(mid, 1, end, [0.5, 0.0], rng.uniform(10, 20))
+    layer.replan()
+    votes = (_fitted_votes(rng), _fitted_votes(rng))
+    return ImitatorKnowledge(layer, FIELDS, ("approach_ball", "approach_goal"),
+                             (approach_ball_error, approach_goal_error), votes, 0.1)
+
+
+def _subjective(rng, n=30):
+    obs = np.zeros((n, 6))
+    obs[:, 2] = np.linspace(0.1, 0.47, n)
+    obs[:, 4] = np.linspace(6.0, 4.0, n)
+    valid = np.ones(n, bool)
+    valid[10:14] = False
+    return SubjectiveEpisode(
+        times=0.1 * np.arange(1, n + 1), obs=obs, ball_in_view=np.ones(n, bool),
+        observed=valid.copy(), valid=valid, wellbeing=np.full(n, 0.5),
+        charger=np.column_stack([np.full(n, 5.0), np.zeros(n)]),
+    )
+
+
+def test_build_gives_a_valid_model_with_uninformative_invalid_frames():
+    rng = np.random.default_rng(5)
+    k = _knowledge(rng)
+    sub = _subjective(rng)
+    m = build_recognition_model(k, sub, noise=0.01, theta=0.4)
+    assert isinstance(m, RecognitionModel)
+    S, B, T = k.layer.abstraction.n_regions_, 2, len(sub)
+    assert m.log_emission.shape == (T, S) and m.step_votes.shape == (T - 1, B)
+    assert np.all((m.step_votes >= 0) & (m.step_votes <= 1))
+    assert np.all((m.applicability > 0) & (m.applicability <= 1))
+    assert np.all(m.mean_duration >= 1)
+    assert np.exp(m.log_prior).sum() == pytest.approx(1.0)
+    for b in range(B):
+        rows = m.transitions[b].sum(axis=1)
+        assert np.all((np.abs(rows - 1) < 1e-9) | (np.abs(rows) < 1e-9))
+    # frames 10..13 unseen: same emission for every region, neutral votes around them
+    assert np.all(m.log_emission[10:14] == 0.0)
+    assert np.all(m.step_votes[9:14] == pytest.approx(0.4))
+    # durations are the SMDP's seconds in observation steps
+    model = k.layer.model
+    tried = model.visits_ > 0
+    assert m.mean_duration[tried] == pytest.approx(
+        np.maximum(model.mean_duration_[tried] / 0.1, 1.0))
+    rec = recognize(m, decoding="viterbi")
+    assert rec.labels.shape == (T,)
+    greedy = greedy_policy(k.layer, (1.0, 0.0))
+    assert greedy.shape == (S,) and np.all((greedy >= 0) & (greedy < B))
+
+
+def test_build_rejects_bad_input():
+    rng = np.random.default_rng(6)
+    k = _knowledge(rng)
+    sub = _subjective(rng)
+    with pytest.raises(ValueError, match="at least 2"):
+        build_recognition_model(k, sub.window(0, 1))
+    bad = dataclasses.replace(sub, obs=np.where(np.arange(len(sub))[:, None] == 3, np.nan,
+                                                sub.obs))
+    with pytest.raises(ValueError, match="NaN"):
+        build_recognition_model(k, bad)
+    with pytest.raises(ValueError, match="dimensions"):
+        build_recognition_model(dataclasses.replace(k, fields=FIELDS[:4]), sub)
+    with pytest.raises(ValueError, match="skills"):
+        build_recognition_model(dataclasses.replace(k, skill_names=("a", "b", "c")), sub)
+    more = dataclasses.replace(
+        k, skill_names=("a", "b", "c"), error_fns=k.error_fns + (approach_ball_error,),
+        votes=k.votes + (k.votes[0],))
+    with pytest.raises(ValueError, match="mismatched skills"):
+        build_recognition_model(more, sub)
+    with pytest.raises(TypeError, match="SubjectiveEpisode"):
+        build_recognition_model(k, sub.obs)
+
+
+def test_change_noise_is_zero_without_noise_and_grows_with_it():
+    n = 40
+    t = 0.1 * np.arange(1, n + 1)
+    pose = np.column_stack([np.linspace(-3, -1, n), np.full(n, -2.0), np.zeros(n)])
+    balls = np.tile([[[0.5, -2.0, 0.11]]], (n, 1, 1))
+
+    def episode(cfg):
+        return ObservedEpisode(times=t, visible=np.ones(n, bool), pose=pose, balls=balls,
+                               wellbeing=np.full(n, 0.5), config=cfg)
+
+    fns = (approach_ball_error, approach_goal_error)
+    quiet = ObserverConfig(pose_noise_xy=0.0, pose_noise_yaw=0.0, ball_noise=0.0,
+                           wellbeing_noise=0.0)
+    zero = change_noise(episode(quiet), perspective_transform, fns, window=3, rng=0)
+    assert zero.shape == (n - 1, 2) and np.allclose(zero, 0.0)
+    loud = change_noise(episode(ObserverConfig()), perspective_transform, fns, window=3, rng=0)
+    assert np.all(loud[:, 1] > 1e-3)
+    louder = change_noise(episode(ObserverConfig(pose_noise_xy=0.08)), perspective_transform,
+                          fns, window=3, rng=0)
+    assert louder[:, 1].mean() > 2 * loud[:, 1].mean()
