@@ -46,3 +46,44 @@ __all__ = [
     "stack_transitions",
     "value_iteration",
 ]
+
+# the agent living in the world (issue 4)
+from sporadic.strategy._training import ApproachCharger as ApproachCharger  # noqa: E402
+from sporadic.strategy._training import EdgeTrials as EdgeTrials  # noqa: E402
+from sporadic.strategy._training import LearningLog as LearningLog  # noqa: E402
+from sporadic.strategy._training import LivingReport as LivingReport  # noqa: E402
+from sporadic.strategy._training import edge_trials as edge_trials  # noqa: E402
+from sporadic.strategy._training import imitator_skills as imitator_skills  # noqa: E402
+from sporadic.strategy._training import live as live  # noqa: E402
+from sporadic.strategy._training import train_agent as train_agent  # noqa: E402
+from sporadic.strategy.agent import CHOICE_KINDS as CHOICE_KINDS  # noqa: E402
+from sporadic.strategy.agent import END_REASONS as END_REASONS  # noqa: E402
+from sporadic.strategy.agent import REGION_FIELDS as REGION_FIELDS  # noqa: E402
+from sporadic.strategy.agent import REGION_RANGES as REGION_RANGES  # noqa: E402
+from sporadic.strategy.agent import Agent as Agent  # noqa: E402
+from sporadic.strategy.agent import ExplorationRule as ExplorationRule  # noqa: E402
+from sporadic.strategy.agent import RewardRule as RewardRule  # noqa: E402
+from sporadic.strategy.agent import SkillRun as SkillRun  # noqa: E402
+from sporadic.strategy.agent import ball_edge_gaps as ball_edge_gaps  # noqa: E402
+from sporadic.strategy.agent import region_vector as region_vector  # noqa: E402
+
+__all__ += [
+    "CHOICE_KINDS",
+    "END_REASONS",
+    "REGION_FIELDS",
+    "REGION_RANGES",
+    "Agent",
+    "ApproachCharger",
+    "EdgeTrials",
+    "ExplorationRule",
+    "LearningLog",
+    "LivingReport",
+    "RewardRule",
+    "SkillRun",
+    "ball_edge_gaps",
+    "edge_trials",
+    "imitator_skills",
+    "live",
+    "region_vector",
+    "train_agent",
+]
