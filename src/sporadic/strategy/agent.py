@@ -210,7 +210,7 @@ class RewardRule:
         >>> r = RewardRule()
         >>> round(r.energy(0.5, 0.6, 1.0, False), 6)    # charging, no discomfort
         0.1
-        >>> round(r.energy(0.15, 0.149, 1.0, False), 6)  # half-way below 0.3: -0.001 - 0.01
+        >>> round(r.energy(0.151, 0.15, 1.0, False), 6)  # half-way below 0.3: -0.001 - 0.01
         -0.011
         """
         discomfort = max(0.0, 1.0 - after / self.low_battery)
