@@ -11,6 +11,12 @@ with its arg-max (the back-pointer, Eq. 5). Stored as a *padded in-neighbour tab
 every destination row holds its in-edges sorted by source and padded to the largest
 in-degree ``K`` with weight ``-inf``, so one step is a gather, an add and a row arg-max over
 an ``(n_dest, K)`` array -- O(nnz) work, no dense ``S x S`` matrix, no Python loop over states.
+
+The same edges are also kept *unpadded*, row after row (a CSR layout), for decoders that need
+only the maxima in the hot loop and recover the arg-max of the few destinations on the decoded
+path afterwards (:meth:`MaxPlusOperator.maxima`, :meth:`MaxPlusOperator.best_source`): a gather,
+an add and one ``np.maximum.reduceat`` over the ``nnz`` edges instead of ``n_dest * K`` slots.
+Both layouts hold the same values, so the maxima are identical bit for bit.
 """
 
 from __future__ import annotations
@@ -72,6 +78,15 @@ class MaxPlusOperator:
         self._gflat = self._g.reshape(-1)
         self._rowoff = np.arange(n_dest, dtype=np.intp) * width
         self._idx = np.empty(n_dest, dtype=np.intp)
+        # unpadded rows; a destination without in-edges keeps one padding slot (-inf), so
+        # that every reduceat segment is non-empty (an empty one would return a neighbour's
+        # value instead of -inf)
+        slots = np.maximum(counts, 1)
+        keep = np.arange(width)[None, :] < slots[:, None]
+        self.flat_src = np.ascontiguousarray(self.src[keep])
+        self.flat_w = np.ascontiguousarray(self.w[keep])
+        self.row_starts = np.concatenate(([0], np.cumsum(slots)[:-1])).astype(np.intp)
+        self._keep = keep
 
     def pad(self, values: np.ndarray) -> np.ndarray:
         """Padded ``(n_dest, width)`` table of other per-edge values, aligned with the edges.
@@ -111,6 +126,44 @@ class MaxPlusOperator:
         g.argmax(axis=1, out=out_pos)
         np.add(out_pos, self._rowoff, out=self._idx)
         self._gflat.take(self._idx, out=out_max, mode="wrap")
+
+    def flat(self, values: np.ndarray) -> np.ndarray:
+        """Unpadded ``(len(flat_src),)`` copy of a padded table (see :meth:`pad`), row after row."""
+        return np.ascontiguousarray(values[self._keep])
+
+    def maxima(
+        self,
+        x: np.ndarray,
+        out: np.ndarray,
+        buf: np.ndarray,
+        w: np.ndarray | None = None,
+    ) -> None:
+        """Compute ``out[d] = max_j x[src[d, j]] + w[d, j]`` without the arg-max.
+
+        Parameters
+        ----------
+        x : ndarray of shape (n_src,) or any C-contiguous shape with n_src entries
+            Source scores (no NaN, no ``+inf``).
+        out : ndarray of float, shape (n_dest,)
+            Receives the maxima; the same values :meth:`argmax` gives, bit for bit.
+        buf : ndarray of float, shape (len(flat_src),)
+            Work space.
+        w : ndarray of shape (len(flat_src),), optional
+            Other unpadded weights (see :meth:`flat`); default ``self.flat_w``.
+        """
+        x.take(self.flat_src, out=buf, mode="wrap")
+        np.add(buf, self.flat_w if w is None else w, out=buf)
+        np.maximum.reduceat(buf, self.row_starts, out=out)
+
+    def best_source(self, x: np.ndarray, d: int, w: np.ndarray | None = None) -> int:
+        """Source index of the best in-edge of destination ``d`` for scores ``x``.
+
+        The same edge :meth:`argmax` picks (first maximum in source order), computed for one
+        destination only; ``w`` is a padded table (default ``self.w``).
+        """
+        row = x.take(self.src[d])
+        row += self.w[d] if w is None else w[d]
+        return int(self.src[d, int(row.argmax())])
 
     def source(self, d: int, pos: int) -> int:
         """Source index of the edge stored at row ``d``, column ``pos``."""

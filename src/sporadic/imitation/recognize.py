@@ -622,6 +622,7 @@ class _Prepared:
         with np.errstate(divide="ignore"):
             self.log_votes = np.log(model.step_votes)
             self.log_app = np.ascontiguousarray(np.log(model.applicability).T)
+        self._log_app_flat = self.log_app.reshape(-1)
         dur = model.mean_duration.T
         p = 1.0 - 1.0 / dur
         l1mp = -np.log(dur)  # log(1 - p_stay)
@@ -654,10 +655,17 @@ class _Prepared:
         np.maximum(lw, _LOG_FLOOR, out=lw)
         return lw
 
-    def gains(self, k0: int, k1: int) -> np.ndarray:
-        """(k1-k0, B, S) per-step gain G_k = log P(o_k | s) + log w_k(s, b), in a shared buffer."""
-        g = self._gain_buf[: k1 - k0]
-        np.add(self.log_votes[k0:k1, :, None], self.log_app[None], out=g)
+    def gains(self, k0: int, k1: int, out: np.ndarray | None = None) -> np.ndarray:
+        """(k1-k0, B, S) per-step gain G_k = log P(o_k | s) + log w_k(s, b).
+
+        Written into ``out`` (C-contiguous) if given, else into a shared buffer.
+        """
+        g = self._gain_buf[: k1 - k0] if out is None else out
+        assert g.flags.c_contiguous  # the reshape below must be a view
+        # repeat the votes along S first: one long contiguous add instead of (k1-k0) * B
+        # short broadcast rows (the ufunc's per-row overhead dominates at small S)
+        flat = g.reshape(k1 - k0, self.B * self.S)
+        np.add(self.log_votes[k0:k1].repeat(self.S, axis=1), self._log_app_flat, out=flat)
         np.maximum(g, _LOG_FLOOR, out=g)
         np.add(g, self.log_e[k0:k1, None, :], out=g)
         return g
@@ -674,19 +682,147 @@ class _SegmentPath(NamedTuple):
     skills: np.ndarray  # (n,)
 
 
+_STORED_BYTES = 1 << 26
+"""Largest segment, in bytes of per-step scores, that :func:`_joint_viterbi` decodes with stored
+scores (64 MiB: S = 100, B = 5 up to T ~ 14,000); longer ones keep back-pointers instead."""
+
+
 def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
     """Exact joint (region, skill) Viterbi on observations u..v (v > u).
 
     Returns the path, or with ``check_dead`` the first step (index) no transition can make
     when the best score is -inf.
+
+    Two implementations of the same recursion, with the same floating-point operations in the
+    same order, hence the same scores and the same path bit for bit (tests/imitation/
+    test_kernels.py checks both against a dense reference):
+
+    * *stored scores* (segments up to :data:`_STORED_BYTES`): the hot loop keeps only the
+      per-step scores delta_k (B, S) and the best leave score m_k (S,); one step is six
+      numpy calls (the max-plus product is a gather, an add and a ``reduceat`` over the nnz
+      edges, no padding, no arg-max). The back-track recomputes the arg-max only where the
+      path leaves a region, and tests "the skill kept running" from the stored scores.
+    * *back-pointers* (longer segments): per step the arg-max of the leave term (S,) and a
+      keep-running flag (B, S) are stored, 8 + B bytes per region instead of 8 (B + 1);
+      nine numpy calls a step.
     """
+    n = v - u
+    if n * prep.S * (prep.B + 1) * 8 <= _STORED_BYTES:
+        return _joint_viterbi_stored(prep, u, v, check_dead)
+    return _joint_viterbi_pointers(prep, u, v, check_dead)
+
+
+def _start_scores(prep: _Prepared, u: int, out: np.ndarray) -> None:
+    """delta_u = log P(s) + log pi + G_u, into ``out`` (B, S)."""
+    prep.gains(u, u + 1, out=out[None])
+    np.add(prep.log_prior[None, :] + prep.lp, out, out=out)
+
+
+def _last_step(prep: _Prepared, delta: np.ndarray, v: int) -> tuple[float, int, tuple[int, int]]:
+    """The final observation v: best score, its region, and the joint state at step v-1."""
+    n_regions = prep.S
+    op = prep.op
+    m = np.empty(n_regions)
+    fpos = np.empty(n_regions, dtype=np.intp)
+    op.argmax(delta.reshape(-1), fpos, m, w=prep.w_final)
+    selfv = delta + prep.a_fin
+    sb = np.argmax(selfv, axis=0)
+    sbest = selfv[sb, np.arange(n_regions)]
+    final = np.maximum(m, sbest) + prep.log_e[v]
+    s_last = int(np.argmax(final))
+    score = float(final[s_last])
+    if sbest[s_last] >= m[s_last]:
+        state = (int(sb[s_last]), s_last)
+    else:
+        state = divmod(op.source(s_last, int(fpos[s_last])), n_regions)
+    return score, s_last, state
+
+
+def _dead_end(prep: _Prepared, u: int, v: int, check_dead: bool) -> int:
+    """First step no transition can make, for a segment whose best score is -inf."""
+    if check_dead:
+        return v - 1
+    dead = _joint_viterbi(prep, u, v, check_dead=True)
+    assert isinstance(dead, int)
+    return dead
+
+
+def _joint_viterbi_stored(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
+    n_regions, n_skills = prep.S, prep.B
+    op = prep.op
+    n = v - u
+    # scores[i]: delta of observation u + i (B, S); leave[i - 1]: best leave score into each
+    # region at step i (the maximum over (s', b') of delta_{i-1} + w, times 1/B)
+    scores = np.empty((n, n_skills, n_regions))
+    leave = np.empty((max(n - 1, 0), n_regions))
+    _start_scores(prep, u, scores[0])
+    cont = np.empty((n_skills, n_regions))
+    buf = np.empty(op.flat_src.size)
+    a_cont = prep.a_cont
+    # the hot loop: MaxPlusOperator.maxima inlined, ufuncs and arrays bound to locals (the
+    # per-call overhead is most of the cost at small S)
+    add, maximum, reduceat = np.add, np.maximum, np.maximum.reduceat
+    src, w_leave, starts = op.flat_src, op.flat_w, op.row_starts
+    prev = scores[0]
+    i = 1
+    while i < n:
+        i1 = min(n, i + prep.chunk)
+        prep.gains(u + i, u + i1, out=scores[i:i1])  # scores[i] holds G until its step
+        for d_i, m_i in zip(scores[i:i1], leave[i - 1 : i1 - 1], strict=True):
+            add(prev, a_cont, out=cont)  # the skill keeps running in its region
+            prev.take(src, out=buf, mode="wrap")  # it ended: best (s', b') -> s, times 1/B
+            add(buf, w_leave, out=buf)
+            reduceat(buf, starts, out=m_i)
+            maximum(cont, m_i, out=cont)
+            add(cont, d_i, out=d_i)
+            if check_dead and d_i.max() == -np.inf:
+                return u + i - 1
+            prev = d_i
+            i += 1
+    score, s_last, (b, s) = _last_step(prep, prev, v)
+    if score == -np.inf:
+        return _dead_end(prep, u, v, check_dead)
+    regions = np.empty(n + 1, dtype=np.int64)
+    skills = np.empty(n, dtype=np.int64)
+    regions[n] = s_last
+    i = n - 1
+    while True:
+        # (b, s) holds at step i; find where its run starts: step t >= 1 kept running iff
+        # delta_{t-1}(b, s) + a_cont(b, s) >= m_t(s), the test the forward pass decided by
+        # (the skill keeps running on a tie)
+        a = float(a_cont[b, s])
+        start, hi, width = 0, i, 32
+        while hi > 0:
+            lo = max(0, hi - width)
+            d_col = scores[lo:hi, b, s].tolist()
+            m_col = leave[lo:hi, s].tolist()
+            j = hi - lo - 1
+            while j >= 0 and d_col[j] + a >= m_col[j]:
+                j -= 1
+            if j >= 0:
+                start = lo + j + 1
+                break
+            hi, width = lo, 2 * width
+        regions[start : i + 1] = s
+        skills[start : i + 1] = b
+        if start == 0:
+            break
+        b, s = divmod(op.best_source(scores[start - 1], s), n_regions)
+        i = start - 1
+    return _SegmentPath(u, score, regions, skills)
+
+
+def _joint_viterbi_pointers(
+    prep: _Prepared, u: int, v: int, check_dead: bool
+) -> _SegmentPath | int:
     n_regions, n_skills = prep.S, prep.B
     op = prep.op
     n = v - u
     pos = np.empty((max(n - 1, 0), n_regions), dtype=np.intp)
     flags = np.empty((max(n - 1, 0), n_skills, n_regions), dtype=bool)
     # delta[b, s]: best log-score of a path whose step k is made by skill b from region s
-    delta = prep.log_prior[None, :] + prep.lp + prep.gains(u, u + 1)[0]
+    delta = np.empty((n_skills, n_regions))
+    _start_scores(prep, u, delta)
     dflat = delta.reshape(-1)
     cont = np.empty((n_skills, n_regions))
     m = np.empty(n_regions)
@@ -701,48 +837,49 @@ def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _Segmen
     while k < v:
         k1 = min(v, k + prep.chunk)
         gain = prep.gains(k, k1)
-        for j in range(k1 - k):
-            i = k + j - u - 1
+        i = k - u - 1
+        rows = slice(i, i + k1 - k)
+        for p_i, f_i, g_j in zip(pos[rows], flags[rows], gain, strict=True):
             add(delta, a_cont, out=cont)  # the skill keeps running in its region
             # it ended: best (s', b') -> s, times 1/B (MaxPlusOperator.argmax)
             take(src, out=g, mode="wrap")
             add(g, w_leave, out=g)
-            p_i = pos[i]
             g_argmax(axis=1, out=p_i)
             add(p_i, rowoff, out=idx)
             g_take(idx, out=m, mode="wrap")
             maximum(cont, m, out=delta)
-            equal(delta, cont, out=flags[i])
-            add(delta, gain[j], out=delta)
+            equal(delta, cont, out=f_i)
+            add(delta, g_j, out=delta)
             if check_dead and delta.max() == -np.inf:
-                return k + j - 1
-        k = k1
-    fpos = np.empty(n_regions, dtype=np.intp)
-    op.argmax(dflat, fpos, m, w=prep.w_final)
-    selfv = delta + prep.a_fin
-    sb = np.argmax(selfv, axis=0)
-    sbest = selfv[sb, np.arange(n_regions)]
-    final = np.maximum(m, sbest) + prep.log_e[v]
-    s_last = int(np.argmax(final))
-    score = float(final[s_last])
+                return k - 1
+            k += 1
+    score, s_last, (b, s) = _last_step(prep, delta, v)
     if score == -np.inf:
-        if check_dead:
-            return v - 1
-        dead = _joint_viterbi(prep, u, v, check_dead=True)
-        assert isinstance(dead, int)
-        return dead
+        return _dead_end(prep, u, v, check_dead)
     regions = np.empty(n + 1, dtype=np.int64)
     skills = np.empty(n, dtype=np.int64)
     regions[n] = s_last
-    if sbest[s_last] >= m[s_last]:
-        s, b = s_last, int(sb[s_last])
-    else:
-        b, s = divmod(op.source(s_last, int(fpos[s_last])), n_regions)
-    regions[n - 1], skills[n - 1] = s, b
-    for i in range(n - 2, -1, -1):
-        if not flags[i, b, s]:
-            b, s = divmod(op.source(s, int(pos[i, s])), n_regions)
-        regions[i], skills[i] = s, b
+    i = n - 1
+    while True:
+        # (b, s) holds at step i; its run starts after the last step t <= i whose
+        # keep-running flag (flags[t - 1]) is False
+        start, hi, width = 0, i, 32
+        while hi > 0:
+            lo = max(0, hi - width)
+            f_col = flags[lo:hi, b, s].tolist()
+            j = hi - lo - 1
+            while j >= 0 and f_col[j]:
+                j -= 1
+            if j >= 0:
+                start = lo + j + 1
+                break
+            hi, width = lo, 2 * width
+        regions[start : i + 1] = s
+        skills[start : i + 1] = b
+        if start == 0:
+            break
+        b, s = divmod(op.source(s, int(pos[start - 1, s])), n_regions)
+        i = start - 1
     return _SegmentPath(u, score, regions, skills)
 
 
