@@ -57,7 +57,8 @@ class MaxPlusOperator:
         src = np.asarray(src, dtype=np.intp).ravel()
         logw = np.asarray(logw, dtype=np.float64).ravel()
         kept = np.flatnonzero(logw > -np.inf)
-        order = kept[np.lexsort((src[kept], dest[kept]))]
+        # by destination, then source (stable: the same order as np.lexsort, faster)
+        order = kept[np.argsort(dest[kept] * max(n_src, 1) + src[kept], kind="stable")]
         dest, src, logw = dest[order], src[order], logw[order]
         counts = np.bincount(dest, minlength=n_dest)
         width = max(1, int(counts.max()) if counts.size else 1)

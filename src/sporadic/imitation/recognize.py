@@ -647,7 +647,19 @@ class _Prepared:
         self.w_final = self.op.pad(logw_a)
         self.chunk = max(1, 2**15 // (n_regions * n_skills))
         self._gain_buf = np.empty((self.chunk, n_skills, n_regions))
-        self.map_regions = np.argmax(self.log_prior + self.log_e, axis=1)
+        self.map_regions = self._map_regions()
+
+    def _map_regions(self) -> np.ndarray:
+        """(T,) argmax of log_prior + log_emission, in cache-sized blocks (no (T, S) temporary)."""
+        n_obs = self.log_e.shape[0]
+        out = np.empty(n_obs, dtype=np.intp)
+        rows = max(1, 2**15 // self.S)
+        buf = np.empty((min(rows, n_obs), self.S))
+        for a in range(0, n_obs, rows):
+            b = min(n_obs, a + rows)
+            np.add(self.log_prior, self.log_e[a:b], out=buf[: b - a])
+            buf[: b - a].argmax(axis=1, out=out[a:b])
+        return out
 
     def log_full_votes(self, k0: int, k1: int) -> np.ndarray:
         """(k1-k0, B, S) log max(step_vote * applicability, VOTE_FLOOR)."""
