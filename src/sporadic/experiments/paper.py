@@ -180,10 +180,14 @@ class PaperConfig:
     """Observe with the default noise of :class:`~sporadic.world.ObserverConfig`."""
 
 
+IMITATOR_VERSION = 2
+"""Bumped when training changes, so that cached imitators of older code are not reused."""
+
+
 def _training_key(cfg: PaperConfig) -> str:
-    keys = ("imitator_seed", "approach_ball_traces", "life_seconds", "runs_per_episode",
+    keys = ("version", "imitator_seed", "approach_ball_traces", "life_seconds", "runs_per_episode",
             "skill_timeout", "region_radius", "vote_window", "vote_prior")
-    blob = json.dumps({k: getattr(cfg, k) for k in keys}, sort_keys=True)
+    blob = json.dumps({k: getattr(cfg, k, IMITATOR_VERSION) for k in keys}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
 
@@ -196,7 +200,7 @@ class PlatformApproach(ApproachGoal):
     The same stages as :class:`~sporadic.skills.ApproachGoal` (stage at a face of the
     platform, align, creep in), with open paddles and the lift down, and no held-ball
     check (the imitator cannot lift). With the lift down its paddles meet the platform's
-    side, so it ends at the platform's edge: when the drive stalls there for 1 s (or would
+    side, so it ends at the platform's edge: when the drive stalls there for 0.3 s (or would
     release). Its error is the same approach-goal error (whose held-ball term is then
     always on: a constant).
     """
@@ -206,7 +210,7 @@ class PlatformApproach(ApproachGoal):
     def act(self, obs, actuators):  # noqa: D102 - see the class docstring
         cmd = super().act(dataclasses.replace(obs, h_b=max(obs.h_b, LIFT_TARGET)), actuators)
         if self._phase not in ("stage", "align", "drive") or (
-            self._phase == "drive" and self._stall >= 10
+            self._phase == "drive" and self._stall >= 3
         ):
             self.succeeded = True
         cmd[2], cmd[3] = 1.0, 0.0
