@@ -66,6 +66,7 @@ from sporadic.world.perception import OBS_ALL_FIELDS
 
 __all__ = [
     "ANGLE_FIELDS",
+    "DeliveryTrials",
     "FIELD_RESOLUTION",
     "GOAL_THRESHOLD",
     "START_DIMS",
@@ -77,11 +78,19 @@ __all__ = [
     "GapHint",
     "GapSkillFit",
     "StartCondition",
+    "UnguidedExplorer",
+    "credit_rewards",
+    "delivery_trials",
     "exploration_goal",
     "gap_hints",
+    "integrate_skill",
     "learn_gap_skill",
+    "learn_unguided_skill",
     "moved_dimensions",
     "noise_scale",
+    "own_moved_dimensions",
+    "practice",
+    "run_skill",
     "start_condition",
     "subgap_links",
 ]
@@ -256,6 +265,52 @@ def moved_dimensions(
     return tuple(n for n, m in zip(OBS_FIELDS, moved, strict=True) if m)
 
 
+def own_moved_dimensions(
+    agent: Any,
+    seconds: float = 120.0,
+    seed: int | np.random.Generator | None = None,
+    *,
+    reset: Any = None,
+    threshold: float = GOAL_THRESHOLD,
+) -> tuple[str, ...]:
+    """Fields the imitator's own skills move, from its own runs (not from the demonstration).
+
+    The agent lives for ``seconds`` (simulated; greedy choices, nothing learned), every
+    skill run by :func:`sporadic.skills.execute`; a field is moved when within some run its
+    5 %-95 % range exceeds ``threshold`` times the field's resolution
+    :data:`FIELD_RESOLUTION` (its own perception is noise-free). ``reset(world, rng)`` starts
+    an episode (default ``world.reset(seed=rng)``).
+
+    Returns
+    -------
+    tuple of str
+        In :data:`~sporadic.world.OBS_FIELDS` order.
+    """
+    from sporadic.skills.explore import execute
+
+    rng = _generator(seed)
+    reset = _default_reset if reset is None else reset
+    floor = np.array([FIELD_RESOLUTION[n] for n in OBS_FIELDS])
+    runs: list[np.ndarray] = []
+    spent = 0.0
+    while spent < seconds:
+        reset(agent.world, rng)
+        agent.begin_episode()
+        t_ep = 0.0
+        while t_ep < 60.0 and spent < seconds:
+            b, _ = agent.choose(explore=False)
+            ex = execute(agent.world, agent.skills[b], max_time=30.0, robot=agent.robot)
+            runs.append(ex.observations[:, [_IDX10[n] for n in OBS_FIELDS]])
+            t_ep += max(ex.time, agent.dt)
+            spent += max(ex.time, agent.dt)
+            if ex.reason in ("tipped", "diverged"):
+                break
+    o = np.concatenate(runs)
+    bounds = np.cumsum([0] + [r.shape[0] for r in runs])
+    spans = [(int(a), int(b) - 1) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    return moved_dimensions(o, spans, scale=floor, threshold=threshold)
+
+
 @dataclass(frozen=True, eq=False)
 class ExplorationGoal:
     r"""An error function over the perception dimensions a gap changed.
@@ -299,6 +354,11 @@ class ExplorationGoal:
         """``"goal_" + "_".join(dims)``, e.g. ``"goal_h_b"``."""
         return "goal_" + "_".join(self.dims)
 
+    @property
+    def novel(self) -> bool:
+        """Whether no goal field is one the imitator's own skills move (a new kind of change)."""
+        return not set(self.dims) & set(self.moved)
+
     def error(self, obs: Any) -> Any:
         """The goal's error on one observation (float) or an array of them."""
         cols, scalar = _columns(obs, self.dims)
@@ -335,6 +395,7 @@ def exploration_goal(
     scale: np.ndarray | None = None,
     threshold: float = GOAL_THRESHOLD,
     window: int = 3,
+    dims: Sequence[str] | None = None,
 ) -> ExplorationGoal:
     r"""The exploration goal of a missing link (see the module docstring for the rules).
 
@@ -356,6 +417,9 @@ def exploration_goal(
     window : int
         Observations whose median gives :math:`o_a` (ending at ``t_start``) and
         :math:`o_b` (starting at ``t_end``).
+    dims : sequence of str, optional
+        Take these fields as the goal instead of choosing them (those that did not change
+        at all are dropped), e.g. the steady effect of a homogeneous sub-gap.
 
     Returns
     -------
@@ -407,9 +471,15 @@ def exploration_goal(
             )
     moved = tuple(moved)
     own = np.array([n in moved for n in OBS_FIELDS])
-    chosen = significant & ~own
-    if not chosen.any():
-        chosen = significant
+    if dims is not None:
+        unknown = [d for d in dims if d not in OBS_FIELDS]
+        if unknown:
+            raise ValueError(f"dims names unknown fields {unknown}; expected {OBS_FIELDS}")
+        chosen = np.array([n in dims for n in OBS_FIELDS]) & (np.abs(delta) > 0)
+    else:
+        chosen = significant & ~own
+        if not chosen.any():
+            chosen = significant
     if not chosen.any():
         top = int(np.argmax(np.abs(change)))
         raise ValueError(
@@ -511,33 +581,64 @@ def subgap_links(
     link: MissingLink,
     subjective_obs: Any,
     *,
+    moved: Sequence[str] = (),
     regions: np.ndarray | None = None,
     epsilon: float = 0.1,
     min_len: int = 3,
-) -> tuple[MissingLink, ...]:
-    r"""The :math:`\epsilon`-homogeneous sub-gaps of a missing link as missing links (Sec. 6).
+    half_window: int = 2,
+    tol: float = 3.0,
+    dominance: float = 0.5,
+) -> tuple[tuple[MissingLink, tuple[str, ...]], ...]:
+    r"""The :math:`\epsilon`-homogeneous sub-gaps of a missing link (Sec. 6's future work).
 
     :func:`~sporadic.imitation.homogeneous_subgaps` on the observation changes inside the
-    gap (angles wrapped, each field divided by its noise :func:`noise_scale` so that one
-    tolerance fits all), each run becoming a :class:`MissingLink` over its own observation
-    span, with the regions ``regions[t]`` at its ends when given (else the link's).
+    gap, with these readings of "a step's type":
+
+    * A step's change is the mean change over a centred window of ``2 half_window + 1``
+      steps (clipped to the gap), in units of its noise :math:`\sqrt 2 \sigma_j / n_{win}`
+      (:func:`noise_scale`), so that one tolerance ``tol`` fits every field and a slow
+      steady change (a lift at 2 cm per step) stands out from the jitter.
+    * Only the step's *dominant* changes count: a field whose change is below ``tol`` or
+      below ``dominance`` times the largest change of the step is taken as unchanged.
+    * Fields the imitator's own skills do not move (not in ``moved``) come first: when
+      one of them changes beyond ``tol``, the step's type is made of those alone. A ball
+      that rises in the image and then drops out of the camera's view while the lift goes
+      up is one kind of step, the lift, not three.
 
     Returns
     -------
-    tuple of MissingLink
-        In time order; together they span the link.
+    tuple of (MissingLink, tuple of str)
+        Each run in time order as a missing link over its own observation span (with the
+        regions ``regions[t]`` at its ends when given, else the link's) and the fields of
+        its majority type (its steady effect; empty for a run in which nothing changes).
     """
     o = _as_obs_matrix(subjective_obs)
     link = _check_link(link, o.shape[0])
+    if isinstance(half_window, bool) or not isinstance(half_window, numbers.Integral) \
+            or half_window < 0:
+        raise ValueError(f"half_window must be an int >= 0; got {half_window!r}")
     seg = o[link.t_start : link.t_end + 1]
-    deltas = _diff(seg[1:], seg[:-1], OBS_FIELDS) / noise_scale(o)
-    runs = homogeneous_subgaps(deltas, epsilon=epsilon, min_len=min_len, tol=3.0)
+    n = seg.shape[0] - 1
+    t = np.arange(n)
+    lo = np.maximum(0, t - half_window)
+    hi = np.minimum(n, t + half_window + 1)
+    width = (hi - lo)[:, None].astype(np.float64)
+    deltas = _diff(seg[hi], seg[lo], OBS_FIELDS) / width
+    z = deltas / (math.sqrt(2.0) * noise_scale(o)[None, :] / width)
+    big = np.abs(z)
+    novel = np.array([f not in moved for f in OBS_FIELDS])
+    novel_step = (big[:, novel] > tol).any(axis=1) if novel.any() else np.zeros(n, bool)
+    big = np.where(novel_step[:, None] & ~novel[None, :], 0.0, big)
+    keep = big >= np.maximum(tol, dominance * big.max(axis=1, keepdims=True))
+    z = np.where(keep & (big > 0), z, 0.0)
+    runs = homogeneous_subgaps(z, epsilon=epsilon, min_len=min_len, tol=tol)
     out = []
     for r in runs:
         a, b = link.t_start + r.start, link.t_start + r.end
         ra = link.region_start if regions is None else int(regions[a])
         rb = link.region_end if regions is None else int(regions[b])
-        out.append(MissingLink(a, b, ra, rb, link.cause))
+        dims = tuple(f for f, s in zip(OBS_FIELDS, r.signature, strict=True) if s != 0)
+        out.append((MissingLink(a, b, ra, rb, link.cause), dims))
     return tuple(out)
 
 
@@ -581,14 +682,18 @@ def gap_hints(
     epsilon: float = 0.1,
     min_len: int = 3,
     threshold: float = GOAL_THRESHOLD,
+    moved: Sequence[str] | None = None,
 ) -> tuple[GapHint, ...]:
     r"""Exploration hints from RECOGNIZE's output: one per missing link (or per sub-gap).
 
     The imitator's own skills' dimensions come from :math:`\Gamma`'s spans; the path to the
     start from :math:`\Gamma`'s transitions before the gap. With ``subgaps`` every missing
-    link is split into its :math:`\epsilon`-homogeneous runs (:func:`subgap_links`) and a
-    run in which nothing changed significantly (e.g. the robot standing while its paddles
-    close, which no sensor sees) is dropped.
+    link is split into its :math:`\epsilon`-homogeneous runs (:func:`subgap_links`), each
+    with the goal over the fields of its type (its steady effect);
+    consecutive runs whose goals change the same fields in the same directions are merged
+    into one sub-gap (the lift's closing, rising and the ball leaving the view are one
+    thing to learn). A link or run in which nothing changed significantly (e.g. the robot
+    standing while its paddles close, which no sensor sees) gives no hint.
 
     Parameters
     ----------
@@ -602,6 +707,9 @@ def gap_hints(
         See :func:`~sporadic.imitation.homogeneous_subgaps`.
     threshold : float
         Significance (noise units) of :func:`exploration_goal`.
+    moved : sequence of str, optional
+        Fields the imitator's own skills move (e.g. :func:`own_moved_dimensions`); default
+        from :math:`\Gamma`'s spans (:func:`moved_dimensions`).
 
     Returns
     -------
@@ -618,21 +726,43 @@ def gap_hints(
         )
     spans = [(t.t_start, t.t_end) for t in recognition.transitions]
     scale = noise_scale(o)
-    moved = moved_dimensions(o, spans, scale=scale, threshold=threshold)
+    if moved is None:
+        moved = moved_dimensions(o, spans, scale=scale, threshold=threshold)
+    def goal_of(sub: MissingLink, dims: Sequence[str] | None = None) -> ExplorationGoal | None:
+        try:
+            return exploration_goal(sub, o, moved=moved, scale=scale, threshold=threshold,
+                                    dims=dims or None)
+        except ValueError:
+            return None  # nothing visible changed there: no goal to explore
+
+    def kind(goal: ExplorationGoal) -> tuple:
+        sign = np.sign(goal.change[[OBS_FIELDS.index(d) for d in goal.dims]])
+        return goal.dims, tuple(sign.astype(int).tolist())
+
     hints = []
     for k, link in enumerate(recognition.missing_links):
         links = (
-            subgap_links(link, o, regions=recognition.regions, epsilon=epsilon, min_len=min_len)
+            subgap_links(link, o, moved=moved, regions=recognition.regions, epsilon=epsilon,
+                         min_len=min_len)
             if subgaps
-            else (link,)
+            else ((link, ()),)
         )
-        for sub in links:
-            try:
-                goal = exploration_goal(sub, o, moved=moved, scale=scale, threshold=threshold)
-            except ValueError:
-                if subgaps:
+        found: list[tuple[MissingLink, ExplorationGoal]] = []
+        for sub, dims in links:
+            goal = goal_of(sub, dims)
+            if goal is None:
+                continue
+            if found and kind(found[-1][1]) == kind(goal):
+                # consecutive runs with the same kind of effect are one sub-gap
+                prev = found[-1][0]
+                merged = MissingLink(prev.t_start, sub.t_end, prev.region_start,
+                                     sub.region_end, prev.cause)
+                merged_goal = goal_of(merged, goal.dims)
+                if merged_goal is not None:
+                    found[-1] = (merged, merged_goal)
                     continue
-                raise
+            found.append((sub, goal))
+        for sub, goal in found:
             hints.append(
                 GapHint(
                     link=sub,
@@ -722,6 +852,10 @@ class ExplorationBatch:
     def n_traces(self) -> int:
         """Number of traces recorded."""
         return 0 if self.traces is None else self.traces.n_traces
+
+
+def _default_reset(world: Any, rng: np.random.Generator) -> None:
+    world.reset(seed=rng)
 
 
 def _generator(rng: int | np.random.Generator | None) -> np.random.Generator:
@@ -828,6 +962,10 @@ class GapExplorer:
     config : GapExplorationConfig
     rng : int, Generator or None
     robot : int
+    reset : callable, optional
+        ``reset(world, rng)`` starts a new episode; default ``world.reset(seed=rng)``
+        (random starts), e.g. :func:`sporadic.skills.explore.place_ball_in_view` for an
+        imitator whose life starts with the ball in view.
 
     Notes
     -----
@@ -846,6 +984,7 @@ class GapExplorer:
         config: GapExplorationConfig | None = None,
         rng: int | np.random.Generator | None = None,
         robot: int = 0,
+        reset: Any = None,
     ) -> None:
         if not isinstance(start, StartCondition):
             raise TypeError(f"start must be a StartCondition; got {type(start).__name__}")
@@ -861,6 +1000,7 @@ class GapExplorer:
         self.config = GapExplorationConfig() if config is None else config
         self._rec = _Recorder(world, self.config, _generator(rng), robot)
         self.world, self.robot = world, robot
+        self.reset = _default_reset if reset is None else reset
         self._tries_in_episode = self.config.tries_per_episode  # forces a reset first
 
     def _reach(self) -> tuple[bool, float]:
@@ -890,7 +1030,7 @@ class GapExplorer:
         reached = 0
         for _ in range(int(n_tries)):
             if self._tries_in_episode >= cfg.tries_per_episode:
-                self.world.reset(seed=rec.rng)
+                self.reset(self.world, rec.rng)
                 self._tries_in_episode = 0
             elif cfg.rest_time > 0:
                 ok, n = rec.rest(cfg.rest_time)
@@ -1020,3 +1160,421 @@ def learn_gap_skill(
         patience=patience, error_name=goal.name,
     )
     return GapSkillFit(skill, learner, n_improving)
+
+
+# ================================================================ the unguided baseline
+def _no_goal_error(obs: Any) -> Any:
+    """Error of a skill learned without a goal: constant 1 (nothing to see in ``o``)."""
+    if isinstance(obs, Observation):
+        return 1.0
+    a = np.asarray(obs, dtype=np.float64)
+    return np.ones(a.shape[:-1]) if a.ndim > 1 else 1.0
+
+
+class UnguidedExplorer:
+    """The baseline: the same explorer without hints.
+
+    A *try*: follow the imitator's own strategy (greedy skill choices, each skill run by
+    :func:`sporadic.skills.execute`) for a random time drawn uniformly from
+    ``follow_time``, so that tries start from random situations along its own strategy's
+    trajectories; then ``actions_per_try`` random actions over all actuators, recorded
+    as traces, exactly as :class:`GapExplorer` does. Resting between tries, episodes of
+    ``tries_per_episode`` tries and world resets follow the same rules. The only signal
+    is the task drive's: a trace is "improving" only if a ball was delivered onto the
+    platform during it (:attr:`ExplorationBatch.errors` is 1 before and 0 after a delivery).
+
+    Parameters
+    ----------
+    agent : Agent
+        The imitator (its world, skills and strategy; only its choices are used).
+    config : GapExplorationConfig
+    rng : int, Generator or None
+    follow_time : (float, float)
+        Range (s) of the time the strategy is followed before a try.
+    reset : callable, optional
+        ``reset(world, rng)`` starts a new episode (see :class:`GapExplorer`).
+    """
+
+    def __init__(
+        self,
+        agent: Any,
+        *,
+        config: GapExplorationConfig | None = None,
+        rng: int | np.random.Generator | None = None,
+        follow_time: tuple[float, float] = (0.0, 30.0),
+        reset: Any = None,
+    ) -> None:
+        self.agent = agent
+        self.reset = _default_reset if reset is None else reset
+        self.config = GapExplorationConfig() if config is None else config
+        if not 0 <= follow_time[0] <= follow_time[1]:
+            raise ValueError(
+                f"follow_time must be a range 0 <= low <= high (s); got {follow_time}"
+            )
+        self.follow_time = follow_time
+        self._rec = _Recorder(agent.world, self.config, _generator(rng), agent.robot)
+        self._tries_in_episode = self.config.tries_per_episode
+
+    def _follow(self, seconds: float) -> tuple[bool, float]:
+        from sporadic.skills.explore import execute
+
+        ag, spent = self.agent, 0.0
+        while spent < seconds - 1e-9:
+            b, _ = ag.choose(explore=False)
+            ex = execute(ag.world, ag.skills[b], max_time=seconds - spent, robot=ag.robot)
+            spent += max(ex.time, ag.dt)
+            if ex.reason in ("tipped", "diverged"):
+                return False, spent
+        return True, spent
+
+    def run(self, n_tries: int) -> ExplorationBatch:
+        """Explore for ``n_tries`` tries; returns the traces, their reward errors and the cost."""
+        if isinstance(n_tries, bool) or not isinstance(n_tries, numbers.Integral) or n_tries < 1:
+            raise ValueError(f"n_tries must be an int >= 1; got {n_tries!r}")
+        rec, cfg, dt = self._rec, self.config, self._rec.dt
+        seconds = reach = 0.0
+        for _ in range(int(n_tries)):
+            if self._tries_in_episode >= cfg.tries_per_episode:
+                self.reset(self.agent.world, rec.rng)
+                self._tries_in_episode = 0
+            elif cfg.rest_time > 0:
+                ok, n = rec.rest(cfg.rest_time)
+                seconds += n * dt
+                if not ok:
+                    self._tries_in_episode = cfg.tries_per_episode
+                    continue
+            self._tries_in_episode += 1
+            ok, spent = self._follow(float(rec.rng.uniform(*self.follow_time)))
+            seconds += spent
+            reach += spent
+            if not ok:
+                self._tries_in_episode = cfg.tries_per_episode
+                continue
+            for _ in range(cfg.actions_per_try):
+                ok, n = rec.action()
+                seconds += n * dt
+                if not ok:
+                    self._tries_in_episode = cfg.tries_per_episode
+                    break
+        traces, got = rec.take()
+        errors = None if got is None else np.where(got > 0, 0.0, 1.0)
+        return ExplorationBatch(traces, errors, seconds, reach, int(n_tries), int(n_tries))
+
+
+def learn_unguided_skill(
+    traces: Any,
+    errors: np.ndarray,
+    *,
+    name: str = "learned_task",
+    config: GapExplorationConfig | None = None,
+    random_state: int | np.random.Generator | None = None,
+) -> GapSkillFit | None:
+    """The unguided learner's skill: the pipeline on the task reward (:class:`UnguidedExplorer`).
+
+    The situation is every actuator and every field of the paper's o; a trace counts as
+    improving when a delivery happened during it. Returns None while fewer than two did.
+    """
+    from sporadic.world import ACTUATOR_NAMES
+
+    if traces is None:
+        return None
+    fit = learn_gap_skill(
+        traces,
+        _UNGUIDED_GOAL,
+        name=name,
+        errors=errors,
+        situation=(*ACTUATOR_NAMES, *OBS_FIELDS),
+        config=config,
+        min_improvement=0.5,
+        random_state=random_state,
+    )
+    if fit is None:
+        return None
+    skill = fit.learner.to_skill(name, _no_goal_error, goal_error=None, patience=10,
+                                 error_name="task_reward")
+    return GapSkillFit(skill, fit.learner, fit.n_improving)
+
+
+_UNGUIDED_GOAL = ExplorationGoal(
+    dims=("h_b",), target=np.zeros(1), origin=np.ones(1), span=np.ones(1),
+    change=np.zeros(len(OBS_FIELDS)), scale=np.ones(len(OBS_FIELDS)),
+)
+
+
+# ===================================================== living with the new skill (adapter)
+@dataclass(frozen=True)
+class DeliveryTrials:
+    """Outcome of :func:`delivery_trials`.
+
+    Attributes
+    ----------
+    success : ndarray of bool, shape (n,)
+        A ball was delivered onto the platform within the time limit.
+    time : ndarray of shape (n,)
+        Simulated seconds until then, or until the episode stopped.
+    skills : list of list of str
+        The skills run in each episode, in order.
+    """
+
+    success: np.ndarray
+    time: np.ndarray
+    skills: list[list[str]]
+
+    @property
+    def rate(self) -> float:
+        """Fraction of successful episodes."""
+        return float(self.success.mean()) if self.success.size else 0.0
+
+
+def run_skill(agent: Any, skill: int, *, learn: bool, max_time: float | None = None) -> str:
+    """Run one skill of ``agent`` until it ends, for the delivery task; returns the end.
+
+    The same run as :meth:`sporadic.strategy.Agent.run_skill` -- rewards per drive from the
+    agent's :class:`~sporadic.strategy.agent.RewardRule`, the run logged as one SMDP
+    experience when ``learn`` (novel region vectors added as the agent adds them), the
+    agent's age advanced, a run that changed nothing remembered so that the next choice
+    skips it -- except that a ball at the platform's edge does not end it: that event is the
+    imitator's stand-in task while it cannot lift, and a carried ball crosses it on its way
+    onto the platform. Ends: ``"done"``, ``"timeout"``, ``"delivered"``, ``"tipped"``,
+    ``"empty"``, ``"diverged"``.
+
+    Notes
+    -----
+    An adapter: ``Agent.run_skill`` ends every run at the edge event, also for a ball held
+    up. It uses the agent's public attributes and its no-op marker ``_noop``.
+    """
+    from sporadic.world import SimulationDiverged
+
+    w, i, dt = agent.world, agent.robot, agent.dt
+    sk = agent.skills[skill]
+    obs = agent.observe()
+    vec0 = agent.vector(obs)
+    region0 = agent.region(obs)
+    sk.start(obs)
+    cmd = np.zeros((w.n_robots, 4))
+    cmd[:, 2] = 1.0
+    rewards = np.zeros(2)
+    limit = agent.skill_timeout if max_time is None else min(agent.skill_timeout, max_time)
+    n_max = max(1, int(math.ceil(limit / dt - 1e-9)))
+    end, n = "timeout", 0
+    while n < n_max:
+        cmd[i] = sk.act(obs, w.actuator_values(i))
+        b0 = w.energy_drives[i].battery
+        try:
+            rep = w.step(cmd)
+        except SimulationDiverged:
+            end = "diverged"
+            break
+        n += 1
+        obs = agent.observe()
+        b1 = w.energy_drives[i].battery
+        empty = b1 <= 0.0 < b0
+        rewards[1] += agent.rewards.energy(b0, b1, dt, empty)
+        delivered = sum(1 for _, r in rep.deliveries if r == i)
+        rewards[0] += agent.rewards.delivery * delivered
+        if rep.tipped[i]:
+            end = "tipped"
+        elif empty:
+            end = "empty"
+        elif delivered:
+            end = "delivered"
+        elif sk.done(obs):
+            end = "done"
+        else:
+            continue
+        break
+    duration = max(n, 1) * dt
+    agent.age += duration
+    vec1 = agent.vector(obs)
+    if learn and end != "diverged":
+        agent.layer.record(vec0, int(skill), vec1, rewards, duration)
+        if not agent.layer.extend_on_record:
+            agent.layer.abstraction.extend(
+                np.stack([vec0, vec1]), new_region=bool(getattr(agent, "novel_regions", True))
+            )
+        agent.layer.replan()
+    region1 = agent.region(obs)
+    if hasattr(agent, "_noop"):
+        from sporadic.strategy.agent import NOOP_SECONDS
+
+        noop = end == "done" and duration <= NOOP_SECONDS + 1e-9 and region1 == region0
+        agent._noop = int(skill) if noop else None
+    return end
+
+
+def _episode(agent: Any, rng: np.random.Generator, time_limit: float, *, explore: bool,
+             learn: bool, reset: Any) -> tuple[bool, float, list[str]]:
+    w = agent.world
+    (_default_reset if reset is None else reset)(w, rng)
+    agent.begin_episode()
+    spent, names = 0.0, []
+    while spent < time_limit - 1e-9:
+        age = agent.age
+        b, _ = agent.choose(explore=explore)
+        end = run_skill(agent, b, learn=learn, max_time=time_limit - spent)
+        spent += agent.age - age
+        names.append(agent.skill_names[b])
+        if end == "delivered":
+            return True, spent, names
+        if end in ("tipped", "empty", "diverged"):
+            break
+    return False, spent, names
+
+
+def delivery_trials(
+    agent: Any,
+    n: int,
+    seed: int | np.random.Generator | None = None,
+    *,
+    time_limit: float = 60.0,
+    reset: Any = None,
+) -> DeliveryTrials:
+    """Test episodes: from random starts (full battery), put the ball onto the platform.
+
+    The agent follows its strategy without exploring and without learning; skills run by
+    :func:`run_skill`. An episode succeeds when a ball is delivered within ``time_limit``.
+    ``reset(world, rng)`` makes the starts (default ``world.reset(seed=rng)``).
+    """
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+        raise ValueError(f"n must be an int >= 1 (test episodes); got {n!r}")
+    rng = _generator(seed)
+    out = [_episode(agent, rng, time_limit, explore=False, learn=False, reset=reset)
+           for _ in range(int(n))]
+    return DeliveryTrials(
+        np.array([o[0] for o in out], dtype=bool),
+        np.array([o[1] for o in out]),
+        [o[2] for o in out],
+    )
+
+
+def practice(
+    agent: Any,
+    seconds: float,
+    seed: int | np.random.Generator | None = None,
+    *,
+    episode_time: float = 60.0,
+    reset: Any = None,
+) -> float:
+    """Live for ``seconds`` (simulated) exploring and learning, episodes from random starts.
+
+    The agent's own exploration rule chooses (optimism for skills untried in a region,
+    epsilon-random, else greedy), every run is logged and the strategy re-solved
+    (:func:`run_skill`). Returns the simulated seconds spent (at least ``seconds`` unless
+    0 was asked). ``reset(world, rng)`` makes the starts (default ``world.reset(seed=rng)``).
+    """
+    rng = _generator(seed)
+    spent = 0.0
+    while spent < seconds - 1e-9:
+        _, t, _ = _episode(agent, rng, min(episode_time, seconds - spent + agent.dt),
+                           explore=True, learn=True, reset=reset)
+        spent += max(t, agent.dt)
+    return spent
+
+
+def credit_rewards(transitions: Sequence[Any], wellbeing: np.ndarray | None,
+                   n_obs: int) -> np.ndarray:
+    r"""Task reward to credit to each understood transition, from the visible well-being.
+
+    The demonstrator's reward is not observed; its well-being :math:`e_t` (the mean of its
+    drives' satisfactions) is. A rise of :math:`e_t` inside a transition's span (for the last
+    transition: up to the episode's end) is credited as task reward, one delivery
+    (``RewardRule.delivery = 1``) per rise of ``DELIVERY_GAIN / n_drives``, the well-being
+    step of one delivery. Energy rewards are 0.
+
+    Returns
+    -------
+    ndarray of shape (len(transitions), 2)
+    """
+    from sporadic.world import DRIVE_NAMES
+    from sporadic.world.drives import DELIVERY_GAIN
+
+    R = np.zeros((len(transitions), len(DRIVE_NAMES)))
+    if wellbeing is None or not len(transitions):
+        return R
+    e = np.asarray(wellbeing, dtype=np.float64)
+    if e.shape != (n_obs,):
+        raise ValueError(f"wellbeing has shape {e.shape}; expected ({n_obs},)")
+    step = DELIVERY_GAIN / len(DRIVE_NAMES)
+    rise = np.maximum(np.diff(e), 0.0)
+    last = max(range(len(transitions)), key=lambda k: transitions[k][4])
+    for k, tr in enumerate(transitions):
+        a, b = int(tr[3]), int(tr[4])
+        if k == last:
+            b = n_obs - 1
+        R[k, 0] = float(rise[a:b].sum()) / step
+    return np.round(R, 6)
+
+
+def integrate_skill(
+    agent: Any,
+    skill: Any,
+    hint: GapHint,
+    recognition: Recognition,
+    *,
+    credit: bool = True,
+    wellbeing: np.ndarray | None = None,
+    region_vectors: np.ndarray | None = None,
+    weight: float = 0.5,
+) -> int:
+    r"""Add a skill learned for a gap to the agent's SMDP and (optionally) credit :math:`\Gamma`.
+
+    The skill becomes a new action (:meth:`~sporadic.strategy.Agent.add_skill`, untried
+    everywhere). With ``credit``, the demonstration as now understood -- :math:`\Gamma`'s
+    transitions and the gap itself as a run of the new skill from ``region_start`` to
+    ``region_end`` -- is credited to the strategy layer as experience of source
+    "imitation" (:meth:`~sporadic.strategy.Agent.credit`, weight ``weight``), with task
+    rewards from the well-being (:func:`credit_rewards`); the strategy is replanned either
+    way. Without ``credit`` (the ablation) the agent has to find out by itself where the
+    new skill helps.
+
+    Parameters
+    ----------
+    agent : Agent
+        The imitator.
+    skill : Skill
+        The skill learned for the gap (:attr:`GapSkillFit.skill`).
+    hint : GapHint
+        The gap the skill was learned for.
+    recognition : Recognition
+        Where :math:`\Gamma` comes from; its regions must be the agent's.
+    credit : bool
+        Credit :math:`\Gamma` and the gap (False: the ablation).
+    wellbeing : ndarray of shape (T,), optional
+        The demonstrator's well-being over the episode.
+    region_vectors : ndarray of shape (T, d), optional
+        The agent's region vectors of the subjective observations; with them the credited
+        experience is logged between the real observations, and those that are novel to
+        the agent (farther than its novelty radius from every prototype, such as a ball
+        held up for a robot that never held one) first become prototypes of new regions,
+        as its own novel observations do. Without them it is logged between the decoded
+        regions' representatives.
+    weight : float
+        Weight of each credited transition relative to one own run.
+
+    Returns
+    -------
+    int
+        The new skill's id.
+    """
+    b = agent.add_skill(skill)
+    if credit:
+        n_obs = int(recognition.labels.shape[0])
+        rows = [(t.s_from, t.skill, t.s_to, t.t_start, t.t_end)
+                for t in recognition.transitions if t.t_end > t.t_start]
+        g = hint.link
+        rows.append((g.region_start, b, g.region_end, g.t_start, g.t_end))
+        rows.sort(key=lambda r: r[3])
+        R = credit_rewards(rows, wellbeing, n_obs)
+        if region_vectors is not None:
+            V = np.asarray(region_vectors, dtype=np.float64)
+            if V.ndim != 2 or V.shape[0] != n_obs:
+                raise ValueError(
+                    f"region_vectors must have shape ({n_obs}, d), one per observation; got "
+                    f"{V.shape}"
+                )
+            ends = sorted({t for r in rows for t in (r[3], r[4])})
+            agent.layer.abstraction.extend(V[ends])
+            agent.layer.replan()
+        agent.credit(rows, observations=region_vectors, rewards=R, weight=weight)
+    agent.layer.replan()
+    return b
