@@ -13,6 +13,14 @@ with theta = 0 so the whole episode is one explained segment (the most work).
 ``--joint`` also times hmmlearn on the equivalent joint model (S*B states, dense) at S = 100,
 the same model ours decodes.
 
+At S = 100 the episode (one 10,000-step segment, 48 MB of stored scores) is decoded by the
+stored-score kernel; the back-pointer kernel (what segments over the 64 MiB budget use, and
+what every S = 1000 case here uses) is timed too on the same model.
+
+Times are CPU seconds of this process (``time.process_time``; everything here runs on one
+thread), the best of ``--repeat`` runs, ours and hmmlearn's interleaved: the machine is
+shared, and wall-clock time would mostly measure the other jobs' load.
+
 Ends with one line: ``vs_hmmlearn_100=... vs_hmmlearn_1000=... linear_T=...`` (ratios:
 hmmlearn time / our time; linear_T = time(T=10000) / time(T=5000) / 2, ~1.0 when linear).
 """
@@ -21,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import importlib
 import os
 import platform
 import time
@@ -30,6 +39,9 @@ import scipy.sparse as sp
 from scipy.special import logsumexp
 
 from sporadic.imitation import RecognitionModel, recognize
+
+# the module (the package re-exports a function of the same name)
+recognize_module = importlib.import_module("sporadic.imitation.recognize")
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -62,10 +74,20 @@ def make_model(n_regions, n_skills, n_obs, successors, rng):
 def best_of(fn, repeat):
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return min(times)
+
+
+def back_pointer_kernel(model):
+    """recognize() with the stored-score budget at 0: every segment on back-pointers."""
+    saved = recognize_module._STORED_BYTES
+    recognize_module._STORED_BYTES = 0
+    try:
+        return recognize(model, decoding="viterbi")
+    finally:
+        recognize_module._STORED_BYTES = saved
 
 
 def main():
@@ -73,7 +95,7 @@ def main():
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--skills", type=int, default=5)
     ap.add_argument("--successors", type=int, default=10)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--joint", action="store_true", help="also hmmlearn on S*B states (S=100)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
@@ -95,20 +117,39 @@ def main():
             log_a = np.log(dense)
         log_start = np.ascontiguousarray(model.log_prior)
         log_e = np.ascontiguousarray(model.log_emission)
-        rep_ref = args.repeat if n_regions <= 100 else 1
         ours = functools.partial(recognize, model, decoding="viterbi")
         ref = functools.partial(_hmmc.viterbi, log_start, log_a, log_e)
-        # interleaved, best of each: the machine is shared, this keeps both under the same load
-        t_ours = best_of(ours, args.repeat)
-        t_ref = best_of(ref, rep_ref)
-        t_ours = min(t_ours, best_of(ours, args.repeat))
+        pointers = functools.partial(back_pointer_kernel, model)
+        # interleaved, best of each: the machine is shared, this keeps all under the same load
+        t_ours = t_ref = t_ptr = np.inf
+        if n_regions <= 100:
+            for _ in range(args.repeat):
+                t_ours = min(t_ours, best_of(ours, 1))
+                t_ref = min(t_ref, best_of(ref, 1))
+                t_ptr = min(t_ptr, best_of(pointers, 1))
+        else:  # hmmlearn takes ~20 s here: once, between two halves of ours
+            t_ours = best_of(ours, (args.repeat + 1) // 2)
+            t_ref = best_of(ref, 1)
+            t_ours = min(t_ours, best_of(ours, args.repeat // 2))
         ratios[n_regions] = t_ref / t_ours
-        for name, t in [
+        rows = [
             (f"hmmlearn _hmmc.viterbi, dense S={n_regions}", t_ref),
             (f"recognize(viterbi), S={n_regions} x B={args.skills}", t_ours),
-        ]:
+        ]
+        for name, t in rows:
             print(f"{name:<44} {t:>10.3f} {t / args.steps * 1e6:>14.1f}")
         print(f"{'  ratio hmmlearn / ours':<44} {ratios[n_regions]:>10.2f}")
+        if n_regions <= 100:
+            name = f"  same, back-pointer kernel (S={n_regions})"
+            print(f"{name:<44} {t_ptr:>10.3f} {t_ptr / args.steps * 1e6:>14.1f}")
+            print(f"{'  ratio hmmlearn / back-pointer kernel':<44} {t_ref / t_ptr:>10.2f}")
+            a, b = ours(), pointers()
+            same = (
+                a.transitions == b.transitions
+                and a.missing_links == b.missing_links
+                and a.log_likelihood == b.log_likelihood
+            )
+            print(f"{'  both kernels give the same result':<44} {'yes' if same else 'NO':>10}")
         if args.joint and n_regions == 100:
             n_joint = n_regions * args.skills
             joint = rng.random((n_joint, n_joint))

@@ -622,7 +622,6 @@ class _Prepared:
         with np.errstate(divide="ignore"):
             self.log_votes = np.log(model.step_votes)
             self.log_app = np.ascontiguousarray(np.log(model.applicability).T)
-        self._log_app_flat = self.log_app.reshape(-1)
         dur = model.mean_duration.T
         p = 1.0 - 1.0 / dur
         l1mp = -np.log(dur)  # log(1 - p_stay)
@@ -670,14 +669,10 @@ class _Prepared:
     def gains(self, k0: int, k1: int, out: np.ndarray | None = None) -> np.ndarray:
         """(k1-k0, B, S) per-step gain G_k = log P(o_k | s) + log w_k(s, b).
 
-        Written into ``out`` (C-contiguous) if given, else into a shared buffer.
+        Written into ``out`` if given, else into a shared buffer.
         """
         g = self._gain_buf[: k1 - k0] if out is None else out
-        assert g.flags.c_contiguous  # the reshape below must be a view
-        # repeat the votes along S first: one long contiguous add instead of (k1-k0) * B
-        # short broadcast rows (the ufunc's per-row overhead dominates at small S)
-        flat = g.reshape(k1 - k0, self.B * self.S)
-        np.add(self.log_votes[k0:k1].repeat(self.S, axis=1), self._log_app_flat, out=flat)
+        np.add(self.log_votes[k0:k1, :, None], self.log_app[None], out=g)
         np.maximum(g, _LOG_FLOOR, out=g)
         np.add(g, self.log_e[k0:k1, None, :], out=g)
         return g
