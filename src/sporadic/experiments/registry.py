@@ -82,7 +82,7 @@ __all__ = [
     "unregister",
 ]
 
-EXPERIMENT_MODULES: tuple[str, ...] = ("sporadic.experiments.demo",)
+EXPERIMENT_MODULES: tuple[str, ...] = ("sporadic.experiments.demo", "sporadic.experiments.stages")
 """Modules of the package that register experiments; the CLI imports them at start."""
 
 ENV_VAR = "SPORADIC_EXPERIMENTS"
