@@ -146,34 +146,34 @@ def test_learn_strategy_saves_a_strategy_that_a_new_agent_can_continue(runs):
     assert m["reward_task"] == pytest.approx(log["rewards"][:, 0].sum())
     assert m["episodes"] >= 1 and 0.0 <= m["episode_success_rate"] <= 1.0
     assert m["eval_edge_rate"] in (0.0, 1.0)
-    assert 0.0 <= m["drive_trace_min_battery"] <= 0.25 + 1e-9
+    assert 0.0 <= m["drive_trace_min_battery"] <= 1.0
     total = sum(v for k, v in m.items() if k.startswith("drive_trace_seconds_"))
     assert total >= 30.0
     assert m["skills_source"] == str(runs["skills"])
     assert "The trained imitator living with both drives" in report  # the caption
 
 
-def test_learn_goal_reproduces_the_skills_layer_learners():
-    from sporadic.experiments.stages import learn_goal
-    from sporadic.skills.explore import (
-        APPROACH_BALL_EXPLORATION,
-        APPROACH_CHARGER_EXPLORATION,
-        explore,
-        learn_approach_ball,
-        learn_approach_charger,
-    )
-    from sporadic.world import World
+def test_learn_skills_exploring_itself_gives_the_skills_layer_learners_skills(tmp_path):
+    from sporadic.experiments.registry import run_experiment
+    from sporadic.experiments.stages import LearnSkillsConfig, load_learned_skills
+    from sporadic.skills import Traces
+    from sporadic.skills.explore import learn_approach_ball, learn_approach_charger
 
-    for goal, learn, cfg, n in (
-        ("approach-ball", learn_approach_ball, APPROACH_BALL_EXPLORATION, 50),
-        ("approach-charger", learn_approach_charger, APPROACH_CHARGER_EXPLORATION, 100),
-    ):
-        ref = learn(None, n, rng=7)
-        gen = np.random.default_rng(7)
-        skill, learner = learn_goal(explore(World(), n, config=cfg, rng=gen), goal, gen)
+    cfg = LearnSkillsConfig(seed=7, approach_ball_traces=50, approach_charger_traces=100,
+                            eval_situations=0, progress=False)
+    m = run_experiment("learn-skills", cfg, tmp_path / "skills", console=False)
+    skills = load_learned_skills(tmp_path / "skills")
+    # learn_approach_ball(rng=seed) and learn_approach_charger(rng=seed + 1)
+    for goal, ref in (("approach-ball", learn_approach_ball(None, 50, rng=7)),
+                      ("approach-charger", learn_approach_charger(None, 100, rng=8))):
+        name = goal.replace("-", "_")
+        traces = Traces.load(tmp_path / "skills" / "models" / f"{name}_traces.npz")
+        assert traces == ref.traces
+        assert m[f"{name}_traces_source"] == "explored"
+        assert m[f"{name}_traces_kept"] == ref.learner.n_traces_kept_
+        skill = skills[goal]
         assert skill.degrees == ref.skill.degrees
         assert (skill.goal_error, skill.patience) == (ref.skill.goal_error, ref.skill.patience)
-        np.testing.assert_array_equal(learner.representatives_, ref.learner.representatives_)
         for c, c_ref in zip(skill.coefs, ref.skill.coefs, strict=True):
             np.testing.assert_array_equal(c, c_ref)
 

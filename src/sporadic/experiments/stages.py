@@ -530,8 +530,8 @@ def _learning_figures(run: RunDir, spec: _GoalSpec, learner: Any) -> list[str]:
     name = f"{spec.name}_degrees"
     _save_figure(run, fig, name,
                  f"Degree search of {spec.name}: held-out error (± s.e.) of every degree "
-                 "tried per steered actuator; the chosen degree is the smallest within one "
-                 "standard error of the best or below the threshold.")
+                 "tried per steered actuator; the chosen degree is the first below the "
+                 "threshold, or else the simplest within one standard error of the best.")
     names.append(name)
     return names
 
