@@ -35,6 +35,7 @@ from sporadic.world._mjcf import CHARGER_CENTER, PLATFORM_CENTER, PLATFORM_SIZE
 
 __all__ = [
     "ApproachCharger",
+    "ChargeOnArrival",
     "EdgeTrials",
     "LearningLog",
     "LivingReport",
@@ -147,6 +148,73 @@ class ApproachCharger:
         return self.steps * 0.1 >= self.timeout - 1e-9
 
 
+class ChargeOnArrival:
+    """Run an approach-charger skill, then wait on the spot until the battery is full.
+
+    A learned approach-charger skill ends when its error stops falling near the spot; the
+    battery then still has to fill. This wrapper runs the wrapped skill until it is done,
+    and if the robot is then within ``dock_radius`` of the charger's centre it stands
+    still while the battery rises, until ``full`` (or until the battery has not risen for
+    ``patience`` s: not on the spot after all). Same name and error as the wrapped skill.
+
+    Parameters
+    ----------
+    skill : Skill
+        The approach-charger skill.
+    full : float, default 0.98
+    dock_radius : float, default 0.35
+        The charging spot's radius is 0.4 m (of the robot's axle centre).
+    patience : float, default 2.0
+    """
+
+    def __init__(
+        self, skill: Skill, full: float = 0.98, dock_radius: float = 0.35, patience: float = 2.0
+    ) -> None:
+        self.skill = skill
+        self.name = skill.name
+        self.full = full
+        self.dock_radius = dock_radius
+        self.patience = patience
+        self.start(None)
+
+    def error(self, obs: Observation) -> float:
+        """The wrapped skill's error."""
+        return float(self.skill.error(obs))
+
+    def start(self, obs: Observation | None) -> None:
+        """Start the wrapped skill."""
+        self._waiting = False
+        self._finished = False
+        self._best = -1.0
+        self._since = 0
+        if obs is not None:
+            self.skill.start(obs)
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """The wrapped skill's command, then standing still with open paddles."""
+        if self._waiting:
+            return np.array([0.0, 0.0, 1.0, 0.0])
+        return np.asarray(self.skill.act(obs, actuators), dtype=float)
+
+    def done(self, obs: Observation) -> bool:
+        """Charged, or the wrapped skill ended away from the spot."""
+        if not self._waiting:
+            if not self.skill.done(obs):
+                return False
+            if obs.d_c > self.dock_radius or obs.battery >= self.full:
+                return True
+            self._waiting = True
+            self._best, self._since = obs.battery, 0
+            return False
+        if obs.battery >= self.full:
+            return True
+        if obs.battery > self._best + 1e-9:
+            self._best, self._since = obs.battery, 0
+        else:
+            self._since += 1
+        return self._since * 0.1 >= self.patience
+
+
 def imitator_skills(
     approach_ball: Skill | None = None, approach_charger: Skill | None = None
 ) -> list[Skill]:
@@ -158,7 +226,8 @@ def imitator_skills(
         The learned approach-ball skill (``sporadic.skills.explore.learn_approach_ball``);
         default the handcrafted :class:`~sporadic.skills.handcrafted.ApproachBall`.
     approach_charger : Skill, optional
-        The learned approach-charger skill; default the stand-in :class:`ApproachCharger`.
+        The learned approach-charger skill (wrapped in :class:`ChargeOnArrival`); default
+        the stand-in :class:`ApproachCharger`.
 
     Returns
     -------
@@ -171,7 +240,7 @@ def imitator_skills(
     return [
         ApproachBall() if approach_ball is None else approach_ball,
         PushBall(),
-        ApproachCharger() if approach_charger is None else approach_charger,
+        ApproachCharger() if approach_charger is None else ChargeOnArrival(approach_charger),
     ]
 
 

@@ -32,7 +32,9 @@ The loop, one *skill run* at a time:
    probabilities decay exponentially in the agent's simulated age ``t`` (seconds). If no
    skill has been tried in the region yet, the greedy choice of the nearest region that
    has experience is taken (by prototype distance). With ``explore=False`` (evaluation)
-   only the strategies decide.
+   only the strategies decide. In every case a skill whose last run was *unproductive*
+   (it ended in the region it started from without any reward gain: a no-op, or stuck)
+   is left out of the next choice, so that the agent does not repeat a stuck skill.
 4. **Run** the skill (:meth:`Agent.run_skill`): ``start(obs)``, then per control step
    ``act`` -> ``World.step`` -> perceive -> ``done``, until the skill is done, the run
    times out (``skill_timeout`` s), or an *event* ends the episode: a ball reached the
@@ -84,7 +86,6 @@ from sporadic.world.perception import OBS_ALL_FIELDS
 __all__ = [
     "CHOICE_KINDS",
     "END_REASONS",
-    "NOOP_SECONDS",
     "REGION_FIELDS",
     "REGION_RANGES",
     "Agent",
@@ -111,10 +112,6 @@ REGION_RANGES = {
     "theta_c": (-math.pi, math.pi),
     "battery": (0.0, 0.6),
 }
-
-#: A run that ends (``done``) within this many seconds without leaving its region is a
-#: no-op; the skill is then not chosen again right away (see :meth:`Agent.choose`).
-NOOP_SECONDS = 1.0
 
 #: How a skill was chosen (:attr:`SkillRun.chosen`).
 CHOICE_KINDS = ("greedy", "fallback", "optimism", "epsilon", "given")
@@ -582,9 +579,10 @@ class Agent:
     def choose(self, obs: Observation | None = None, *, explore: bool = True) -> tuple[int, str]:
         """Choose a skill for ``obs`` (default: the current perception).
 
-        A skill whose last run was a no-op (it ended within :data:`NOOP_SECONDS` without
-        leaving its region, e.g. approach charger on the charger with a full battery) is
-        not chosen again right after it, unless it is the only skill.
+        A skill whose last run was *unproductive* -- it ended (done or timed out) in the
+        region it started from and gained no reward in any drive, e.g. approach charger on
+        the charger with a full battery, or a skill stuck against an obstacle -- is not
+        chosen again right after it, unless it is the only skill.
 
         Returns
         -------
@@ -747,8 +745,8 @@ class Agent:
             t_start=self.age - duration,
         )
         self.runs.append(run)
-        noop = end == "done" and duration <= NOOP_SECONDS + 1e-9 and region1 == region0
-        self._noop = b if noop else None
+        idle = end in ("done", "timeout") and region1 == region0 and bool(np.all(rewards <= 0))
+        self._noop = b if idle else None
         if learn:
             self._own_since_adapt += 1
             if self.adapt_every and self._own_since_adapt >= self.adapt_every:

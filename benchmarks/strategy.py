@@ -1,0 +1,173 @@
+"""Strategy layer: the imitator learns where to use which skill, then is tested.
+
+1. Skills: the imitator's learned approach ball (the skill pipeline on exploration
+   traces; ``--handcrafted`` uses the handcrafted ApproachBall instead), the approach goal
+   without a lift (the handcrafted PushBall), and approach charger: the handcrafted
+   stand-in, or with ``--learned-charger`` the learned one (wrapped to wait on the spot
+   until charged).
+2. Training: ``train_agent`` lives ``--budget`` simulated seconds in episodes with random
+   starts (robot, ball, battery level), exploring and learning regions, SMDP and one
+   strategy per drive.
+3. Edge test: ``--episodes`` episodes from random starts with a full battery, no
+   exploration, no learning: success = a ball within 0.3 m (surface to side) of the
+   platform's side within ``--time-limit`` s. The same starts are run by a scripted rule
+   over the same skills (approach ball while no ball is in view, else push), as the
+   reference the learned strategy is compared with.
+4. Living: ``--living`` simulated seconds with both drives from a half-full battery (balls
+   at the edge are replaced; an empty battery is counted and recharged), and the same
+   with the energy drive switched off, to show what the energy strategy prevents.
+
+Ends with ``edge_success=... battery_empty=... regions=...``.
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/strategy.py --episodes 50
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from sporadic.strategy import Agent, edge_trials, imitator_skills, live, train_agent
+from sporadic.strategy._training import TASK_ENDS, _set_levels
+from sporadic.world import World
+
+
+def scripted_trials(agent: Agent, n: int, seed: int, time_limit: float) -> np.ndarray:
+    """The reference rule on the same starts as ``edge_trials(agent, n, seed)``."""
+    rng = np.random.default_rng(seed)
+    w = agent.world
+    names = agent.skill_names
+    ball, push = names.index("approach_ball"), names.index("push_ball")
+    out = []
+    for _ in range(n):
+        w.reset(seed=rng)
+        _set_levels(w, battery=1.0)
+        agent.begin_episode()
+        start, end, last_noop = agent.age, "time", None
+        while agent.age - start < time_limit:
+            b = push if agent.observe().ball_in_view else ball
+            if b == last_noop:
+                b = ball if b == push else push
+            run = agent.run_skill(b, learn=False)
+            last_noop = (
+                b
+                if (
+                    not run.ends_episode
+                    and run.region_to == run.region_from
+                    and (run.rewards <= 0).all()
+                )
+                else None
+            )
+            if run.ends_episode:
+                end = run.end
+                break
+        out.append(end in TASK_ENDS and agent.age - start <= time_limit + 1e-9)
+    return np.array(out, dtype=bool)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--budget", type=float, default=7200.0, help="simulated s of training")
+    ap.add_argument("--time-limit", type=float, default=180.0, help="s per test episode")
+    ap.add_argument("--living", type=float, default=1800.0, help="simulated s of living")
+    ap.add_argument("--traces", type=int, default=2000, help="exploration traces per skill")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--handcrafted", action="store_true", help="handcrafted approach ball")
+    ap.add_argument("--learned-charger", action="store_true", help="learned approach charger")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args()
+    t_all = time.perf_counter()
+
+    ball_skill = charger_skill = None
+    from sporadic.skills import learn_approach_ball, learn_approach_charger
+
+    for name, wanted, learn, rng in (
+        ("approach ball", not args.handcrafted, learn_approach_ball, args.seed),
+        ("approach charger", args.learned_charger, learn_approach_charger, args.seed + 1),
+    ):
+        if not wanted:
+            continue
+        t0 = time.perf_counter()
+        res = learn(n_traces=args.traces, rng=rng)
+        wall = time.perf_counter() - t0
+        print(f"{name} learned from {args.traces} traces in {wall:.0f} s wall: {res.skill!r}")
+        if name == "approach ball":
+            ball_skill = res.skill
+        else:
+            charger_skill = res.skill
+    skills = imitator_skills(ball_skill, charger_skill)
+    print(
+        "skill set:",
+        [s.name for s in skills],
+        "(",
+        ", ".join(type(s).__name__ for s in skills),
+        ")",
+    )
+
+    world = World()
+    agent = Agent(world, skills, seed=args.seed)
+    t0 = time.perf_counter()
+    layer, log = train_agent(
+        None, None, args.budget, seed=args.seed + 100, progress=not args.no_progress, agent=agent
+    )
+    print(
+        f"\ntraining: {args.budget:.0f} s simulated in {log.wall_seconds:.0f} s wall, "
+        f"{log.t.size} runs, {len(log.episode_end)} episodes"
+    )
+    ts = np.linspace(0.0, args.budget, 9)
+    regs = log.regions_at(ts)
+    succ = log.episode_success
+    starts = log.episode_start
+    print("\n| simulated s | regions | episodes so far | edge rate in the last stretch |")
+    print("|---:|---:|---:|---:|")
+    for k, t in enumerate(ts):
+        m = starts <= t
+        last = (starts <= t) & (starts > (ts[k - 1] if k else -1.0))
+        rate = f"{succ[last].mean():.2f}" if last.any() else "-"
+        print(f"| {t:.0f} | {regs[k]} | {int(m.sum())} | {rate} |")
+    counts = np.bincount(log.skill, minlength=len(skills))
+    print("\nruns per skill:", dict(zip(agent.skill_names, counts.tolist(), strict=True)))
+    ab = layer.abstraction
+    st = layer.strategies
+    print("\n| region | representative (in_view, w_b, d_z, d_c, battery) | task | energy |")
+    print("|---:|---|---|---|")
+    for r in range(ab.n_regions_):
+        pol = [agent.skill_names[p] if p >= 0 else "-" for p in st.policies_[:, r]]
+        rep = ", ".join(f"{x:.2f}" for x in ab.representative(r))
+        print(f"| {r} | {rep} | {pol[0]} | {pol[1]} |")
+
+    t0 = time.perf_counter()
+    ev = edge_trials(agent, args.episodes, seed=args.seed + 1000, time_limit=args.time_limit)
+    t_edge = time.perf_counter() - t0
+    ref = scripted_trials(agent, args.episodes, args.seed + 1000, args.time_limit)
+    ends = {e: ev.end.count(e) for e in sorted(set(ev.end))}
+    ok_t = ev.time[ev.success]
+    lim = args.time_limit
+    print(f"\nedge test ({args.episodes} episodes, {lim:.0f} s limit, {t_edge:.0f} s wall)")
+    print("| policy | edge success | median time to the edge |")
+    print("|---|---:|---:|")
+    med = float(np.median(ok_t)) if ok_t.size else float("nan")
+    print(f"| learned strategy | {ev.rate:.2f} | {med:.1f} s |")
+    print(f"| scripted rule (reference) | {ref.mean():.2f} | - |")
+    print(f"ratio learned/scripted: {ev.rate / max(ref.mean(), 1e-9):.2f}; episode ends: {ends}")
+
+    lv = live(agent, args.living, seed=args.seed + 2000, battery=0.5)
+    off = Agent(world, skills, layer=layer, drives=("task",), seed=args.seed)
+    lv_off = live(off, args.living, seed=args.seed + 2000, battery=0.5)
+    print(f"\nliving {args.living:.0f} s from a half-full battery")
+    print("| drives heeded | battery empty | lowest battery | edges | charging s |")
+    print("|---|---:|---:|---:|---:|")
+    for name, r in (("task + energy", lv), ("task only (baseline)", lv_off)):
+        print(
+            f"| {name} | {r.battery_empty} | {r.battery.min():.2f} | {r.edges} | "
+            f"{r.skill_seconds.get('approach_charger', 0.0):.0f} |"
+        )
+    print(f"\ntotal wall time {time.perf_counter() - t_all:.0f} s")
+    print(f"edge_success={ev.rate:.2f} battery_empty={lv.battery_empty} regions={ab.n_regions_}")
+
+
+if __name__ == "__main__":
+    main()
