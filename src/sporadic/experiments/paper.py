@@ -13,8 +13,9 @@ Stages
 2. :func:`observe_demonstration` -- a world with the demonstrator (robot 0) and the imitator
    (robot 1). The demonstrator starts facing a ball (1.5-4 m away, clear of the platform)
    and runs :class:`~sporadic.skills.ScriptedDemonstrator` (``"lift"``: approach ball ->
-   lift ball -> approach goal) or :class:`~sporadic.skills.PushDemonstrator` (``"push"``,
-   the control: approach ball -> push ball, only behaviour the imitator has too). The
+   lift ball -> approach goal), :class:`~sporadic.skills.PushDemonstrator` (``"push"``,
+   the control: approach ball -> push ball, never lifting) or :class:`SkillsetDemonstrator`
+   (``"skillset"``, a second control made of the imitator's own kinds of skill). The
    imitator stands at a vantage point from which it sees the demonstrator, the ball and
    the platform, and turns on the spot to keep the demonstrator in view (towards where it
    last saw it). It observes with noise (:class:`~sporadic.world.ObserverConfig` defaults)
@@ -114,11 +115,11 @@ DECODERS = ("viterbi", "online")
 """The two RECOGNIZE decoders."""
 METHODS = ("viterbi", "online", "argmax", "greedy")
 """Decoders and baselines, in table order."""
-VARIANTS = ("lift", "push", "pushball")
-"""Demonstration variants: ``lift`` (the scripted demonstrator), ``push`` (the control made
-of the imitator's kinds of skill, :class:`SkillsetDemonstrator`) and ``pushball``
-(:class:`~sporadic.skills.PushDemonstrator`, whose push retreats and drives round behind
-the ball: behaviour the imitator does not have)."""
+VARIANTS = ("lift", "push", "skillset")
+"""Demonstration variants: ``lift`` (:class:`~sporadic.skills.ScriptedDemonstrator`),
+``push`` (the control, :class:`~sporadic.skills.PushDemonstrator`: its push retreats
+and drives round behind the ball before pushing) and ``skillset`` (a second control made
+of the imitator's own kinds of skill, :class:`SkillsetDemonstrator`)."""
 
 TRUE_CLASSES = {
     "approach_ball": "B",
@@ -440,7 +441,7 @@ class Demonstration:
 
     Attributes
     ----------
-    variant : {"lift", "push"}
+    variant : {"lift", "push", "skillset"}
     seed : int
     episode : Episode
         The recording (both robots; robot 0 is the demonstrator, its true labels in
@@ -531,7 +532,7 @@ def observe_demonstration(
         the stage reads as "the imitator observes".
     seed : int
         Seeds the start, the vantage point and the observation noise.
-    variant : {"lift", "push", "pushball"}
+    variant : {"lift", "push", "skillset"}
         Which demonstrator (see :data:`VARIANTS`).
     cfg : PaperConfig, optional
         Scenario and episode length.
@@ -548,8 +549,8 @@ def observe_demonstration(
     rng = np.random.default_rng([int(seed), VARIANTS.index(variant)])
     demo_pose, ball, imit_pose = _scenario(cfg, wcfg, rng)
     world.reset(seed=rng, robot_poses=[demo_pose, imit_pose], ball_positions=[ball])
-    demo = {"lift": ScriptedDemonstrator, "push": SkillsetDemonstrator,
-            "pushball": PushDemonstrator}[variant].from_world(world)
+    demo = {"lift": ScriptedDemonstrator, "push": PushDemonstrator,
+            "skillset": SkillsetDemonstrator}[variant].from_world(world)
     ocfg = ObserverConfig() if cfg.observation_noise else ObserverConfig(
         pose_noise_xy=0.0, pose_noise_yaw=0.0, ball_noise=0.0, wellbeing_noise=0.0)
     observer = Observer(target=0, observer=1, config=ocfg, seed=rng)
@@ -563,7 +564,7 @@ def observe_demonstration(
         cmd[:, 2] = 1.0
         cmd[0] = demo.act(obs, world.actuator_values(0))
         label = "" if demo.current_skill == IDLE else demo.current_skill
-        if label == "back_off" or (variant == "push" and demo.finished):
+        if label == "back_off" or (variant == "skillset" and demo.finished):
             break  # the push reached the platform: the demonstrator's attempt is over
         me = world.robot_pose(1)
         if last_seen is None:

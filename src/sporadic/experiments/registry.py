@@ -82,7 +82,11 @@ __all__ = [
     "unregister",
 ]
 
-EXPERIMENT_MODULES: tuple[str, ...] = ("sporadic.experiments.demo", "sporadic.experiments.stages")
+EXPERIMENT_MODULES: tuple[str, ...] = (
+    "sporadic.experiments.demo",
+    "sporadic.experiments.stages",
+    "sporadic.experiments.paper",
+)
 """Modules of the package that register experiments; the CLI imports them at start."""
 
 ENV_VAR = "SPORADIC_EXPERIMENTS"
