@@ -252,31 +252,37 @@ OTHER_STAGES = {
     "demo": (["max_steps=60", "video_width=160", "video_height=120"], []),
     "observe": (TINY_PAPER, []),
     "recognize": (TINY_PAPER, ["fig5"]),
+    # the imitator needs some life to calibrate its votes; about a minute
+    "guided": (["approach_ball_traces=150", "life_seconds=150", "budget=60",
+                "tries_per_batch=3", "practice_time=10", "n_test=1", "test_time=20",
+                "skill_checks=1"], []),
 }
+HEAVY = {"guided"}
+ISSUE_STAGES = {"explore", "learn-skills", "learn-strategy", "observe", "recognize", "guided",
+                "demo"}
 
 
-def _registered():
+@pytest.fixture(scope="module")
+def registered():
     proc = run_cli("experiments")
     assert proc.returncode == 0, proc.stderr
     return {line.split(":", 1)[0] for line in proc.stdout.splitlines() if ":" in line}
 
 
-@pytest.fixture(scope="module")
-def registered():
-    return _registered()
+def test_every_registered_stage_has_a_smoke_test(registered):
+    assert {"explore", "learn-skills", "learn-strategy", "demo"} <= registered
+    mine = {"explore", "learn-skills", "learn-strategy"}
+    assert registered - mine <= set(OTHER_STAGES), "give the new stage a tiny budget here"
+    assert ISSUE_STAGES == mine | set(OTHER_STAGES)
 
 
-def test_every_stage_of_the_issue_is_registered_or_listed_here(registered):
-    assert {"explore", "learn-skills", "learn-strategy"} <= registered
-    untested = registered - set(OTHER_STAGES) - {"explore", "learn-skills", "learn-strategy"}
-    # a newly registered stage needs a tiny budget in OTHER_STAGES (guided has none yet)
-    assert untested <= {"guided"}, untested
-
-
-@pytest.mark.parametrize("name", sorted(OTHER_STAGES))
+@pytest.mark.parametrize(
+    "name",
+    [pytest.param(n, marks=pytest.mark.slow) if n in HEAVY else n for n in sorted(OTHER_STAGES)],
+)
 def test_other_registered_stage_runs_on_a_tiny_budget(tmp_path, registered, name):
     if name not in registered:
-        pytest.skip(f"{name} is not registered (not in registry.EXPERIMENT_MODULES)")
+        pytest.skip(f"{name} is not registered (its module is not in EXPERIMENT_MODULES)")
     sets, figures = OTHER_STAGES[name]
     out = tmp_path / name
     run_stage(name, out, *sets)
@@ -284,6 +290,8 @@ def test_other_registered_stage_runs_on_a_tiny_budget(tmp_path, registered, name
     assert metrics and config["seed"] == 0
     for png in (out / "figures").glob("*.png"):
         assert f"figures/{png.name}" in report
+    for video in (out / "video").glob("*.mp4"):
+        assert video.stat().st_size > 1000 and f"video/{video.name}" in report
 
 
 @pytest.mark.slow
