@@ -1,0 +1,98 @@
+"""The paper's experiment over many seeds: how well does the imitator understand the demonstrator?
+
+One imitator is trained (or loaded from the cache) and observes, for every seed, one lift
+demonstration (approach ball -> lift -> approach goal) and two control demonstrations
+that never lift (``push``: :class:`~sporadic.skills.PushDemonstrator`; ``skillset``: the
+imitator's own kinds of skill). Every episode is recognised by both RECOGNIZE decoders
+and the two baselines (per-step arg-max of the votes; plain Viterbi on the greedy policy's
+transitions) and scored against the true labels (see :mod:`sporadic.experiments.paper`).
+
+Usage::
+
+    python benchmarks/recognition.py --seeds 50 [--first 1000] [--cache runs/imitator-cache]
+
+Prints the table (one row per method) and ends with one line for the ``viterbi`` decoder:
+``agreement=... link_found=... link_iou=... false_links=...`` (false links on the ``push``
+control).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from sporadic.experiments.paper import (  # noqa: E402
+    METHODS,
+    PaperConfig,
+    observe_demonstration,
+    recognize_episode,
+    summarize_metrics,
+    train_imitator,
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; see the module docstring."""
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--seeds", type=int, default=50, help="number of demonstration seeds")
+    p.add_argument("--first", type=int, default=1000, help="first seed")
+    p.add_argument("--cache", default="runs/imitator-cache", help="trained-imitator cache")
+    p.add_argument("--imitator-seed", type=int, default=0)
+    p.add_argument("--json", default=None, help="also write all per-episode metrics here")
+    a = p.parse_args(argv)
+    if a.seeds < 1:
+        p.error("--seeds must be >= 1")
+    cfg = PaperConfig(imitator_seed=a.imitator_seed)
+    t0 = time.perf_counter()
+    imitator = train_imitator(cfg, cache_dir=a.cache)
+    t1 = time.perf_counter()
+    print(f"imitator: {imitator.stats}  ({t1 - t0:.1f} s)", flush=True)
+    variants = ("lift", "push", "skillset")
+    rows: dict[str, dict[str, list]] = {m: {v: [] for v in variants} for m in METHODS}
+    steps = {v: [] for v in variants}
+    for k, seed in enumerate(range(a.first, a.first + a.seeds)):
+        for v in variants:
+            demo = observe_demonstration(imitator, seed, v, cfg)
+            steps[v].append(len(demo.episode))
+            res = recognize_episode(imitator, demo, METHODS, cfg)
+            for m in METHODS:
+                rows[m][v].append(res[m].metrics)
+        if (k + 1) % 10 == 0 or k + 1 == a.seeds:
+            print(f"  {k + 1}/{a.seeds} seeds  ({time.perf_counter() - t1:.0f} s)", flush=True)
+    summary = {}
+    for m in METHODS:
+        s = summarize_metrics(rows[m]["lift"] + rows[m]["push"])
+        s["false_links_skillset"] = summarize_metrics(rows[m]["skillset"])["false_links"]
+        s["agreement_skillset"] = summarize_metrics(rows[m]["skillset"])["push_agreement"]
+        summary[m] = s
+    print()
+    print(f"episodes: {a.seeds} lift (mean {np.mean(steps['lift']):.0f} steps), "
+          f"{a.seeds} push, {a.seeds} skillset; imitator seed {a.imitator_seed}")
+    head = (f"{'method':<9} {'agreement':>9} {'link_found':>10} {'link_iou':>8} "
+            f"{'extra_links':>11} {'false_links':>11} {'false(skillset)':>15}")
+    print(head)
+    print("-" * len(head))
+    for m in METHODS:
+        s = summary[m]
+        print(f"{m:<9} {s['agreement']:>9.3f} {s['link_found']:>10.3f} {s['link_iou']:>8.3f} "
+              f"{s['extra_links']:>11.2f} {s['false_links']:>11.3f} "
+              f"{s['false_links_skillset']:>15.3f}")
+    print(f"wall time: {time.perf_counter() - t0:.0f} s")
+    if a.json:
+        Path(a.json).write_text(json.dumps({"summary": summary, "episodes": rows}, default=float))
+    v = summary["viterbi"]
+    print(f"agreement={v['agreement']:.3f} link_found={v['link_found']:.3f} "
+          f"link_iou={v['link_iou']:.3f} false_links={v['false_links']:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
