@@ -14,7 +14,7 @@ import scipy.sparse as sp
 from scipy.special import logsumexp
 
 from sporadic.imitation import VOTE_FLOOR, RecognitionModel, recognize
-from sporadic.imitation._kernels import MaxPlusOperator
+from sporadic.imitation._kernels import DegreeBlocks, MaxPlusOperator
 
 # the module, not the function of the same name that sporadic.imitation re-exports
 R = importlib.import_module("sporadic.imitation.recognize")
@@ -185,12 +185,15 @@ def _reference_joint_viterbi(model, u, v, ties=None):
     return score, np.array(regions[::-1]), np.array(skills[::-1])
 
 
-def _both_paths(monkeypatch, prep, u, v):
-    stored = R._joint_viterbi(prep, u, v, check_dead=False)
-    with monkeypatch.context() as mp:
-        mp.setattr(R, "_STORED_BYTES", 0)
-        pointers = R._joint_viterbi(prep, u, v, check_dead=False)
-    return stored, pointers
+def _all_kernels(monkeypatch, model, u, v):
+    """Stored scores, back-pointers on one padded table, back-pointers on degree blocks."""
+    out = [R._joint_viterbi(R._Prepared(model), u, v, check_dead=False)]
+    for call_cost in (DegreeBlocks.CALL_COST, 0.0):  # 0: as many blocks as the model allows
+        with monkeypatch.context() as mp:
+            mp.setattr(R, "_STORED_BYTES", 0)
+            mp.setattr(DegreeBlocks, "CALL_COST", call_cost)
+            out.append(R._joint_viterbi(R._Prepared(model), u, v, check_dead=False))
+    return out
 
 
 @pytest.fixture
@@ -211,14 +214,13 @@ def model_factory(helpers):
 
 
 @pytest.mark.parametrize("seed", range(40))
-def test_both_joint_viterbi_paths_equal_the_dense_reference_bit_for_bit(
+def test_every_joint_viterbi_kernel_equals_the_dense_reference_bit_for_bit(
     seed, model_factory, monkeypatch
 ):
     for model in model_factory(seed):
-        prep = R._Prepared(model)
         u, v = 0, model.n_steps - 1
         ref = _reference_joint_viterbi(model, u, v)
-        for got in _both_paths(monkeypatch, prep, u, v):
+        for got in _all_kernels(monkeypatch, model, u, v):
             if isinstance(ref, int):
                 assert got == ref
                 continue
@@ -271,6 +273,25 @@ def test_long_segment_uses_back_pointers_and_agrees(helpers, monkeypatch):
     ref = _reference_joint_viterbi(model, 0, 299)
     assert got.score == ref[0]
     np.testing.assert_array_equal(got.regions, ref[1])
+
+
+def test_degree_blocks_cover_every_destination_once_with_its_edges():
+    rng = np.random.default_rng(5)
+    op, _ = _random_operator(rng, 200, 300, 0.1)
+    blocks = DegreeBlocks(op)
+    assert blocks.n_blocks > 1  # in-degrees spread: worth cutting
+    np.testing.assert_array_equal(np.sort(blocks.order), np.arange(200))
+    np.testing.assert_array_equal(blocks.order[blocks.inverse], np.arange(200))
+    x = rng.normal(size=300)
+    m, pos = np.empty(200), np.empty(200, dtype=np.intp)
+    op.argmax(x, pos, m)
+    for lo, hi, src, w, _, _, _ in blocks.blocks:
+        rows = blocks.order[lo:hi]
+        g = x[src] + w
+        np.testing.assert_array_equal(g.max(axis=1), m[rows])
+        np.testing.assert_array_equal(g.argmax(axis=1), pos[rows])
+    small, _ = _random_operator(rng, 5, 8, 0.5)
+    assert DegreeBlocks(small).n_blocks == 1  # call overhead beats padding at small sizes
 
 
 def test_gains_equal_the_formula():

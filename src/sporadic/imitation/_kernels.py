@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MaxPlusOperator"]
+__all__ = ["DegreeBlocks", "MaxPlusOperator"]
 
 
 class MaxPlusOperator:
@@ -88,6 +88,7 @@ class MaxPlusOperator:
         self.flat_w = np.ascontiguousarray(self.w[keep])
         self.row_starts = np.concatenate(([0], np.cumsum(slots)[:-1])).astype(np.intp)
         self._keep = keep
+        self.in_degree = counts
 
     def pad(self, values: np.ndarray) -> np.ndarray:
         """Padded ``(n_dest, width)`` table of other per-edge values, aligned with the edges.
@@ -169,3 +170,70 @@ class MaxPlusOperator:
     def source(self, d: int, pos: int) -> int:
         """Source index of the edge stored at row ``d``, column ``pos``."""
         return int(self.src[d, pos])
+
+
+class DegreeBlocks:
+    """The padded table of a :class:`MaxPlusOperator` cut into blocks of similar in-degree.
+
+    One padded ``(n_dest, K)`` table pads every row to the *largest* in-degree; with many
+    destinations (in-degrees spread around their mean) that is half padding. Sorting the
+    destinations by in-degree and padding each block to its own largest in-degree leaves
+    little, at five more numpy calls per block and one to put the maxima back in
+    destination order. ``n_blocks`` is chosen by a cost model (per padded slot and per
+    numpy call); at small ``n_dest`` it is 1.
+
+    Each row keeps its columns, so a block's arg-max column is the operator's column
+    (:meth:`MaxPlusOperator.source` maps it), with the same tie-breaking.
+
+    Attributes
+    ----------
+    order : ndarray of intp, shape (n_dest,)
+        Destinations in block order; ``blocks[i]`` covers ``order[lo:hi]``.
+    inverse : ndarray of intp, shape (n_dest,)
+        Position of every destination in ``order``.
+    blocks : list of tuple
+        ``(lo, hi, src, w, g, rowoff, idx)``: row range in block order, the block's padded
+        sources and weights, its work table, row offsets and index buffer.
+    """
+
+    SLOT_COST = 1.5e-9
+    """Seconds per padded slot and step (gather, add and arg-max), measured on numpy 2."""
+    CALL_COST = 2.0e-6
+    """Seconds per block and step of numpy call overhead (five calls)."""
+
+    def __init__(self, op: MaxPlusOperator, w: np.ndarray | None = None, max_blocks: int = 16):
+        w = op.w if w is None else w
+        order = np.argsort(op.in_degree, kind="stable").astype(np.intp)
+        degree = np.maximum(op.in_degree[order], 1)
+        n = op.n_dest
+        best, best_cost = 1, np.inf
+        for n_blocks in range(1, min(max_blocks, n) + 1):
+            bounds = np.linspace(0, n, n_blocks + 1).astype(np.intp)
+            slots = sum(
+                int(degree[hi - 1]) * int(hi - lo)
+                for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)
+            )
+            cost = (
+                slots * self.SLOT_COST
+                + n_blocks * self.CALL_COST
+                + (n_blocks > 1) * self.CALL_COST / 5
+            )
+            if cost < best_cost:
+                best, best_cost = n_blocks, cost
+        bounds = np.linspace(0, n, best + 1).astype(np.intp)
+        if best == 1:
+            order = np.arange(n, dtype=np.intp)
+        self.order = order
+        self.inverse = np.argsort(order).astype(np.intp)
+        self.blocks = []
+        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+            rows = order[lo:hi]
+            width = max(1, int(op.in_degree[rows].max()))
+            src = np.ascontiguousarray(op.src[rows, :width])
+            wb = np.ascontiguousarray(w[rows, :width])
+            g = np.empty((hi - lo, width))
+            rowoff = np.arange(hi - lo, dtype=np.intp) * width
+            self.blocks.append(
+                (int(lo), int(hi), src, wb, g, rowoff, np.empty(hi - lo, dtype=np.intp))
+            )
+        self.n_blocks = best

@@ -72,7 +72,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.special import logsumexp
 
-from sporadic.imitation._kernels import MaxPlusOperator
+from sporadic.imitation._kernels import DegreeBlocks, MaxPlusOperator
 
 __all__ = [
     "DECODER_ALGORITHMS",
@@ -647,6 +647,13 @@ class _Prepared:
         self.chunk = max(1, 2**15 // (n_regions * n_skills))
         self._gain_buf = np.empty((self.chunk, n_skills, n_regions))
         self.map_regions = self._map_regions()
+        self._blocks: DegreeBlocks | None = None
+
+    def degree_blocks(self) -> DegreeBlocks:
+        """The leave operator's padded table in blocks of similar in-degree (built once)."""
+        if self._blocks is None:
+            self._blocks = DegreeBlocks(self.op)
+        return self._blocks
 
     def _map_regions(self) -> np.ndarray:
         """(T,) argmax of log_prior + log_emission, in cache-sized blocks (no (T, S) temporary)."""
@@ -840,6 +847,9 @@ def _joint_viterbi_pointers(
     take, src, w_leave = dflat.take, op.src, op.w
     g = op._g
     g_argmax, g_take, rowoff, idx = g.argmax, op._gflat.take, op._rowoff, op._idx
+    blocks = prep.degree_blocks()
+    blocked, inverse = blocks.n_blocks > 1, blocks.inverse
+    m_blocks = np.empty(n_regions)
     k = u + 1
     while k < v:
         k1 = min(v, k + prep.chunk)
@@ -849,11 +859,23 @@ def _joint_viterbi_pointers(
         for p_i, f_i, g_j in zip(pos[rows], flags[rows], gain, strict=True):
             add(delta, a_cont, out=cont)  # the skill keeps running in its region
             # it ended: best (s', b') -> s, times 1/B (MaxPlusOperator.argmax)
-            take(src, out=g, mode="wrap")
-            add(g, w_leave, out=g)
-            g_argmax(axis=1, out=p_i)
-            add(p_i, rowoff, out=idx)
-            g_take(idx, out=m, mode="wrap")
+            if blocked:
+                # one padded table per block of similar in-degree (DegreeBlocks); p_i and
+                # m_blocks are in block order
+                for lo, hi, b_src, b_w, b_g, b_off, b_idx in blocks.blocks:
+                    take(b_src, out=b_g, mode="wrap")
+                    add(b_g, b_w, out=b_g)
+                    p_b = p_i[lo:hi]
+                    b_g.argmax(axis=1, out=p_b)
+                    add(p_b, b_off, out=b_idx)
+                    b_g.reshape(-1).take(b_idx, out=m_blocks[lo:hi], mode="wrap")
+                m_blocks.take(inverse, out=m)
+            else:
+                take(src, out=g, mode="wrap")
+                add(g, w_leave, out=g)
+                g_argmax(axis=1, out=p_i)
+                add(p_i, rowoff, out=idx)
+                g_take(idx, out=m, mode="wrap")
             maximum(cont, m, out=delta)
             equal(delta, cont, out=f_i)
             add(delta, g_j, out=delta)
@@ -885,7 +907,7 @@ def _joint_viterbi_pointers(
         skills[start : i + 1] = b
         if start == 0:
             break
-        b, s = divmod(op.source(s, int(pos[start - 1, s])), n_regions)
+        b, s = divmod(op.source(s, int(pos[start - 1, inverse[s]])), n_regions)
         i = start - 1
     return _SegmentPath(u, score, regions, skills)
 
