@@ -47,3 +47,28 @@ __all__ = [
     "viterbi",
     "worth_imitating",
 ]
+
+# --- perspective transform (Alg. 1 line 1) and the RECOGNIZE input from the imitator ---
+from sporadic.imitation.build import (  # noqa: E402
+    ImitatorKnowledge,
+    SkillVotes,
+    build_recognition_model,
+    change_noise,
+    marginal_log_emission,
+    window_changes,
+)
+from sporadic.imitation.perspective import (  # noqa: E402
+    SubjectiveEpisode,
+    perspective_transform,
+)
+
+__all__ += [
+    "ImitatorKnowledge",
+    "SkillVotes",
+    "SubjectiveEpisode",
+    "build_recognition_model",
+    "change_noise",
+    "marginal_log_emission",
+    "perspective_transform",
+    "window_changes",
+]
