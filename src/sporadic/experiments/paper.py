@@ -165,8 +165,10 @@ class PaperConfig:
     """Draws of the bootstrap of the observation noise (per episode)."""
     theta: float = 0.5
     """Missing-link threshold on the votes."""
-    min_gap: int = 3
-    """Shortest unexplained run (steps) that counts as a missing link (viterbi)."""
+    min_gap: int = 10
+    """Shortest unexplained run (steps) that counts as a missing link (viterbi): 1 s. Shorter
+    runs of low votes are the slow phases of the imitator's own skills (turning on the spot,
+    creeping to the platform) seen through observation noise (docs/results.md has the sweep)."""
     min_explained: int = 3
     """Shortest explained run between two missing links that survives (viterbi)."""
     max_steps: int = 1200
