@@ -10,6 +10,7 @@ transitions) and scored against the true labels (see :mod:`sporadic.experiments.
 Usage::
 
     python benchmarks/recognition.py --seeds 50 [--first 1000] [--cache runs/imitator-cache]
+        [--set min_gap=3 ...]
 
 Prints the table (one row per method) and ends with one line for the ``viterbi`` decoder:
 ``agreement=... link_found=... link_iou=... false_links=...`` (false links on the ``push``
@@ -47,10 +48,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cache", default="runs/imitator-cache", help="trained-imitator cache")
     p.add_argument("--imitator-seed", type=int, default=0)
     p.add_argument("--json", default=None, help="also write all per-episode metrics here")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a PaperConfig field, e.g. --set min_gap=3 (repeatable)")
     a = p.parse_args(argv)
     if a.seeds < 1:
         p.error("--seeds must be >= 1")
-    cfg = PaperConfig(imitator_seed=a.imitator_seed)
+    from sporadic.experiments.config import ConfigError, resolve_config
+
+    try:
+        cfg = resolve_config(PaperConfig, overrides=[f"imitator_seed={a.imitator_seed}",
+                                                     *a.set])
+    except ConfigError as err:
+        p.error(str(err))
     t0 = time.perf_counter()
     imitator = train_imitator(cfg, cache_dir=a.cache)
     t1 = time.perf_counter()
