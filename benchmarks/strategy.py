@@ -15,7 +15,7 @@
    reference the learned strategy is compared with.
 4. Living: ``--living`` simulated seconds with both drives from a half-full battery (balls
    at the edge are replaced; an empty battery is counted and recharged), and the same
-   with the energy drive switched off, to show what the energy strategy prevents.
+   by the scripted rule, which never charges, to show what the energy strategy prevents.
 
 Ends with ``edge_success=... battery_empty=... regions=...``.
 
@@ -30,41 +30,22 @@ import time
 import numpy as np
 
 from sporadic.strategy import Agent, edge_trials, imitator_skills, live, train_agent
-from sporadic.strategy._training import TASK_ENDS, _set_levels
 from sporadic.world import World
 
 
-def scripted_trials(agent: Agent, n: int, seed: int, time_limit: float) -> np.ndarray:
-    """The reference rule on the same starts as ``edge_trials(agent, n, seed)``."""
-    rng = np.random.default_rng(seed)
-    w = agent.world
-    names = agent.skill_names
-    ball, push = names.index("approach_ball"), names.index("push_ball")
-    out = []
-    for _ in range(n):
-        w.reset(seed=rng)
-        _set_levels(w, battery=1.0)
-        agent.begin_episode()
-        start, end, last_noop = agent.age, "time", None
-        while agent.age - start < time_limit:
-            b = push if agent.observe().ball_in_view else ball
-            if b == last_noop:
-                b = ball if b == push else push
-            run = agent.run_skill(b, learn=False)
-            last_noop = (
-                b
-                if (
-                    not run.ends_episode
-                    and run.region_to == run.region_from
-                    and (run.rewards <= 0).all()
-                )
-                else None
-            )
-            if run.ends_episode:
-                end = run.end
-                break
-        out.append(end in TASK_ENDS and agent.age - start <= time_limit + 1e-9)
-    return np.array(out, dtype=bool)
+class ScriptedAgent(Agent):
+    """The reference rule over the same skills: push if a ball is in view, else approach ball.
+
+    It never charges. Like the learned agent it does not repeat an unproductive run.
+    """
+
+    def choose(self, obs=None, *, explore=True):
+        obs = self.observe() if obs is None else obs
+        names = self.skill_names
+        b = names.index("push_ball" if obs.ball_in_view else "approach_ball")
+        if b == self._noop:
+            b = names.index("approach_ball" if obs.ball_in_view else "push_ball")
+        return b, "given"
 
 
 def main() -> None:
@@ -78,6 +59,7 @@ def main() -> None:
     ap.add_argument("--handcrafted", action="store_true", help="handcrafted approach ball")
     ap.add_argument("--learned-charger", action="store_true", help="learned approach charger")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--save", default=None, help="save the trained strategy to this directory")
     args = ap.parse_args()
     t_all = time.perf_counter()
 
@@ -139,10 +121,15 @@ def main() -> None:
         rep = ", ".join(f"{x:.2f}" for x in ab.representative(r))
         print(f"| {r} | {rep} | {pol[0]} | {pol[1]} |")
 
+    if args.save:
+        from sporadic.strategy import save_strategy
+
+        print("strategy saved to", save_strategy(layer, args.save))
     t0 = time.perf_counter()
     ev = edge_trials(agent, args.episodes, seed=args.seed + 1000, time_limit=args.time_limit)
     t_edge = time.perf_counter() - t0
-    ref = scripted_trials(agent, args.episodes, args.seed + 1000, args.time_limit)
+    scripted = ScriptedAgent(world, skills, layer=layer, seed=args.seed)
+    ref = edge_trials(scripted, args.episodes, seed=args.seed + 1000, time_limit=args.time_limit)
     ends = {e: ev.end.count(e) for e in sorted(set(ev.end))}
     ok_t = ev.time[ev.success]
     lim = args.time_limit
@@ -151,16 +138,19 @@ def main() -> None:
     print("|---|---:|---:|")
     med = float(np.median(ok_t)) if ok_t.size else float("nan")
     print(f"| learned strategy | {ev.rate:.2f} | {med:.1f} s |")
-    print(f"| scripted rule (reference) | {ref.mean():.2f} | - |")
-    print(f"ratio learned/scripted: {ev.rate / max(ref.mean(), 1e-9):.2f}; episode ends: {ends}")
+    ok_r = ref.time[ref.success]
+    med_r = float(np.median(ok_r)) if ok_r.size else float("nan")
+    print(f"| scripted rule (reference) | {ref.rate:.2f} | {med_r:.1f} s |")
+    print(f"ratio learned/scripted: {ev.rate / max(ref.rate, 1e-9):.2f}; episode ends: {ends}")
+    fails = [" > ".join(s[:6]) for s, ok in zip(ev.skills, ev.success, strict=True) if not ok]
+    print("skills run in the failed episodes:", "; ".join(fails) or "-")
 
     lv = live(agent, args.living, seed=args.seed + 2000, battery=0.5)
-    off = Agent(world, skills, layer=layer, drives=("task",), seed=args.seed)
-    lv_off = live(off, args.living, seed=args.seed + 2000, battery=0.5)
+    lv_off = live(scripted, args.living, seed=args.seed + 2000, battery=0.5)
     print(f"\nliving {args.living:.0f} s from a half-full battery")
-    print("| drives heeded | battery empty | lowest battery | edges | charging s |")
+    print("| policy | battery empty | lowest battery | edges | charging s |")
     print("|---|---:|---:|---:|---:|")
-    for name, r in (("task + energy", lv), ("task only (baseline)", lv_off)):
+    for name, r in (("learned, task + energy", lv), ("scripted rule, never charges", lv_off)):
         print(
             f"| {name} | {r.battery_empty} | {r.battery.min():.2f} | {r.edges} | "
             f"{r.skill_seconds.get('approach_charger', 0.0):.0f} |"

@@ -119,6 +119,17 @@ def test_step_records_chain_within_each_run(trained):
         assert own.size + null.size == N
 
 
+def test_error_traces_give_the_same_changes_as_delta_errors(trained):
+    from sporadic.skills import delta_errors
+
+    agent, _, _ = trained
+    for b in range(agent.n_skills):
+        errors, lengths = agent.error_traces(b)
+        assert lengths.sum() == errors.size
+        assert lengths.size == sum(r.skill == b for r in agent.runs)
+        np.testing.assert_array_equal(delta_errors(errors, lengths), agent.delta_errors(b))
+
+
 def test_vote_model_calibrates_on_the_agents_own_error_changes(trained):
     agent, _, _ = trained
     b = int(np.bincount(agent.step_arrays()["skill"]).argmax())

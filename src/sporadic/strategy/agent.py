@@ -938,6 +938,33 @@ class Agent:
         m = a["skill"] == b
         return a["error_after"][m, b] - a["error_before"][m, b]
 
+    def error_traces(self, skill: int) -> tuple[np.ndarray, np.ndarray]:
+        """``skill``'s error over each of its own runs, concatenated (HMM style).
+
+        Returns
+        -------
+        errors : ndarray of shape (sum(lengths),)
+            Per run: the error before its first step, then after every step.
+        lengths : ndarray of shape (n_runs,)
+            Length of each run's error sequence (its steps + 1).
+
+        Examples
+        --------
+        ``sporadic.skills.delta_errors(*agent.error_traces(b))`` equals
+        ``agent.delta_errors(b)``.
+        """
+        b = self._check_skill_id(skill)
+        a = self.step_arrays()
+        errs, lengths = [], []
+        mine = a["skill"] == b
+        for r in np.unique(a["run"][mine]):
+            m = a["run"] == r
+            errs.append(np.r_[a["error_before"][m, b][:1], a["error_after"][m, b]])
+            lengths.append(errs[-1].size)
+        if not errs:
+            return np.empty(0), np.empty(0, dtype=np.int64)
+        return np.concatenate(errs), np.asarray(lengths, dtype=np.int64)
+
     def null_delta_errors(self, skill: int) -> np.ndarray:
         """Per-step changes of ``skill``'s error while *other* skills acted, shape (m,).
 
