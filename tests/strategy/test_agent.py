@@ -264,9 +264,14 @@ def test_unknown_skill_id_message_names_the_skills():
 
 def test_nan_commands_from_a_skill_raise():
     agent = small_agent(0)
+    agent.run_skill(0)
+    n_steps, n_runs, age = agent.step_arrays()["run"].size, len(agent.runs), agent.age
     agent.add_skill(Spin("broken", command=(np.nan, 0.0, 1.0, 0.0)))
     with pytest.raises(ValueError, match="finite"):
         agent.run_skill(3)
+    # nothing half-recorded
+    assert agent.step_arrays()["run"].size == n_steps
+    assert len(agent.runs) == n_runs and agent.age == age
 
 
 def test_constructor_checks_its_arguments():

@@ -680,46 +680,55 @@ class Agent:
         errs0 = self._errors(obs)
         end = "timeout"
         n = 0
-        while n < max_steps:
-            cmd[i] = sk.act(obs, w.actuator_values(i))
-            battery0 = w.energy_drives[i].battery
-            report = w.step(cmd)
-            n += 1
-            obs1 = self.observe()
-            battery1 = w.energy_drives[i].battery
-            ran_empty = battery1 <= 0.0 < battery0
-            rewards[1] += rule.energy(battery0, battery1, dt, ran_empty)
-            delivered = sum(1 for (_, r) in report.deliveries if r == i)
-            rewards[0] += rule.delivery * delivered
-            gaps = ball_edge_gaps(w)
-            on_floor = np.array([not w.ball_on_platform(j) for j in range(w.n_balls)], bool)
-            at_edge = (gaps <= rule.edge_gap) & on_floor
-            new_edge = int((at_edge & ~self._at_edge).sum())
-            self._at_edge = at_edge
-            rewards[0] += rule.edge * new_edge
-            errs1 = self._errors(obs1)
-            self._st_exec.append(n_exec)
-            self._st_skill.append(b)
-            self._st_err0.append(errs0)
-            self._st_err1.append(errs1)
-            self._st_obs0.append(obs.full_vector())
-            self._st_obs1.append(obs1.full_vector())
-            obs, errs0 = obs1, errs1
-            if report.tipped[i]:
-                end = "tipped"
-            elif ran_empty:
-                end = "empty"
-            elif delivered:
-                end = "delivered"
-            elif new_edge:
-                end = "edge"
-            elif sk.done(obs):
-                end = "done"
+        n_rec = len(self._st_exec)
+        try:
+            while n < max_steps:
+                cmd[i] = sk.act(obs, w.actuator_values(i))
+                battery0 = w.energy_drives[i].battery
+                report = w.step(cmd)
+                n += 1
+                obs1 = self.observe()
+                battery1 = w.energy_drives[i].battery
+                ran_empty = battery1 <= 0.0 < battery0
+                rewards[1] += rule.energy(battery0, battery1, dt, ran_empty)
+                delivered = sum(1 for (_, r) in report.deliveries if r == i)
+                rewards[0] += rule.delivery * delivered
+                gaps = ball_edge_gaps(w)
+                on_floor = np.array([not w.ball_on_platform(j) for j in range(w.n_balls)], bool)
+                at_edge = (gaps <= rule.edge_gap) & on_floor
+                new_edge = int((at_edge & ~self._at_edge).sum())
+                self._at_edge = at_edge
+                rewards[0] += rule.edge * new_edge
+                errs1 = self._errors(obs1)
+                self._st_exec.append(n_exec)
+                self._st_skill.append(b)
+                self._st_err0.append(errs0)
+                self._st_err1.append(errs1)
+                self._st_obs0.append(obs.full_vector())
+                self._st_obs1.append(obs1.full_vector())
+                obs, errs0 = obs1, errs1
+                if report.tipped[i]:
+                    end = "tipped"
+                elif ran_empty:
+                    end = "empty"
+                elif delivered:
+                    end = "delivered"
+                elif new_edge:
+                    end = "edge"
+                elif sk.done(obs):
+                    end = "done"
+                    break
+                else:
+                    continue
+                self.episode_end = end
                 break
-            else:
-                continue
-            self.episode_end = end
-            break
+        except BaseException:
+            # a diverged simulation or a bad command leaves no half-recorded run behind
+            for rec in (self._st_exec, self._st_skill, self._st_err0, self._st_err1):
+                del rec[n_rec:]
+            for rec in (self._st_obs0, self._st_obs1):
+                del rec[n_rec:]
+            raise
         duration = n * dt
         vec1 = self.vector(obs)
         self.age += duration
