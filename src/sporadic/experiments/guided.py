@@ -35,13 +35,18 @@ explored, and each learned skill is checked at its own goal).
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import time
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
 from sporadic.experiments.paper import PlatformApproach
+from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
 from sporadic.skills.handcrafted import IDLE, LIFT_COMMAND, ApproachGoal, ScriptedDemonstrator
 from sporadic.world import CONTROL_DT, Observation
@@ -49,9 +54,17 @@ from sporadic.world._mjcf import PLATFORM_HEIGHT
 
 __all__ = [
     "CONDITIONS",
+    "GuidedConfig",
     "HoldingApproach",
+    "Point",
     "TurnHeld",
     "TwoGapDemonstrator",
+    "check_skill",
+    "guided_trial",
+    "learning_loop",
+    "observe_two_gap_demonstration",
+    "recognize_demonstration",
+    "with_held_ball_field",
 ]
 
 CONDITIONS = ("guided", "guided_no_credit", "unguided", "two_gaps")
@@ -265,14 +278,14 @@ class GuidedConfig:
     """Task success at which the loop stops."""
     credit_weight: float = 0.5
     """Weight of a credited (understood) transition relative to one own run."""
-    delta_low: tuple[float, float, float, float] = (-0.04, -0.12, -0.5, -0.04)
+    delta_low: tuple[float, float, float, float] = (-0.02, -0.06, -0.6, -0.03)
     """Lowest per-step change of (v, omega, paddle, lift) of a random action."""
-    delta_high: tuple[float, float, float, float] = (0.04, 0.12, 0.5, 0.04)
+    delta_high: tuple[float, float, float, float] = (0.02, 0.06, 0.6, 0.03)
     """Highest per-step change of (v, omega, paddle, lift) of a random action."""
-    hold: tuple[float, float] = (1.0, 4.0)
+    hold: tuple[float, float] = (1.0, 3.0)
     """Range (s) an action is held."""
-    actions_per_try: int = 3
-    """Random actions chained in one try."""
+    actions_per_try: int = 1
+    """Random actions chained in one try (1: every trace starts at the start condition)."""
     tries_per_episode: int = 8
     """Tries before the world is reset."""
     rest_time: float = 0.5
@@ -281,8 +294,8 @@ class GuidedConfig:
     """Simulated seconds a skill may run to reach the start condition."""
     follow_time: tuple[float, float] = (0.0, 30.0)
     """Unguided: range (s) the own strategy is followed before a try."""
-    min_improvement: float = 0.1
-    """Goal-error decrease a trace must reach to be kept (a tenth of the gap)."""
+    min_improvement: float = 0.5
+    """Goal-error decrease a trace must reach to be kept (0.5: half of the gap)."""
     goal_error: float = 0.1
     """Goal error at which a learned skill is done."""
     subgap_epsilon: float = 0.1
@@ -388,3 +401,391 @@ def recognize_demonstration(imitator: Any, demo: Any, paper_cfg: Any) -> tuple[A
     rec = recognize(model, decoding="viterbi", min_gap=paper_cfg.min_gap,
                     min_explained=paper_cfg.min_explained)
     return rec, sub
+
+
+# ----------------------------------------------------------------------------- the trial
+@dataclass
+class Point:
+    """One point of a learning curve."""
+
+    seconds: float
+    """Exploration spent so far (simulated s)."""
+    traces: int
+    """Traces recorded so far."""
+    success: float
+    """Task success over the test episodes after it."""
+    measured: bool
+    """Whether the success was measured here (else carried over: nothing had changed)."""
+
+
+def _hint_order(hints: Sequence[Any]) -> list[Any]:
+    """Gaps whose goal is a new kind of change first, then the longer ones first."""
+    return sorted(hints, key=lambda h: (not h.goal.novel, -(h.link.t_end - h.link.t_start)))
+
+
+def _test(agent: Any, config: GuidedConfig) -> Any:
+    from sporadic.imitation.guided import delivery_trials
+    from sporadic.skills.explore import place_ball_in_view
+
+    return delivery_trials(agent, config.n_test, seed=np.random.default_rng([config.seed, 97]),
+                           time_limit=config.test_time, reset=place_ball_in_view)
+
+
+def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
+                  config: GuidedConfig, *, log: Any = None) -> dict[str, Any]:
+    """Explore, learn, practise, test -- until the task succeeds or the budget is spent.
+
+    Parameters
+    ----------
+    agent : Agent
+        The imitator (its skill set and strategy grow).
+    explorer : GapExplorer or UnguidedExplorer
+        ``explorer.run(n)`` explores ``n`` tries.
+    learn : callable
+        ``learn(traces, errors) -> GapSkillFit or None`` on everything recorded so far.
+    integrate : callable
+        ``integrate(skill) -> skill id``: the first fit joins the agent's SMDP.
+    config : GuidedConfig
+        Budget, batch size, practice, tests.
+    log : logging.Logger, optional
+        Progress messages.
+
+    Returns
+    -------
+    dict
+        ``curve`` (list of :class:`Point` as dicts), ``reached`` (bool), ``seconds`` and
+        ``traces`` spent until the goal (or until the budget ran out), ``success`` (the
+        last measured task success), ``skill`` (the learned skill or None), ``n_fits``.
+    """
+    from sporadic.imitation.guided import practice
+    from sporadic.skills.explore import place_ball_in_view
+    from sporadic.skills.traces import Traces
+
+    base = _test(agent, config)
+    curve = [Point(0.0, 0, base.rate, True)]
+    seconds, n_traces, parts, errs = 0.0, 0, [], []
+    skill_id, fit, n_fits, reached = None, None, 0, base.rate >= config.success_goal
+    k = 0
+    while not reached and seconds < config.budget:
+        batch = explorer.run(config.tries_per_batch)
+        seconds += batch.seconds
+        n_traces += batch.n_traces
+        if batch.traces is not None:
+            parts.append(batch.traces)
+            errs.append(batch.errors)
+        k += 1
+        new = None
+        if parts:
+            traces = Traces.concatenate(parts)
+            errors = None if errs[0] is None else np.concatenate(errs)
+            new = learn(traces, errors)
+        if new is None:
+            curve.append(Point(seconds, n_traces, curve[-1].success, False))
+            continue
+        fit, n_fits = new, n_fits + 1
+        if skill_id is None:
+            skill_id = integrate(fit.skill)
+        else:
+            agent.skills[skill_id] = fit.skill
+        seconds += practice(agent, config.practice_time,
+                            seed=np.random.default_rng([config.seed, 31, k]),
+                            reset=place_ball_in_view)
+        res = _test(agent, config)
+        curve.append(Point(seconds, n_traces, res.rate, True))
+        reached = res.rate >= config.success_goal
+        if log:
+            log.info("batch %d: %.0f s, %d traces, %d improving, success %.2f", k, seconds,
+                     n_traces, fit.n_improving, res.rate)
+    return {
+        "curve": [dataclasses.asdict(p) for p in curve],
+        "reached": bool(reached),
+        "seconds": float(seconds),
+        "traces": int(n_traces),
+        "success": float([p.success for p in curve if p.measured][-1]),
+        "skill": None if fit is None else fit.skill,
+        "n_fits": n_fits,
+        "n_improving": 0 if fit is None else fit.n_improving,
+    }
+
+
+def _imitator(config: GuidedConfig, run: Any) -> Any:
+    from sporadic.experiments.paper import train_imitator
+
+    cache = Path(config.cache_dir) if config.cache_dir else run.models_dir
+    return with_held_ball_field(train_imitator(config.paper(), cache_dir=cache, log=run.logger))
+
+
+def _agent(imitator: Any, config: GuidedConfig, salt: int) -> Any:
+    from sporadic.strategy.agent import Agent
+    from sporadic.world import World
+
+    k = imitator.knowledge
+    return Agent(World(), [imitator.approach_ball, HoldingApproach()], layer=k.layer,
+                 fields=k.fields, skill_timeout=config.paper().skill_timeout,
+                 novelty_radius=config.paper().region_radius, novel_regions=True,
+                 seed=np.random.default_rng([config.seed, salt]))
+
+
+def _region_vectors(sub: Any, fields: Sequence[str]) -> np.ndarray:
+    """The agent's region vectors of a subjective episode (the battery, unseen, as full)."""
+    cols = [np.ones(len(sub)) if f == "battery" else sub.field(f) for f in fields]
+    return np.column_stack(cols)
+
+
+def _truth_spans(labels: np.ndarray, name: str) -> tuple[int, int] | None:
+    idx = np.flatnonzero(np.asarray(labels) == name)
+    return None if idx.size == 0 else (int(idx[0]), int(idx[-1]) + 1)
+
+
+def _overlap(link: Any, span: tuple[int, int] | None) -> float:
+    """Fraction of the true span ``span`` (steps) inside the link's steps."""
+    if span is None:
+        return 0.0
+    inter = max(0, min(link.t_end, span[1]) - max(link.t_start, span[0]))
+    return inter / max(1, span[1] - span[0])
+
+
+def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved: tuple,
+                log: Any) -> dict[str, Any]:
+    from sporadic.experiments.paper import observe_demonstration
+    from sporadic.imitation.guided import (
+        GapExplorer,
+        UnguidedExplorer,
+        gap_hints,
+        integrate_skill,
+        learn_gap_skill,
+        learn_unguided_skill,
+    )
+    from sporadic.skills.explore import place_ball_in_view
+
+    cfg = config.exploration()
+    out: dict[str, Any] = {}
+    if config.condition == "unguided":
+        explorer = UnguidedExplorer(agent, config=cfg, rng=np.random.default_rng([config.seed, 5]),
+                                    follow_time=config.follow_time, reset=place_ball_in_view)
+
+        def learn(traces: Any, errors: Any) -> Any:
+            return learn_unguided_skill(traces, errors, config=cfg, random_state=config.seed)
+
+        def integrate(skill: Any) -> int:
+            return agent.add_skill(skill)
+
+        res = learning_loop(agent, explorer, learn, integrate, config, log=log)
+        out["goal_dims"] = ""
+    else:
+        demo = observe_demonstration(imitator, config.seed, "lift", config.paper())
+        rec, sub = recognize_demonstration(imitator, demo, config.paper())
+        hints = _hint_order(gap_hints(rec, sub, moved=moved))
+        if not hints:
+            raise RuntimeError(f"seed {config.seed}: RECOGNIZE found no missing link to explore")
+        hint = hints[0]
+        lift = _truth_spans(demo.labels, "lift_ball")
+        out.update({
+            "n_links": len(rec.missing_links),
+            "goal_dims": ",".join(hint.goal.dims),
+            "goal_novel": bool(hint.goal.novel),
+            "link_on_lift": _overlap(hint.link, lift),
+        })
+        path = [agent.skills[b] for b in hint.path] or [agent.skills[0]]
+        explorer = GapExplorer(_exploration_world(agent), path, hint.start, config=cfg,
+                               rng=np.random.default_rng([config.seed, 5]),
+                               reset=place_ball_in_view)
+        credit = config.condition == "guided"
+        vectors = _region_vectors(sub, agent.fields)
+
+        def learn(traces: Any, errors: Any) -> Any:
+            return learn_gap_skill(traces, hint.goal, config=cfg,
+                                   min_improvement=config.min_improvement,
+                                   goal_error=config.goal_error, random_state=config.seed)
+
+        def integrate(skill: Any) -> int:
+            return integrate_skill(agent, skill, hint, rec, credit=credit,
+                                   wellbeing=sub.wellbeing, region_vectors=vectors,
+                                   weight=config.credit_weight)
+
+        res = learning_loop(agent, explorer, learn, integrate, config, log=log)
+    out.update({
+        "reached": res["reached"],
+        "seconds_to_goal": res["seconds"] if res["reached"] else None,
+        "traces_to_goal": res["traces"] if res["reached"] else None,
+        "seconds_censored": min(res["seconds"], config.budget) if not res["reached"]
+        else res["seconds"],
+        "traces_spent": res["traces"],
+        "success": res["success"],
+        "n_fits": res["n_fits"],
+        "n_improving": res["n_improving"],
+    })
+    run.write_json("curve.json", res["curve"])
+    if res["skill"] is not None:
+        res["skill"].save(run.model_path("learned_skill"))
+    if config.video and res["reached"]:
+        out["video"] = _video(agent, config, run)
+    return out
+
+
+def _exploration_world(agent: Any) -> Any:
+    """A world like the agent's (exploration runs in its own world, tests in the agent's)."""
+    from sporadic.world import World
+
+    return World(agent.world.config)
+
+
+def _video(agent: Any, config: GuidedConfig, run: Any) -> str:
+    """Film one test episode of the imitator alone after learning; returns the file name."""
+    from sporadic.imitation.guided import delivery_trials
+    from sporadic.skills.explore import place_ball_in_view
+    from sporadic.world import VideoRecorder
+
+    path = run.video_path("delivery")
+    with VideoRecorder(agent.world, path) as video:
+        res = delivery_trials(agent, 1, seed=np.random.default_rng([config.seed, 61]),
+                              time_limit=config.test_time, reset=place_ball_in_view,
+                              on_step=lambda w: video.capture())
+    run.set_caption(path, f"The imitator alone after guided learning (seed {config.seed}): "
+                    f"{' -> '.join(res.skills[0])}; "
+                    f"{'delivered' if res.success[0] else 'not delivered'} in "
+                    f"{res.time[0]:.1f} s.")
+    return path.name
+
+
+def check_skill(world: Any, path: Sequence[Any], start: Any, skill: Any, goal: Any, n: int,
+                seed: Any, *, goal_error: float, reset: Any, max_time: float = 15.0) -> float:
+    """Fraction of ``n`` runs of ``skill`` from its start condition that reach its goal.
+
+    Each run: ``reset(world, rng)``, reach the start condition with the ``path`` skills
+    (as :class:`~sporadic.imitation.guided.GapExplorer` does), run ``skill`` for at most
+    ``max_time`` s; it reached its goal if the goal's error fell to ``goal_error`` or
+    below. A run whose start was not reached counts as a failure.
+    """
+    from sporadic.imitation.guided import reach_start
+    from sporadic.skills.explore import execute
+
+    rng = np.random.default_rng(seed)
+    ok = 0
+    for _ in range(int(n)):
+        reset(world, rng)
+        reached, _ = reach_start(world, path, start)
+        if not reached:
+            continue
+        ex = execute(world, skill, max_time=max_time, stop_on_done=False)
+        ok += bool(np.min(goal.error(ex.observations)) <= goal_error)
+    return ok / max(1, int(n))
+
+
+def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
+                    config: GuidedConfig, salt: int) -> dict[str, Any]:
+    """Explore one sub-gap until its skill reaches its goal in most checks, or the budget."""
+    from sporadic.imitation.guided import GapExplorer, learn_gap_skill
+    from sporadic.skills.explore import place_ball_in_view
+    from sporadic.skills.traces import Traces
+
+    cfg = config.exploration()
+    explorer = GapExplorer(world, path, hint.start, config=cfg,
+                           rng=np.random.default_rng([config.seed, salt]),
+                           reset=place_ball_in_view)
+    parts, seconds, fit, rate, k = [], 0.0, None, 0.0, 0
+    while seconds < budget:
+        batch = explorer.run(config.tries_per_batch)
+        seconds += batch.seconds
+        k += 1
+        if batch.traces is not None:
+            parts.append(batch.traces)
+        if not parts:
+            continue
+        new = learn_gap_skill(Traces.concatenate(parts), hint.goal, config=cfg,
+                              name=f"learned_{'_'.join(hint.goal.dims)}",
+                              min_improvement=config.min_improvement,
+                              goal_error=config.goal_error, random_state=config.seed)
+        if new is None:
+            continue
+        fit = new
+        rate = check_skill(world, path, hint.start, fit.skill, hint.goal, config.skill_checks,
+                           [config.seed, salt, k], goal_error=2 * config.goal_error,
+                           reset=place_ball_in_view)
+        if rate >= 0.6:
+            break
+    return {"seconds": seconds, "traces": sum(p.n_traces for p in parts),
+            "skill": None if fit is None else fit.skill, "check": rate}
+
+
+def _two_gaps_arm(config: GuidedConfig, imitator: Any, agent: Any, moved: tuple,
+                  log: Any) -> dict[str, Any]:
+    from sporadic.imitation.guided import gap_hints
+
+    demo = observe_two_gap_demonstration(config.seed, config.paper())
+    rec, sub = recognize_demonstration(imitator, demo, config.paper())
+    hints = gap_hints(rec, sub, subgaps=True, moved=moved, epsilon=config.subgap_epsilon,
+                      min_len=config.subgap_min_len)
+    lift_span = _truth_spans(demo.labels, "lift_ball")
+    turn_span = _truth_spans(demo.labels, "turn_held")
+    first = next((h for h in hints if h.goal.novel), None)
+    second = None
+    if first is not None:
+        second = next((h for h in hints if h.parent == first.parent
+                       and h.link.t_start >= first.link.t_end
+                       and "theta_z" in h.goal.dims), None)
+    out: dict[str, Any] = {
+        "n_links": len(rec.missing_links),
+        "n_subgaps": sum(1 for h in hints if first is not None and h.parent == first.parent),
+        "lift_overlap": 0.0 if first is None else _overlap(first.link, lift_span),
+        "turn_overlap": 0.0 if second is None else _overlap(second.link, turn_span),
+    }
+    out["two_gaps_found"] = bool(out["lift_overlap"] >= 0.5 and out["turn_overlap"] >= 0.5)
+    out["subgap_goals"] = ";".join(",".join(h.goal.dims) for h in hints
+                                   if first is not None and h.parent == first.parent)
+    path = [agent.skills[b] for b in (first.path if first else ())] or [agent.skills[0]]
+    world = _exploration_world(agent)
+    budget = 0.5 * config.budget
+    learned = []
+    for name, hint, extra in (("gap1", first, []), ("gap2", second, None)):
+        if hint is None or (extra is None and not learned):
+            out.update({f"{name}_learned": False, f"{name}_check": 0.0,
+                        f"{name}_seconds": None, f"{name}_traces": 0})
+            continue
+        p = path + (extra if extra is not None else [learned[-1]])
+        res = _explore_subgap(hint, p, world, budget, config, salt=7 if name == "gap1" else 8)
+        ok = res["skill"] is not None and res["check"] >= 0.6
+        out.update({f"{name}_learned": ok, f"{name}_check": res["check"],
+                    f"{name}_seconds": res["seconds"], f"{name}_traces": res["traces"]})
+        if log:
+            log.info("%s (%s): %.0f s, %d traces, skill check %.2f", name,
+                     ",".join(hint.goal.dims), res["seconds"], res["traces"], res["check"])
+        if res["skill"] is None:
+            break
+        learned.append(res["skill"])
+    out["both_explored"] = bool(out.get("gap1_learned") and out.get("gap2_learned"))
+    return out
+
+
+@register("guided", config=GuidedConfig,
+          conditions={c: {"condition": c} for c in CONDITIONS})
+def guided_trial(config: GuidedConfig, run: Any) -> dict[str, Any]:
+    """Guided exploration of RECOGNIZE's missing links against unguided exploration (issue 6).
+
+    One condition for one seed: the imitator explores (guided by the hints of one observed
+    demonstration, or not), learns the missing skill, practises and is tested until its
+    task success reaches ``success_goal`` or ``budget`` simulated seconds of exploration are
+    spent; ``two_gaps`` looks for and explores both sub-gaps of a lift-and-turn. Writes
+    ``curve.json`` (the learning curve), the learned skill and, with ``video``, a video of
+    one delivery.
+    """
+    from sporadic.imitation.guided import own_moved_dimensions
+    from sporadic.skills.explore import place_ball_in_view
+
+    if config.condition not in CONDITIONS:
+        raise ValueError(f"condition must be one of {CONDITIONS}; got {config.condition!r}")
+    t0 = time.perf_counter()
+    imitator = _imitator(config, run)
+    agent = _agent(imitator, config, salt=3)
+    moved = own_moved_dimensions(agent, 120.0,
+                                 seed=np.random.default_rng([config.imitator_seed, 11]),
+                                 reset=place_ball_in_view)
+    run.logger.info("own skills move %s", ", ".join(moved))
+    if config.condition == "two_gaps":
+        out = _two_gaps_arm(config, imitator, agent, moved, run.logger)
+    else:
+        out = _guided_arm(config, run, imitator, agent, moved, run.logger)
+    out["condition_name"] = config.condition
+    out["own_moved"] = ",".join(moved)
+    out["wall_s"] = round(time.perf_counter() - t0, 1)
+    return out

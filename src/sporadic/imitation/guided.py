@@ -24,9 +24,9 @@ Rules, with the reasons
 Significance (:func:`exploration_goal`)
     A perception dimension ``j`` changed in the gap when
     :math:`|o_{b,j} - o_{a,j}| / \sigma_j >` ``threshold`` (default :data:`GOAL_THRESHOLD`),
-    where :math:`\sigma_j` is the dimension's step-to-step noise in the episode (1.4826
-    times the median absolute deviation of its second differences, divided by
-    :math:`\sqrt 2`, the jitter of one reading), never below the field's resolution
+    where :math:`\sigma_j` is the dimension's noise in the episode (1.4826 times the
+    median absolute deviation of its second differences, divided by :math:`\sqrt 6`:
+    the jitter of one reading), never below the field's resolution
     :data:`FIELD_RESOLUTION`. :math:`o_a` and :math:`o_b` are medians over ``window``
     observations at the gap's ends, so one noisy reading does not make or hide a change.
 Own skills' dimensions
@@ -90,6 +90,7 @@ __all__ = [
     "noise_scale",
     "own_moved_dimensions",
     "practice",
+    "reach_start",
     "run_skill",
     "start_condition",
     "subgap_links",
@@ -115,8 +116,11 @@ ANGLE_FIELDS: frozenset[str] = frozenset({"theta_z", "theta_c"})
 START_DIMS: tuple[str, ...] = ("x_b", "y_b", "w_b", "h_b")
 """Fields the start condition checks: the ball as the robot sees and holds it."""
 
-START_TOLERANCE: dict[str, float] = {"x_b": 0.15, "y_b": 0.15, "w_b": 0.15, "h_b": 0.05}
-"""Largest absolute difference from ``o_a`` per start field (image fractions, m)."""
+START_TOLERANCE: dict[str, float] = {"x_b": 0.2, "y_b": 0.2, "w_b": 0.25, "h_b": 0.05}
+"""Largest absolute difference from ``o_a`` per start field (image fractions, m): wide in
+the image, since ``o_a`` is read off a noisy, smoothed view of another robot (a ball in
+its mouth looks smaller from outside than in one's own camera), and since the path's
+skills run to their own end anyway (:func:`reach_start`); tight on the ball's height."""
 
 _IDX6 = {name: k for k, name in enumerate(OBS_FIELDS)}
 _IDX10 = {name: k for k, name in enumerate(OBS_ALL_FIELDS)}
@@ -204,8 +208,10 @@ def _check_link(link: Any, n_obs: int) -> MissingLink:
 def noise_scale(subjective_obs: Any) -> np.ndarray:
     """Per-field noise of one reading, shape (6,) in :data:`~sporadic.world.OBS_FIELDS` order.
 
-    ``1.4826 * MAD(second differences) / sqrt(2)`` per field (a steady change has no second
-    difference, so only jitter counts), never below :data:`FIELD_RESOLUTION`.
+    ``1.4826 * MAD(second differences) / sqrt(6)`` per field -- the second difference of a
+    reading with white noise of standard deviation sigma has standard deviation
+    ``sqrt(6) sigma``, and a steady change has none, so only jitter counts -- never below
+    :data:`FIELD_RESOLUTION`.
 
     Examples
     --------
@@ -221,7 +227,7 @@ def noise_scale(subjective_obs: Any) -> np.ndarray:
     d = _diff(o[1:], o[:-1], OBS_FIELDS)
     second = np.diff(d, axis=0)
     mad = np.median(np.abs(second - np.median(second, axis=0)), axis=0)
-    return np.maximum(1.4826 * mad / math.sqrt(2.0), floor)
+    return np.maximum(1.4826 * mad / math.sqrt(6.0), floor)
 
 
 def moved_dimensions(
@@ -787,20 +793,22 @@ class GapExplorationConfig:
     ``[delta_low, delta_high]`` over all four actuators and held for a random time.
     """
 
-    delta_low: tuple[float, float, float, float] = (-0.04, -0.12, -0.5, -0.04)
-    """Lowest change per control step of (v m/s, omega rad/s, paddle, lift m)."""
-    delta_high: tuple[float, float, float, float] = (0.04, 0.12, 0.5, 0.04)
+    delta_low: tuple[float, float, float, float] = (-0.02, -0.06, -0.6, -0.03)
+    """Lowest change per control step of (v m/s, omega rad/s, paddle, lift m): at most
+    0.2 m/s^2 and 0.6 rad/s^2 of ramp for the wheels, a paddle or lift change per step
+    that the servos can follow or saturate."""
+    delta_high: tuple[float, float, float, float] = (0.02, 0.06, 0.6, 0.03)
     """Highest change per control step, same order."""
-    hold: tuple[float, float] = (1.0, 4.0)
+    hold: tuple[float, float] = (1.0, 3.0)
     """Range (s) of the time an action is held, uniform."""
-    actions_per_try: int = 2
+    actions_per_try: int = 1
     """Actions chained in one try (later ones start from where the earlier ones left)."""
-    tries_per_episode: int = 6
+    tries_per_episode: int = 8
     """Tries before the world is reset to a new random situation."""
-    rest_time: float = 1.0
+    rest_time: float = 0.5
     """Seconds between tries with the gripper at rest (paddles open, lift down, standing):
     the posture the imitator's skills start from."""
-    reach_time: float = 60.0
+    reach_time: float = 20.0
     """Simulated seconds a skill of the path may run to reach the start condition."""
 
     def __post_init__(self) -> None:
@@ -941,13 +949,39 @@ class _Recorder:
         return tr, got
 
 
+def reach_start(world: Any, path: Sequence[Any], start: StartCondition, *,
+                max_time: float = 20.0, robot: int = 0) -> tuple[bool, float]:
+    """Reach a start condition with the imitator's own skills; (reached, simulated s).
+
+    Each skill of ``path`` runs by :func:`sporadic.skills.execute` until it ends by its own
+    rule (its goal reached or its progress stalled) or ``max_time``; after each the start
+    condition is checked, and the last skill is given one more run. The skills run to their
+    own end rather than stopping the moment the start condition holds, because that
+    condition is read off a noisy view of another robot: it says roughly where the gap
+    began, the skill says precisely where its own work ends (for approach ball: the ball
+    between the open paddles).
+    """
+    from sporadic.skills.explore import execute
+
+    spent = 0.0
+    if start.matches(world.perceive(robot)):
+        return True, spent
+    for skill in [*path, path[-1]]:
+        ex = execute(world, skill, max_time=max_time, robot=robot)
+        spent += ex.time
+        if ex.reason in ("tipped", "diverged"):
+            return False, spent
+        if start.matches(world.perceive(robot)):
+            return True, spent
+    return False, spent
+
+
 class GapExplorer:
     """Guided exploration of one gap: reach its start condition, then act at random there.
 
     A *try*: (after the first try of an episode) rest for ``rest_time``; if the start
-    condition does not hold, reach it with the path's skills (each run by
-    :func:`sporadic.skills.execute` until the start condition holds or the skill ends; the
-    last one is given one more run); then ``actions_per_try`` random actions, each recorded
+    condition does not hold, reach it with the path's skills (:func:`reach_start`); then
+    ``actions_per_try`` random actions, each recorded
     as a trace. After ``tries_per_episode`` tries, or a failed reach, a tipped robot or a
     diverged simulation, the world is reset to a new random situation
     (``World.reset(seed=rng)``).
@@ -1004,22 +1038,8 @@ class GapExplorer:
         self._tries_in_episode = self.config.tries_per_episode  # forces a reset first
 
     def _reach(self) -> tuple[bool, float]:
-        from sporadic.skills.explore import execute
-
-        w, i = self.world, self.robot
-        spent = 0.0
-        if self.start.matches(w.perceive(i)):
-            return True, spent
-        runs = [*self.path, self.path[-1]]
-        for skill in runs:
-            ex = execute(w, skill, max_time=self.config.reach_time, success=self.start.matches,
-                         robot=i)
-            spent += ex.time
-            if ex.success:
-                return True, spent
-            if ex.reason in ("tipped", "diverged"):
-                return False, spent
-        return False, spent
+        return reach_start(self.world, self.path, self.start,
+                           max_time=self.config.reach_time, robot=self.robot)
 
     def run(self, n_tries: int) -> ExplorationBatch:
         """Explore for ``n_tries`` tries; returns the traces and what it cost."""
@@ -1083,17 +1103,17 @@ def learn_gap_skill(
     errors: np.ndarray | None = None,
     situation: Sequence[str] | None = None,
     config: GapExplorationConfig | None = None,
-    min_improvement: float = 0.1,
+    min_improvement: float = 0.5,
     goal_error: float = 0.1,
-    patience: int = 10,
+    patience: int = 15,
     random_state: int | np.random.Generator | None = None,
     **learner_kwargs: Any,
 ) -> GapSkillFit | None:
     """Learn a skill for a gap with the pipeline of Sec. 3.2 on the goal's error.
 
     The :class:`~sporadic.skills.SkillLearner` cuts every trace at its lowest goal error,
-    drops those that improve by less than ``min_improvement`` (in goal-error units: 0.1 is a
-    tenth of the way from :math:`o_a` to :math:`o_b`), clusters with average linkage, runs PCA
+    drops those that improve by less than ``min_improvement`` (in goal-error units: 0.5 is
+    half of the way from :math:`o_a` to :math:`o_b`), clusters with average linkage, runs PCA
     on the situation and fits the polynomials; the result is wrapped as a
     :class:`~sporadic.skills.LearnedSkill` that ends at ``goal_error`` or after
     ``patience`` steps without progress.
@@ -1326,17 +1346,19 @@ class DeliveryTrials:
         return float(self.success.mean()) if self.success.size else 0.0
 
 
-def run_skill(agent: Any, skill: int, *, learn: bool, max_time: float | None = None) -> str:
+def run_skill(agent: Any, skill: int, *, learn: bool, max_time: float | None = None,
+              on_step: Any = None) -> str:
     """Run one skill of ``agent`` until it ends, for the delivery task; returns the end.
 
     The same run as :meth:`sporadic.strategy.Agent.run_skill` -- rewards per drive from the
     agent's :class:`~sporadic.strategy.agent.RewardRule`, the run logged as one SMDP
     experience when ``learn`` (novel region vectors added as the agent adds them), the
-    agent's age advanced, a run that changed nothing remembered so that the next choice
-    skips it -- except that a ball at the platform's edge does not end it: that event is the
-    imitator's stand-in task while it cannot lift, and a carried ball crosses it on its way
-    onto the platform. Ends: ``"done"``, ``"timeout"``, ``"delivered"``, ``"tipped"``,
-    ``"empty"``, ``"diverged"``.
+    agent's age advanced, a run that stayed in its region and earned nothing remembered so
+    that the next choice skips it -- except that a ball at the platform's edge does not
+    end it: that event is the imitator's stand-in task while it cannot lift, and a carried
+    ball crosses it on its way onto the platform. Ends: ``"done"``, ``"timeout"``,
+    ``"delivered"``, ``"tipped"``, ``"empty"``, ``"diverged"``. ``on_step(world)``, if
+    given, is called after every control step (e.g. to film it).
 
     Notes
     -----
@@ -1366,6 +1388,8 @@ def run_skill(agent: Any, skill: int, *, learn: bool, max_time: float | None = N
             end = "diverged"
             break
         n += 1
+        if on_step is not None:
+            on_step(w)
         obs = agent.observe()
         b1 = w.energy_drives[i].battery
         empty = b1 <= 0.0 < b0
@@ -1395,15 +1419,15 @@ def run_skill(agent: Any, skill: int, *, learn: bool, max_time: float | None = N
         agent.layer.replan()
     region1 = agent.region(obs)
     if hasattr(agent, "_noop"):
-        from sporadic.strategy.agent import NOOP_SECONDS
-
-        noop = end == "done" and duration <= NOOP_SECONDS + 1e-9 and region1 == region0
-        agent._noop = int(skill) if noop else None
+        # as the agent does: a run that left the region and earned nothing is not repeated
+        # right away
+        idle = end in ("done", "timeout") and region1 == region0 and bool(np.all(rewards <= 0))
+        agent._noop = int(skill) if idle else None
     return end
 
 
 def _episode(agent: Any, rng: np.random.Generator, time_limit: float, *, explore: bool,
-             learn: bool, reset: Any) -> tuple[bool, float, list[str]]:
+             learn: bool, reset: Any, on_step: Any = None) -> tuple[bool, float, list[str]]:
     w = agent.world
     (_default_reset if reset is None else reset)(w, rng)
     agent.begin_episode()
@@ -1411,7 +1435,7 @@ def _episode(agent: Any, rng: np.random.Generator, time_limit: float, *, explore
     while spent < time_limit - 1e-9:
         age = agent.age
         b, _ = agent.choose(explore=explore)
-        end = run_skill(agent, b, learn=learn, max_time=time_limit - spent)
+        end = run_skill(agent, b, learn=learn, max_time=time_limit - spent, on_step=on_step)
         spent += agent.age - age
         names.append(agent.skill_names[b])
         if end == "delivered":
@@ -1428,18 +1452,20 @@ def delivery_trials(
     *,
     time_limit: float = 60.0,
     reset: Any = None,
+    on_step: Any = None,
 ) -> DeliveryTrials:
     """Test episodes: from random starts (full battery), put the ball onto the platform.
 
     The agent follows its strategy without exploring and without learning; skills run by
     :func:`run_skill`. An episode succeeds when a ball is delivered within ``time_limit``.
-    ``reset(world, rng)`` makes the starts (default ``world.reset(seed=rng)``).
+    ``reset(world, rng)`` makes the starts (default ``world.reset(seed=rng)``);
+    ``on_step(world)`` is called after every control step.
     """
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
         raise ValueError(f"n must be an int >= 1 (test episodes); got {n!r}")
     rng = _generator(seed)
-    out = [_episode(agent, rng, time_limit, explore=False, learn=False, reset=reset)
-           for _ in range(int(n))]
+    out = [_episode(agent, rng, time_limit, explore=False, learn=False, reset=reset,
+                    on_step=on_step) for _ in range(int(n))]
     return DeliveryTrials(
         np.array([o[0] for o in out], dtype=bool),
         np.array([o[1] for o in out]),
