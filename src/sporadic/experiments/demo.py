@@ -4,6 +4,10 @@ Stages, each written into the one run directory:
 
 1. *World*: one scripted demonstration (approach ball, lift ball, approach goal) recorded,
    filmed from the overview camera and plotted with its true skill labels.
+2. *Sporadic imitation* (Sec. 4-5): the imitator learns approach ball by the skill pipeline
+   and its strategy by living in the world (it has no lift), observes one demonstration
+   with a lift and one push control episode, and RECOGNIZEs both with both decoders and the
+   two baselines; the Fig. 5 timeline of the lift episode.
 
 The run directory ends with ``metrics.json``, ``figures/``, ``video/`` and ``report.html``
 (built by the CLI after the stage returns).
@@ -60,4 +64,21 @@ def demo(config: DemoConfig, run: RunDir) -> dict[str, Any]:
         "demonstration_tipped": bool(result.tipped),
     }
     log.info("demonstration: delivered=%s in %.1f s", result.delivered, result.sim_time)
+
+    from sporadic.experiments.paper import PaperConfig, run_paper_demo
+
+    log.info("stage 2: the imitator learns, observes one demonstration, and recognises it")
+    paper = run_paper_demo(
+        run.path / "paper", PaperConfig(seed=config.seed, imitator_seed=config.seed), log=log
+    )
+    shutil.copyfile(run.path / "paper" / "fig5.png", run.figure_path("fig5_recognition"))
+    run.write_text(
+        "figures/fig5_recognition.txt",
+        "Fig. 5: the demonstrator's true skills (top) against what the imitator understood "
+        "with each decoder: B (its approach ball), G (its approach goal), and the missing "
+        "link it cannot explain.\n",
+    )
+    metrics["imitator"] = paper["imitator"]
+    for variant in ("lift", "push"):
+        metrics[variant] = paper[variant]
     return metrics
