@@ -191,11 +191,18 @@ def test_build_gives_a_valid_model_with_uninformative_invalid_frames():
     # frames 10..13 unseen: same emission for every region, neutral votes around them
     assert np.all(m.log_emission[10:14] == 0.0)
     assert np.all(m.step_votes[9:14] == pytest.approx(0.4))
-    # durations are the SMDP's seconds in observation steps
+    # durations are the SMDP's seconds in observation steps, shrunk to the skill's mean
     model = k.layer.model
-    tried = model.visits_ > 0
-    assert m.mean_duration[tried] == pytest.approx(
-        np.maximum(model.mean_duration_[tried] / 0.1, 1.0))
+    n, d = model.visits_, model.mean_duration_ / 0.1
+    overall = (n * d).sum(axis=0) / n.sum(axis=0)
+    assert m.mean_duration == pytest.approx(
+        np.maximum((n * d + overall) / (n + 1.0), 1.0))
+    # transitions: add-1/2 smoothing over the regions where the skill was tried
+    for b in range(B):
+        t = model.transition(b).toarray()
+        want = np.where(n[:, b:b + 1] > 0, (n[:, b:b + 1] * t + 0.5) / (n[:, b:b + 1] + 0.5 * S),
+                        0.0)
+        assert m.transitions[b].toarray() == pytest.approx(want)
     rec = recognize(m, decoding="viterbi")
     assert rec.labels.shape == (T,)
     greedy = greedy_policy(k.layer, (1.0, 0.0))

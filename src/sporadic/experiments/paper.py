@@ -18,7 +18,8 @@ Stages
    (``"skillset"``, a second control made of the imitator's own kinds of skill). The
    imitator stands at a vantage point from which it sees the demonstrator, the ball and
    the platform, and turns on the spot to keep the demonstrator in view (towards where it
-   last saw it). It observes with noise (:class:`~sporadic.world.ObserverConfig` defaults)
+   last saw it; after 1 s out of sight it scans, turning the way the demonstrator was
+   last going). It observes with noise (:class:`~sporadic.world.ObserverConfig` defaults)
    and gaps. It watches until the demonstrator's visible well-being rises (the delivery:
    Alg. 1's :math:`e_1 < e_T`) -- for the push control, until the demonstrator stops at the
    platform -- or ``max_steps``. The true labels are recorded for scoring only.
@@ -157,6 +158,8 @@ class PaperConfig:
     """Frames of the moving average on the observed track (perspective transform)."""
     max_gap: int = 5
     """Longest run of unseen frames that is bridged by interpolation."""
+    floor_tolerance: float = 0.05
+    """A ball seen less than this (m) above the floor lies on it (perspective transform)."""
     vote_window: int = 9
     """Steps (odd) of the median error change a vote is computed from."""
     vote_prior: float = 0.5
@@ -560,6 +563,7 @@ def observe_demonstration(
     obs = world.perceive(0)
     demo.reset(obs)
     last_seen: np.ndarray | None = None
+    unseen, search = 0, 1.0
     delivered = False
     for _ in range(cfg.max_steps):
         cmd = np.zeros((2, 4))
@@ -569,8 +573,9 @@ def observe_demonstration(
         if label == "back_off" or (variant == "skillset" and demo.finished):
             break  # the push reached the platform: the demonstrator's attempt is over
         me = world.robot_pose(1)
-        if last_seen is None:
-            omega = 1.0
+        if last_seen is None or unseen > 10:
+            # lost for 1 s: scan, turning the way the demonstrator was last going
+            omega = search
         else:
             bearing = math.remainder(
                 math.atan2(last_seen[1] - me[1], last_seen[0] - me[0]) - me[2], 2 * math.pi)
@@ -579,7 +584,15 @@ def observe_demonstration(
         report = world.step(cmd)
         rec.record(world, cmd, [label, ""], report=report)
         if observer.observe(world):
-            last_seen = observer.episode().pose[-1, :2]
+            seen_at = observer.episode().pose[-1, :2]
+            if last_seen is not None:
+                turn = math.atan2(seen_at[1] - me[1], seen_at[0] - me[0]) - math.atan2(
+                    last_seen[1] - me[1], last_seen[0] - me[0])
+                if abs(math.remainder(turn, 2 * math.pi)) > 1e-3:
+                    search = math.copysign(1.0, math.remainder(turn, 2 * math.pi))
+            last_seen, unseen = seen_at, 0
+        else:
+            unseen += 1
         if report.tipped.any():
             break
         if report.deliveries:
@@ -617,7 +630,8 @@ class EpisodeRecognition:
 
 def _transform(cfg: PaperConfig):
     wcfg = WorldConfig()
-    return lambda ep: perspective_transform(ep, wcfg, max_gap=cfg.max_gap, smooth=cfg.smooth)
+    return lambda ep: perspective_transform(ep, wcfg, max_gap=cfg.max_gap, smooth=cfg.smooth,
+                                            floor_tolerance=cfg.floor_tolerance)
 
 
 def prepare_model(

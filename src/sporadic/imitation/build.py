@@ -89,6 +89,8 @@ __all__ = [
     "build_recognition_model",
     "change_noise",
     "greedy_policy",
+    "smoothed_durations",
+    "smoothed_transitions",
     "marginal_log_emission",
     "window_changes",
 ]
@@ -442,6 +444,52 @@ def applicability(visits: np.ndarray, floor: float = APPLICABILITY_FLOOR) -> np.
     return (n + floor) / (n + 1.0)
 
 
+def smoothed_durations(visits: np.ndarray, durations: np.ndarray, pseudocount: float = 1.0
+                       ) -> np.ndarray:
+    r"""Mean durations shrunk towards each skill's overall mean, in steps, at least 1.
+
+    :math:`\tilde d(s, b) = (n_{sb} d(s, b) + k \bar d_b) / (n_{sb} + k)` with
+    :math:`\bar d_b` the visit-weighted mean of skill b over all regions and k the
+    pseudo-count: a duration seen once or twice is a poor estimate of how long the skill
+    stays in a region (one run that ended at once would forbid it to stay at all).
+
+    Examples
+    --------
+    >>> smoothed_durations(np.array([[9.0], [1.0], [0.0]]), np.array([[10.0], [1.0], [0.0]]))
+    array([[9.91],
+           [5.05],
+           [9.1 ]])
+    """
+    n = np.asarray(visits, dtype=np.float64)
+    d = np.asarray(durations, dtype=np.float64)
+    tot = n.sum(axis=0)
+    overall = np.divide((d * n).sum(axis=0), tot, out=np.ones(n.shape[1]), where=tot > 0)
+    out = (n * d + pseudocount * overall[None, :]) / (n + pseudocount)
+    return np.maximum(np.where(n + pseudocount > 0, out, overall[None, :]), 1.0)
+
+
+def smoothed_transitions(transition: Any, visits: np.ndarray, pseudocount: float = 0.5
+                         ) -> sp.csr_array:
+    r"""Add-k smoothed :math:`T(s', b, \cdot)` over the regions, for regions b was tried in.
+
+    :math:`\tilde T(s', b, s) = (n_{s'b} T(s', b, s) + k) / (n_{s'b} + k S)`: the SMDP's
+    counts are a finite sample, and a transition never seen is not impossible (a run that
+    ends in the region it started in, say). Rows of untried pairs stay 0.
+
+    Examples
+    --------
+    >>> smoothed_transitions(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([3.0, 0.0])
+    ...                      ).toarray().round(3).tolist()
+    [[0.125, 0.875], [0.0, 0.0]]
+    """
+    T = np.asarray(sp.csr_array(transition).toarray(), dtype=np.float64)
+    n = np.asarray(visits, dtype=np.float64).reshape(-1, 1)
+    S = T.shape[0]
+    tried = n > 0
+    out = np.where(tried, (n * T + pseudocount) / (n + pseudocount * S), 0.0)
+    return sp.csr_array(out)
+
+
 def greedy_policy(layer: StrategyLayer, motivations: Sequence[float]) -> np.ndarray:
     """The imitator's greedy skill per region for the given drive motivations, shape (S,).
 
@@ -476,6 +524,9 @@ class ImitatorKnowledge:
         Each skill's votes, fitted on its own executions.
     control_dt : float
         Seconds per observation step.
+    duration_pseudocount, transition_pseudocount : float
+        Smoothing of the SMDP's durations and transitions (:func:`smoothed_durations`,
+        :func:`smoothed_transitions`).
     """
 
     layer: StrategyLayer
@@ -484,6 +535,8 @@ class ImitatorKnowledge:
     error_fns: tuple[Callable[[np.ndarray], np.ndarray], ...]
     votes: tuple[SkillVotes, ...]
     control_dt: float = 0.1
+    duration_pseudocount: float = 1.0
+    transition_pseudocount: float = 0.5
 
     def check(self) -> None:
         """Raise a clear error if the parts do not describe the same states and skills."""
@@ -586,12 +639,11 @@ def build_recognition_model(
     votes[~subjective.step_valid] = theta
 
     visits = model.visits_
-    dur = model.mean_duration_ / knowledge.control_dt
-    tot = visits.sum(axis=0)
-    overall = np.divide((dur * visits).sum(axis=0), tot, out=np.ones(B), where=tot > 0)
-    dur = np.where(visits > 0, dur, overall[None, :])
-    dur = np.maximum(dur, 1.0)
     S = ab.n_regions_
+    dur = smoothed_durations(visits, model.mean_duration_ / knowledge.control_dt,
+                             knowledge.duration_pseudocount)
+    trans = [smoothed_transitions(model.transition(b), visits[:, b],
+                                  knowledge.transition_pseudocount) for b in range(B)]
     counts = np.bincount(model.regions_from_, minlength=S) + np.bincount(
         model.regions_to_, minlength=S
     )
@@ -601,7 +653,7 @@ def build_recognition_model(
         log_emission=log_e,
         step_votes=votes,
         applicability=applicability(visits),
-        transitions=[sp.csr_array(model.transition(b)) for b in range(B)],
+        transitions=trans,
         mean_duration=dur,
         log_prior=prior,
         skill_names=list(knowledge.skill_names),

@@ -231,6 +231,7 @@ def perspective_transform(
     max_gap: int = 5,
     smooth: int = 1,
     occlusion: bool = True,
+    floor_tolerance: float | None = None,
 ) -> SubjectiveEpisode:
     r"""What the imitator's own sensors would have read in the demonstrator's place.
 
@@ -251,6 +252,11 @@ def perspective_transform(
         Width (frames) of the centred moving average applied to the seen track; 1: none.
     occlusion : bool
         Hide balls behind the platform (see the module docstring).
+    floor_tolerance : float or None
+        A ball seen less than this (m) above its resting height ``radius`` is taken to lie
+        on the floor (its height set to ``radius``): balls do not float, and the noise on
+        an observed ball's height would otherwise move it up and down in the image. None:
+        the heights are used as seen.
 
     Returns
     -------
@@ -313,6 +319,11 @@ def perspective_transform(
             valid[a:b] = True
     pose = _fill(times, seen, pose)
     balls = _fill(times, seen, balls)
+    if floor_tolerance is not None:
+        if not (math.isfinite(floor_tolerance) and floor_tolerance >= 0):
+            raise ValueError(f"floor_tolerance must be >= 0 m or None; got {floor_tolerance!r}")
+        low = balls[..., 2] < radius + floor_tolerance
+        balls[..., 2] = np.where(low, radius, balls[..., 2])
     wb = np.clip(_fill(times, seen, wb), 0.0, 1.0)
     if smooth > 1:
         for a, b in _runs(valid):
