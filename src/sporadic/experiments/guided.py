@@ -298,12 +298,16 @@ class GuidedConfig:
     """Goal-error decrease a trace must reach to be kept (0.5: half of the gap)."""
     goal_error: float = 0.1
     """Goal error at which a learned skill is done."""
-    subgap_epsilon: float = 0.1
-    """Two gaps: allowed fraction of off-type steps in a homogeneous run."""
+    subgap_epsilon: float = 0.25
+    """Two gaps: allowed fraction of off-type steps in a homogeneous run (chosen on
+    development seeds 100-111, not on the benchmark's)."""
     subgap_min_len: int = 3
     """Two gaps: shortest homogeneous run (steps)."""
     skill_checks: int = 5
     """Two gaps: runs of each learned sub-gap skill from its start condition."""
+    own_time: float = 120.0
+    """Simulated seconds of the imitator's own life watched to find the fields its own
+    skills move (not exploration: it knows itself)."""
     video: bool = False
     """Write a video of one test episode after learning (guided conditions)."""
 
@@ -479,8 +483,12 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
             traces = Traces.concatenate(parts)
             errors = None if errs[0] is None else np.concatenate(errs)
             new = learn(traces, errors)
-        if new is None:
+        if new is None or (fit is not None and new.n_improving == fit.n_improving):
+            # nothing new to learn from: the skill set and the strategy are as they were
             curve.append(Point(seconds, n_traces, curve[-1].success, False))
+            if log:
+                log.info("batch %d: %.0f s, %d traces, nothing new to learn", k, seconds,
+                         n_traces)
             continue
         fit, n_fits = new, n_fits + 1
         if skill_id is None:
@@ -614,6 +622,7 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
         "success": res["success"],
         "n_fits": res["n_fits"],
         "n_improving": res["n_improving"],
+        "curve": res["curve"],
     })
     run.write_json("curve.json", res["curve"])
     if res["skill"] is not None:
@@ -777,7 +786,7 @@ def guided_trial(config: GuidedConfig, run: Any) -> dict[str, Any]:
     t0 = time.perf_counter()
     imitator = _imitator(config, run)
     agent = _agent(imitator, config, salt=3)
-    moved = own_moved_dimensions(agent, 120.0,
+    moved = own_moved_dimensions(agent, config.own_time,
                                  seed=np.random.default_rng([config.imitator_seed, 11]),
                                  reset=place_ball_in_view)
     run.logger.info("own skills move %s", ", ".join(moved))

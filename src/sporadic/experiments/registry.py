@@ -86,6 +86,7 @@ EXPERIMENT_MODULES: tuple[str, ...] = (
     "sporadic.experiments.demo",
     "sporadic.experiments.stages",
     "sporadic.experiments.paper",
+    "sporadic.experiments.guided",
 )
 """Modules of the package that register experiments; the CLI imports them at start."""
 

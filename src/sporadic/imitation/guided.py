@@ -1107,6 +1107,7 @@ def learn_gap_skill(
     goal_error: float = 0.1,
     patience: int = 15,
     random_state: int | np.random.Generator | None = None,
+    min_traces: int = 3,
     **learner_kwargs: Any,
 ) -> GapSkillFit | None:
     """Learn a skill for a gap with the pipeline of Sec. 3.2 on the goal's error.
@@ -1116,7 +1117,10 @@ def learn_gap_skill(
     half of the way from :math:`o_a` to :math:`o_b`), clusters with average linkage, runs PCA
     on the situation and fits the polynomials; the result is wrapped as a
     :class:`~sporadic.skills.LearnedSkill` that ends at ``goal_error`` or after
-    ``patience`` steps without progress.
+    ``patience`` steps without progress. The highest degree tried grows with the evidence:
+    0 (the representatives' mean action) below 8 improving traces, 1 below 20, else 2 --
+    with fewer representatives than coefficients the held-out test of Fig. 2 cannot judge
+    a polynomial.
 
     Parameters
     ----------
@@ -1137,13 +1141,15 @@ def learn_gap_skill(
         See above.
     random_state : int, Generator or None
         Seed of the held-out split.
+    min_traces : int
+        Improving traces needed before a skill is learned (at least 2: one is held out).
     **learner_kwargs :
         Override other :class:`~sporadic.skills.SkillLearner` arguments.
 
     Returns
     -------
     GapSkillFit or None
-        None when fewer than two traces improve enough (explore more).
+        None while fewer than ``min_traces`` traces improve enough (explore more).
     """
     from sporadic.skills.pipeline import SkillLearner, segment_argmin
     from sporadic.world import ACTUATOR_NAMES
@@ -1157,13 +1163,16 @@ def learn_gap_skill(
     best = segment_argmin(e, traces.lengths)
     first = traces.offsets[:-1]
     n_improving = int(np.sum(e[first] - e[first + best] > min_improvement))
-    if n_improving < 2:
+    if n_improving < max(2, int(min_traces)):
         return None
     half = 0.5 * (np.asarray(cfg.delta_high) - np.asarray(cfg.delta_low))
+    # a polynomial needs more representatives than coefficients to be tested on held-out
+    # ones: with a handful of good traces only their mean (degree 0) is supported
+    max_degree = 0 if n_improving < 8 else (1 if n_improving < 20 else 2)
     kwargs: dict[str, Any] = {
         "variance": 0.95,
         "error_threshold": np.maximum(0.25 * half, 1e-6).tolist(),
-        "max_degree": 2,
+        "max_degree": max_degree,
         "cluster_threshold": 0.5,
         "situation": tuple(situation) if situation is not None else (*ACTUATOR_NAMES, *goal.dims),
         "min_improvement": float(min_improvement),
@@ -1307,6 +1316,7 @@ def learn_unguided_skill(
         config=config,
         min_improvement=0.5,
         random_state=random_state,
+        min_traces=2,
     )
     if fit is None:
         return None
