@@ -13,7 +13,8 @@
    platform's side within ``--time-limit`` s. The same starts are run by a scripted rule
    over the same skills (approach ball while no ball is in view, else push), as the
    reference the learned strategy is compared with.
-4. Living: ``--living`` simulated seconds with both drives from a half-full battery (balls
+4. Living: ``--living`` simulated seconds with both drives from a battery at ``--battery``
+   (0.3; a robot that never charges runs empty within about 20 minutes) (balls
    at the edge are replaced; an empty battery is counted and recharged), and the same
    by the scripted rule, which never charges, to show what the energy strategy prevents.
 
@@ -55,6 +56,8 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=180.0, help="s per test episode")
     ap.add_argument("--living", type=float, default=1800.0, help="simulated s of living")
     ap.add_argument("--traces", type=int, default=2000, help="exploration traces per skill")
+    ap.add_argument("--battery", type=float, default=0.3, help="battery level when living starts")
+    ap.add_argument("--gamma", type=float, default=0.99, help="discount per simulated second")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--handcrafted", action="store_true", help="handcrafted approach ball")
     ap.add_argument("--learned-charger", action="store_true", help="learned approach charger")
@@ -90,7 +93,7 @@ def main() -> None:
     )
 
     world = World()
-    agent = Agent(world, skills, seed=args.seed)
+    agent = Agent(world, skills, gamma=args.gamma, seed=args.seed)
     t0 = time.perf_counter()
     layer, log = train_agent(
         None, None, args.budget, seed=args.seed + 100, progress=not args.no_progress, agent=agent
@@ -145,9 +148,9 @@ def main() -> None:
     fails = [" > ".join(s[:6]) for s, ok in zip(ev.skills, ev.success, strict=True) if not ok]
     print("skills run in the failed episodes:", "; ".join(fails) or "-")
 
-    lv = live(agent, args.living, seed=args.seed + 2000, battery=0.5)
-    lv_off = live(scripted, args.living, seed=args.seed + 2000, battery=0.5)
-    print(f"\nliving {args.living:.0f} s from a half-full battery")
+    lv = live(agent, args.living, seed=args.seed + 2000, battery=args.battery)
+    lv_off = live(scripted, args.living, seed=args.seed + 2000, battery=args.battery)
+    print(f"\nliving {args.living:.0f} s from a battery at {args.battery:.2f}")
     print("| policy | battery empty | lowest battery | edges | charging s |")
     print("|---|---:|---:|---:|---:|")
     for name, r in (("learned, task + energy", lv), ("scripted rule, never charges", lv_off)):

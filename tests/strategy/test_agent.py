@@ -356,3 +356,32 @@ def test_trained_imitator_brings_the_ball_to_the_edge():
     train_agent(None, None, 3600.0, seed=1, progress=False, agent=agent)
     ev = edge_trials(agent, 8, seed=5, time_limit=180.0)
     assert ev.rate >= 0.6, (ev.end, ev.skills)
+
+
+def test_the_charger_stand_in_drives_to_the_spot_and_charges():
+    from sporadic.strategy import ApproachCharger
+
+    w = World()
+    cx, cy = w.charger_center
+    w.reset(seed=0, robot_poses=[[cx + 2.0, cy, math.pi]], ball_positions=[[2.0, -2.0]])
+    w.energy_drives[0].battery = 0.6
+    agent = Agent(w, [ApproachCharger()], seed=0)
+    run = agent.run_skill(0)
+    assert run.end == "done"
+    assert run.obs_to.d_c <= 0.25 and run.obs_to.battery >= 0.98
+    assert run.rewards[1] > 0.3  # charge gained minus energy spent
+
+
+def test_charge_on_arrival_waits_on_the_spot_until_full():
+    from sporadic.strategy import ApproachCharger
+    from sporadic.strategy._training import ChargeOnArrival
+
+    w = World()
+    cx, cy = w.charger_center
+    w.reset(seed=0, robot_poses=[[cx + 1.0, cy, math.pi]], ball_positions=[[2.0, -2.0]])
+    w.energy_drives[0].battery = 0.7
+    inner = ApproachCharger(full=0.0)  # done as soon as it is on the spot
+    agent = Agent(w, [ChargeOnArrival(inner)], seed=0)
+    run = agent.run_skill(0)
+    assert run.end == "done" and run.obs_to.battery >= 0.98
+    assert agent.skill_names == ["approach_charger"]

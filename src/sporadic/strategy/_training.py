@@ -30,7 +30,7 @@ from sporadic.skills.errors import approach_charger_error
 from sporadic.skills.handcrafted import ApproachBall, PushBall, pose_from_landmarks
 from sporadic.strategy.agent import END_REASONS, Agent, SkillRun
 from sporadic.strategy.strategies import StrategyLayer
-from sporadic.world import DRIVE_NAMES, Observation, World, WorldConfig
+from sporadic.world import CONTROL_DT, DRIVE_NAMES, Observation, World, WorldConfig
 from sporadic.world._mjcf import CHARGER_CENTER, PLATFORM_CENTER, PLATFORM_SIZE
 
 __all__ = [
@@ -145,7 +145,7 @@ class ApproachCharger:
         """Charged on the spot, or timed out."""
         if obs.d_c <= self.dock_radius + 0.1 and obs.battery >= self.full:
             return True
-        return self.steps * 0.1 >= self.timeout - 1e-9
+        return self.steps * CONTROL_DT >= self.timeout - 1e-9
 
 
 class ChargeOnArrival:
@@ -212,7 +212,7 @@ class ChargeOnArrival:
             self._best, self._since = obs.battery, 0
         else:
             self._since += 1
-        return self._since * 0.1 >= self.patience
+        return self._since * CONTROL_DT >= self.patience
 
 
 def imitator_skills(
