@@ -221,6 +221,11 @@ def test_failed_trial_is_reported_and_the_restart_runs_only_it(tmp_path, tests_i
     assert result.metrics()[failed]["mean"] == expected_mean(trials[2])
 
 
+def _records(out):
+    """Finished trial records; hidden ``.NAME.*.tmp.json`` files are writes in progress."""
+    return [p for p in (out / "trials").glob("*.json") if not p.name.startswith(".")]
+
+
 def _kill_trials(tmp_path):
     return make_trials(["a", "b"], 4, {"log": str(tmp_path / "calls.log"), "sleep": 0.4})
 
@@ -243,7 +248,7 @@ def test_sweep_killed_mid_way_resumes_and_every_trial_ends_exactly_once(tmp_path
     proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True, env=env)
     try:
         deadline = time.monotonic() + 60
-        while len(list((out / "trials").glob("*.json"))) < 3:
+        while len(_records(out)) < 3:
             assert proc.poll() is None, f"the sweep ended on its own (rc={proc.returncode})"
             assert time.monotonic() < deadline, "the sweep made no progress"
             time.sleep(0.05)
@@ -253,7 +258,7 @@ def test_sweep_killed_mid_way_resumes_and_every_trial_ends_exactly_once(tmp_path
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    done_before = {p.stem: p.read_bytes() for p in (out / "trials").glob("*.json")}
+    done_before = {p.stem: p.read_bytes() for p in _records(out)}
     assert 3 <= len(done_before) < len(trials)
     assert not (out / "results.csv").exists()
     calls_before = len((tmp_path / "calls.log").read_text().split())
@@ -262,7 +267,7 @@ def test_sweep_killed_mid_way_resumes_and_every_trial_ends_exactly_once(tmp_path
 
     assert result.n_skipped == len(done_before)
     assert result.n_run == len(trials) - len(done_before)
-    assert sorted(p.stem for p in (out / "trials").glob("*.json")) == sorted(t.id for t in trials)
+    assert sorted(p.stem for p in _records(out)) == sorted(t.id for t in trials)
     for trial_id, data in done_before.items():
         assert (out / "trials" / f"{trial_id}.json").read_bytes() == data  # untouched
     calls_after = (tmp_path / "calls.log").read_text().split()[calls_before:]

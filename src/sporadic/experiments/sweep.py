@@ -659,6 +659,8 @@ def load_records(out_dir: str | Path) -> SweepResult:
         raise FileNotFoundError(f"{str(folder)!r} does not exist; is {str(out_dir)!r} a sweep?")
     records = []
     for path in sorted(folder.glob("*.json")):
+        if path.name.startswith("."):  # an atomic write in progress (or killed mid-way)
+            continue
         with path.open(encoding="utf-8") as fh:
             records.append(json.load(fh))
     return SweepResult(tuple(records), n_run=0, n_skipped=len(records))
