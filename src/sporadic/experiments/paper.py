@@ -18,8 +18,10 @@ Stages
    (``"skillset"``, a second control made of the imitator's own kinds of skill). The
    imitator stands at a vantage point from which it sees the demonstrator, the ball and
    the platform, and turns on the spot to keep the demonstrator in view (towards where it
-   last saw it; after 1 s out of sight it scans, turning the way the demonstrator was
-   last going). It observes with noise (:class:`~sporadic.world.ObserverConfig` defaults)
+   last saw it; after 3 s out of sight it scans, turning the way the demonstrator was
+   last going). It watches from the side of the demonstrator's way to the ball (seen
+   head-on, the ball in its paddles hides its body from the observer's line of sight).
+   It observes with noise (:class:`~sporadic.world.ObserverConfig` defaults)
    and gaps. It watches until the demonstrator's visible well-being rises (the delivery:
    Alg. 1's :math:`e_1 < e_T`) -- for the push control, until the demonstrator stops at the
    platform -- or ``max_steps``. The true labels are recorded for scoring only.
@@ -515,6 +517,14 @@ def _scenario(cfg: PaperConfig, wcfg: WorldConfig, rng: np.random.Generator):
             if (_segment_distance(xy, ball, platform) < 1.2
                     or _segment_distance(xy, d[:2], ball) < 1.0):
                 continue
+            # watch the approach from the side: seen head-on, the ball in front of the
+            # demonstrator hides its body; seen from behind the ball, the ball does
+            u, w = xy - ball, d[:2] - ball
+            cos = float(np.dot(u, w) / (np.linalg.norm(u) * np.linalg.norm(w)))
+            if not -0.35 <= cos <= 0.75:
+                continue
+            if np.linalg.norm(xy - d[:2]) > 6.5:
+                continue
             if not (_sight_clear(xy, ball, wcfg, 0.11) and _sight_clear(xy, d[:2], wcfg, 0.11)):
                 continue
             yaw = math.atan2(d[1] - xy[1], d[0] - xy[0])
@@ -573,8 +583,9 @@ def observe_demonstration(
         if label == "back_off" or (variant == "skillset" and demo.finished):
             break  # the push reached the platform: the demonstrator's attempt is over
         me = world.robot_pose(1)
-        if last_seen is None or unseen > 10:
-            # lost for 1 s: scan, turning the way the demonstrator was last going
+        if last_seen is None or unseen > 30:
+            # lost for 3 s (not just hidden for a moment): scan, turning the way the
+            # demonstrator was last going
             omega = search
         else:
             bearing = math.remainder(
