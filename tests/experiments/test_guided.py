@@ -14,7 +14,7 @@ from sporadic.report.fig_learning import curve_on_grid, mean_band, plot_learning
 from sporadic.skills.handcrafted import LIFT_COMMAND
 from sporadic.world import Observation, World
 
-TINY = dict(approach_ball_traces=200, life_seconds=60.0)
+TINY = dict(approach_ball_traces=250, life_seconds=150.0)
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +67,7 @@ def test_holding_approach_carries_a_held_ball_and_rests_otherwise():
     sk.start(_obs(0.38))
     assert sk.holding
     cmd = sk.act(_obs(0.38), np.array([0.0, 0.0, 0.0, 0.38]))
-    assert cmd[2] == 0.0 and cmd[3] == LIFT_COMMAND  # paddles closed, lift up
+    assert cmd[2] == 0.0 and cmd[3] == G.CARRY_LIFT > LIFT_COMMAND  # paddles closed, lift up
     sk.start(_obs(0.0))
     assert not sk.holding
     cmd = sk.act(_obs(0.0), np.array([0.0, 0.0, 1.0, 0.0]))
@@ -136,3 +136,17 @@ def test_sweep_resumes_without_redoing_finished_seeds(tiny_cache, tmp_path):
     assert again.n_skipped == 1 and again.n_run == 1  # seed 0 was not redone
     rec0b = json.loads(next((out / "trials").glob("unguided-s0-*.json")).read_text())
     assert rec0b["finished_at"] == rec0["finished_at"]
+
+
+def test_the_initial_imitator_cannot_deliver(tiny_cache):
+    """Why the learning curve may start at 0 unmeasured: no initial skill raises the ball."""
+    from sporadic.imitation.guided import delivery_trials
+    from sporadic.skills.explore import place_ball_in_view
+
+    cfg = G.GuidedConfig(**TINY)
+    imi = G.with_held_ball_field(train_imitator(cfg.paper(), cache_dir=tiny_cache))
+    agent = G._agent(imi, cfg, salt=3)
+    res = delivery_trials(agent, 2, seed=np.random.default_rng(0), time_limit=40.0,
+                          reset=place_ball_in_view)
+    assert not res.success.any()
+    assert max(agent.world.perceive(0).h_b, 0.0) < 0.05

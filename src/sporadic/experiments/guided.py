@@ -16,15 +16,19 @@ One trial, for one seed and one condition:
    recognised (RECOGNIZE, the ``viterbi`` decoder). :math:`\Psi` gives the hints
    (:func:`sporadic.imitation.guided.gap_hints`); the gaps whose goal involves a perception
    field the imitator's own skills never move are explored first (for the lift: ``h_b``).
-3. **The loop** (:func:`learning_loop`): explore a batch of ``tries_per_batch`` tries,
-   learn, and -- whenever the skill set changed -- practise for ``practice_time`` simulated
-   seconds (the agent's own exploration rule, learning) and test the task success over
-   ``n_test`` episodes (ball onto the platform from the imitator's usual starts, full skill
-   set and strategy, no exploration, no learning); repeat until the success reaches
-   ``success_goal`` or ``budget`` simulated seconds of exploration are spent. Exploration
-   spent counts every simulated second of exploring (reaching starts, resting, acting) and
-   of practice, and every recorded trace. While the skill set has not changed the success
-   is not re-measured (nothing that decides it changed).
+3. **The loop** (:func:`learning_loop`): explore a batch of ``tries_per_batch`` tries and
+   learn; when new evidence gave a new skill, try it ``precheck_runs`` times at its own goal
+   from its start condition (guided conditions), and if most reach it, add it to the SMDP
+   (the first time; later it replaces its earlier version), practise for
+   ``practice_time`` simulated seconds (the agent's own exploration rule, learning) and
+   test the task success over ``n_test`` episodes (ball onto the platform from the
+   imitator's usual starts, full skill set and strategy, no exploration, no learning);
+   repeat until the success reaches ``success_goal`` or ``budget`` simulated seconds of
+   exploration are spent. Exploration spent counts every simulated second of exploring
+   (reaching starts, resting, acting), of trying the new skill and of practice, and every
+   recorded trace. While the skill set has not changed the success is not re-measured
+   (nothing that decides it changed); before any exploration it is 0 by construction (no
+   initial skill raises the ball, which a delivery needs; ``test_initial`` measures it).
 
 Conditions (:data:`CONDITIONS`): ``guided`` (hints, :math:`\Gamma` credited),
 ``guided_no_credit`` (the ablation), ``unguided`` (no hints: tries start along its own
@@ -50,7 +54,7 @@ from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
 from sporadic.skills.handcrafted import IDLE, LIFT_COMMAND, ApproachGoal, ScriptedDemonstrator
 from sporadic.world import CONTROL_DT, Observation
-from sporadic.world._mjcf import PLATFORM_HEIGHT
+from sporadic.world._mjcf import LIFT_TRAVEL, PLATFORM_HEIGHT
 
 __all__ = [
     "CONDITIONS",
@@ -70,15 +74,21 @@ __all__ = [
 CONDITIONS = ("guided", "guided_no_credit", "unguided", "two_gaps")
 """The experiment's conditions (arms of the sweep)."""
 
+CARRY_LIFT = LIFT_TRAVEL - 0.02
+"""Lift set point (m) of :class:`HoldingApproach` while it carries a ball."""
+
 
 class HoldingApproach(PlatformApproach):
     """The imitator's approach goal: carry a held ball onto the platform, else go to its edge.
 
     At :meth:`start`, with a ball held up (``h_b`` at least half the platform's height) it
     runs as the demonstrator's :class:`~sporadic.skills.ApproachGoal` (stage, align, creep
-    in, release over the platform, back off, lower); otherwise as the paper experiment's
-    :class:`~sporadic.experiments.paper.PlatformApproach` (the same approach with the
-    gripper at rest, ending at the platform's edge). Same name and error function
+    in, release over the platform, back off, lower), with the lift at the top of its travel
+    (:data:`CARRY_LIFT`) instead of the demonstrator's set point: the imitator does not know
+    that set point, and its own lift may have gripped the ball lower in the paddles, so it
+    carries as high as it can to clear the platform's rim. Otherwise it runs as the paper
+    experiment's :class:`~sporadic.experiments.paper.PlatformApproach` (the same approach
+    with the gripper at rest, ending at the platform's edge). Same name and error function
     (approach goal) in both cases.
     """
 
@@ -92,7 +102,10 @@ class HoldingApproach(PlatformApproach):
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
         """Command (4,) of the current phase."""
         if self.holding:
-            return ApproachGoal.act(self, obs, actuators)
+            cmd = ApproachGoal.act(self, obs, actuators)
+            if cmd[3] == LIFT_COMMAND:
+                cmd[3] = CARRY_LIFT
+            return cmd
         return super().act(obs, actuators)
 
     def done(self, obs: Observation) -> bool:
@@ -305,6 +318,12 @@ class GuidedConfig:
     """Two gaps: shortest homogeneous run (steps)."""
     skill_checks: int = 5
     """Two gaps: runs of each learned sub-gap skill from its start condition."""
+    test_initial: bool = False
+    """Measure the task success before any exploration too (it is 0 by construction: no
+    initial skill raises the ball, which a delivery needs)."""
+    precheck_runs: int = 3
+    """Runs of a newly learned skill at its own goal before it is practised and tested
+    (a majority must reach it; 0 switches the check off)."""
     own_time: float = 120.0
     """Simulated seconds of the imitator's own life watched to find the fields its own
     skills move (not exploration: it knows itself)."""
@@ -436,7 +455,8 @@ def _test(agent: Any, config: GuidedConfig) -> Any:
 
 
 def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
-                  config: GuidedConfig, *, log: Any = None) -> dict[str, Any]:
+                  config: GuidedConfig, *, precheck: Any = None,
+                  log: Any = None) -> dict[str, Any]:
     """Explore, learn, practise, test -- until the task succeeds or the budget is spent.
 
     Parameters
@@ -451,6 +471,10 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         ``integrate(skill) -> skill id``: the first fit joins the agent's SMDP.
     config : GuidedConfig
         Budget, batch size, practice, tests.
+    precheck : callable, optional
+        ``precheck(skill, k) -> (passed, seconds)``: the new skill tried at its own goal
+        before it joins the SMDP (its time counts as exploration); a skill that fails it is
+        not practised or tested (the success is carried over).
     log : logging.Logger, optional
         Progress messages.
 
@@ -465,10 +489,16 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
     from sporadic.skills.explore import place_ball_in_view
     from sporadic.skills.traces import Traces
 
-    base = _test(agent, config)
-    curve = [Point(0.0, 0, base.rate, True)]
+    if config.test_initial:
+        base = _test(agent, config).rate
+        measured = True
+    else:
+        # the initial skills cannot raise the ball above the platform, which a delivery
+        # needs: the success is 0 by construction (tests/experiments/test_guided.py runs it)
+        base, measured = 0.0, False
+    curve = [Point(0.0, 0, base, measured)]
     seconds, n_traces, parts, errs = 0.0, 0, [], []
-    skill_id, fit, n_fits, reached = None, None, 0, base.rate >= config.success_goal
+    skill_id, fit, n_fits, reached = None, None, 0, base >= config.success_goal
     k = 0
     while not reached and seconds < config.budget:
         batch = explorer.run(config.tries_per_batch)
@@ -491,6 +521,15 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
                          n_traces)
             continue
         fit, n_fits = new, n_fits + 1
+        if precheck is not None:
+            passed, t = precheck(fit.skill, k)
+            seconds += t
+            if not passed:
+                curve.append(Point(seconds, n_traces, curve[-1].success, False))
+                if log:
+                    log.info("batch %d: %.0f s, %d traces, %d improving, the skill missed its "
+                             "goal", k, seconds, n_traces, fit.n_improving)
+                continue
         if skill_id is None:
             skill_id = integrate(fit.skill)
         else:
@@ -509,7 +548,7 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         "reached": bool(reached),
         "seconds": float(seconds),
         "traces": int(n_traces),
-        "success": float([p.success for p in curve if p.measured][-1]),
+        "success": float(([p.success for p in curve if p.measured] or [base])[-1]),
         "skill": None if fit is None else fit.skill,
         "n_fits": n_fits,
         "n_improving": 0 if fit is None else fit.n_improving,
@@ -611,7 +650,16 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
                                    wellbeing=sub.wellbeing, region_vectors=vectors,
                                    weight=config.credit_weight)
 
-        res = learning_loop(agent, explorer, learn, integrate, config, log=log)
+        check_world = _exploration_world(agent)
+
+        def precheck(skill: Any, k: int) -> tuple[bool, float]:
+            rate, t = check_skill(check_world, path, hint.start, skill, hint.goal,
+                                  config.precheck_runs, [config.seed, 41, k],
+                                  goal_error=2 * config.goal_error, reset=place_ball_in_view)
+            return rate > 0.5, t
+
+        res = learning_loop(agent, explorer, learn, integrate, config,
+                            precheck=precheck if config.precheck_runs > 0 else None, log=log)
     out.update({
         "reached": res["reached"],
         "seconds_to_goal": res["seconds"] if res["reached"] else None,
@@ -658,27 +706,31 @@ def _video(agent: Any, config: GuidedConfig, run: Any) -> str:
 
 
 def check_skill(world: Any, path: Sequence[Any], start: Any, skill: Any, goal: Any, n: int,
-                seed: Any, *, goal_error: float, reset: Any, max_time: float = 15.0) -> float:
-    """Fraction of ``n`` runs of ``skill`` from its start condition that reach its goal.
+                seed: Any, *, goal_error: float, reset: Any,
+                max_time: float = 15.0) -> tuple[float, float]:
+    """Runs of ``skill`` from its start condition: (fraction that reach its goal, seconds).
 
     Each run: ``reset(world, rng)``, reach the start condition with the ``path`` skills
-    (as :class:`~sporadic.imitation.guided.GapExplorer` does), run ``skill`` for at most
+    (:func:`~sporadic.imitation.guided.reach_start`), run ``skill`` for at most
     ``max_time`` s; it reached its goal if the goal's error fell to ``goal_error`` or
-    below. A run whose start was not reached counts as a failure.
+    below. A run whose start was not reached counts as a failure. ``seconds`` is the
+    simulated time all of it took.
     """
     from sporadic.imitation.guided import reach_start
     from sporadic.skills.explore import execute
 
     rng = np.random.default_rng(seed)
-    ok = 0
+    ok, seconds = 0, 0.0
     for _ in range(int(n)):
         reset(world, rng)
-        reached, _ = reach_start(world, path, start)
+        reached, t = reach_start(world, path, start)
+        seconds += t
         if not reached:
             continue
         ex = execute(world, skill, max_time=max_time, stop_on_done=False)
+        seconds += ex.time
         ok += bool(np.min(goal.error(ex.observations)) <= goal_error)
-    return ok / max(1, int(n))
+    return ok / max(1, int(n)), seconds
 
 
 def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
@@ -708,9 +760,9 @@ def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
         if new is None:
             continue
         fit = new
-        rate = check_skill(world, path, hint.start, fit.skill, hint.goal, config.skill_checks,
-                           [config.seed, salt, k], goal_error=2 * config.goal_error,
-                           reset=place_ball_in_view)
+        rate, _ = check_skill(world, path, hint.start, fit.skill, hint.goal,
+                              config.skill_checks, [config.seed, salt, k],
+                              goal_error=2 * config.goal_error, reset=place_ball_in_view)
         if rate >= 0.6:
             break
     return {"seconds": seconds, "traces": sum(p.n_traces for p in parts),

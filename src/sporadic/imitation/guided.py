@@ -1405,6 +1405,8 @@ def run_skill(agent: Any, skill: int, *, learn: bool, max_time: float | None = N
         empty = b1 <= 0.0 < b0
         rewards[1] += agent.rewards.energy(b0, b1, dt, empty)
         delivered = sum(1 for _, r in rep.deliveries if r == i)
+        if not delivered and any(w.ball_resting_on_platform(j) for j in range(w.n_balls)):
+            delivered = 1  # at rest on the platform's top, not held: the task is done
         rewards[0] += agent.rewards.delivery * delivered
         if rep.tipped[i]:
             end = "tipped"
