@@ -5,9 +5,10 @@
    without a lift (the handcrafted PushBall), and approach charger: the handcrafted
    stand-in, or with ``--learned-charger`` the learned one (wrapped to wait on the spot
    until charged).
-2. Training: ``train_agent`` lives ``--budget`` simulated seconds in episodes with random
-   starts (robot, ball, battery level), exploring and learning regions, SMDP and one
-   strategy per drive.
+2. Training: ``train_agent`` lives ``--budget`` simulated seconds in episodes of up to
+   180 s with random starts (robot, ball, battery level), exploring and learning regions,
+   SMDP and one strategy per drive. A ball brought to the edge is replaced by a new one
+   and the episode goes on (``--episodic``: the episode ends there instead).
 3. Edge test: ``--episodes`` episodes from random starts with a full battery, no
    exploration, no learning: success = a ball within 0.3 m (surface to side) of the
    platform's side within ``--time-limit`` s. The same starts are run by a scripted rule
@@ -58,6 +59,7 @@ def main() -> None:
     ap.add_argument("--traces", type=int, default=2000, help="exploration traces per skill")
     ap.add_argument("--battery", type=float, default=0.3, help="battery level when living starts")
     ap.add_argument("--gamma", type=float, default=0.99, help="discount per simulated second")
+    ap.add_argument("--episodic", action="store_true", help="training episodes end at the edge")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--handcrafted", action="store_true", help="handcrafted approach ball")
     ap.add_argument("--learned-charger", action="store_true", help="learned approach charger")
@@ -96,7 +98,13 @@ def main() -> None:
     agent = Agent(world, skills, gamma=args.gamma, seed=args.seed)
     t0 = time.perf_counter()
     layer, log = train_agent(
-        None, None, args.budget, seed=args.seed + 100, progress=not args.no_progress, agent=agent
+        None,
+        None,
+        args.budget,
+        seed=args.seed + 100,
+        progress=not args.no_progress,
+        continuing=not args.episodic,
+        agent=agent,
     )
     print(
         f"\ntraining: {args.budget:.0f} s simulated in {log.wall_seconds:.0f} s wall, "
@@ -106,7 +114,7 @@ def main() -> None:
     regs = log.regions_at(ts)
     succ = log.episode_success
     starts = log.episode_start
-    print("\n| simulated s | regions | episodes so far | edge rate in the last stretch |")
+    print("\n| simulated s | regions | episodes so far | episodes with an edge, last stretch |")
     print("|---:|---:|---:|---:|")
     for k, t in enumerate(ts):
         m = starts <= t

@@ -385,3 +385,33 @@ def test_charge_on_arrival_waits_on_the_spot_until_full():
     run = agent.run_skill(0)
     assert run.end == "done" and run.obs_to.battery >= 0.98
     assert agent.skill_names == ["approach_charger"]
+
+
+def test_on_event_continues_living_and_the_run_ends_after_the_respawn():
+    from sporadic.strategy import ball_edge_gaps
+    from sporadic.strategy._training import _respawn
+
+    w = World()
+    c = w.platform_center
+    # ball 0.5 m in front of the platform's west side, robot behind it facing east
+    w.reset(seed=0, robot_poses=[[c[0] - 2.3, c[1], 0.0]], ball_positions=[[c[0] - 1.2, c[1]]])
+    agent = Agent(w, imitator_skills(), seed=0, skill_timeout=60.0)
+    rng = np.random.default_rng(0)
+    calls = []
+
+    def go_on(end):
+        calls.append(end)
+        _respawn(w, rng)
+        return True
+
+    agent.on_event = go_on
+    run = agent.run_skill(1)  # push
+    assert run.end == "edge" and run.continued and not run.ends_episode
+    assert calls == ["edge"] and agent.episode_end is None
+    assert run.rewards[0] == pytest.approx(0.5)
+    # the run's end observation is the respawned world's, the last step's is the edge's
+    a = agent.step_arrays()
+    last = a["obs_after"][-1]
+    assert not np.array_equal(last[:3], run.obs_to.full_vector()[:3])
+    assert ball_edge_gaps(w)[0] > RewardRule().edge_gap
+    np.testing.assert_array_equal(agent.layer.log.obs_to[-1], run.vec_to)

@@ -281,6 +281,9 @@ class LearningLog:
     episode_start, episode_duration : ndarray (n_episodes,)
     episode_end : list of str
         END_REASONS of the run that ended it, or ``"time"`` (episode limit) / ``"budget"``.
+    episode_edges : ndarray (n_episodes,)
+        Balls brought to the edge (or delivered) in each episode (at most 1 unless
+        training was ``continuing``).
     skill_names : list of str
     wall_seconds : float
     """
@@ -296,10 +299,13 @@ class LearningLog:
     episode_end: list[str]
     skill_names: list[str]
     wall_seconds: float = 0.0
+    episode_edges: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     @property
     def episode_success(self) -> np.ndarray:
-        """Whether each episode ended at the edge (or by a delivery), shape (n_episodes,)."""
+        """Whether a ball reached the edge (or was delivered) in each episode, (n_episodes,)."""
+        if self.episode_edges.size == len(self.episode_end):
+            return self.episode_edges > 0
         return np.array([e in TASK_ENDS for e in self.episode_end], dtype=bool)
 
     def regions_at(self, times: Sequence[float]) -> np.ndarray:
@@ -317,6 +323,7 @@ def train_agent(
     *,
     episode_s: float = 180.0,
     battery_range: tuple[float, float] = (0.05, 1.0),
+    continuing: bool = False,
     agent: Agent | None = None,
     **agent_kwargs,
 ) -> tuple[StrategyLayer, LearningLog]:
@@ -325,6 +332,9 @@ def train_agent(
     Episodes start from a world reset with random starts (robot pose, ball) and a battery
     level drawn uniformly from ``battery_range``; one ends when a run ends it (the ball at
     the edge or delivered, the robot tipped, the battery empty) or after ``episode_s``.
+    With ``continuing`` a ball at the edge (or delivered) is instead replaced by a new one
+    (respawn) and the episode goes on; the SMDP then sees the respawn as part of the
+    world's dynamics, as in :func:`live`.
 
     Parameters
     ----------
@@ -342,6 +352,8 @@ def train_agent(
         Longest episode (simulated s).
     battery_range : (float, float), default (0.05, 1.0)
         Range of the battery level drawn at the start of every episode.
+    continuing : bool, default False
+        Respawn the ball after the task is done instead of ending the episode.
     agent : Agent, optional
         Continue training this agent (its world is used; ``world_config`` is ignored).
     **agent_kwargs :
@@ -365,6 +377,15 @@ def train_agent(
             world, skills, seed=np.random.default_rng(rng.integers(2**63)), **agent_kwargs
         )
     world = agent.world
+
+    def respawn(end: str) -> bool:
+        if end in TASK_ENDS:
+            _respawn(world, rng)
+            return True
+        return False
+
+    saved_hook = agent.on_event
+    agent.on_event = respawn if continuing else None
     t0_wall = _time.perf_counter()
     age0 = agent.age
     n_runs0 = len(agent.runs)
@@ -373,30 +394,37 @@ def train_agent(
     ep_start: list[float] = []
     ep_dur: list[float] = []
     ep_end: list[str] = []
-    bar = _Progress(budget_s, enabled=progress)
-    with bar:
-        while agent.age - age0 < budget_s:
-            world.reset(seed=rng)
-            _set_levels(world, battery=rng.uniform(lo, hi))
-            agent.begin_episode()
-            start = agent.age
-            ep_start.append(start - age0)
-            end = "time"
-            while True:
-                run = agent.step()
-                t_end.append(agent.age - age0)
-                n_reg.append(agent.layer.abstraction.n_regions_)
-                bar.advance(run.duration, agent, ep_end)
-                if run.ends_episode:
-                    end = run.end
-                    break
-                if agent.age - start >= episode_s:
-                    break
-                if agent.age - age0 >= budget_s:
-                    end = "budget"
-                    break
-            ep_dur.append(agent.age - start)
-            ep_end.append(end)
+    ep_edges: list[int] = []
+    try:
+        bar = _Progress(budget_s, enabled=progress)
+        with bar:
+            while agent.age - age0 < budget_s:
+                world.reset(seed=rng)
+                _set_levels(world, battery=rng.uniform(lo, hi))
+                agent.begin_episode()
+                start = agent.age
+                ep_start.append(start - age0)
+                end = "time"
+                edges = 0
+                while True:
+                    run = agent.step()
+                    edges += run.end in TASK_ENDS
+                    t_end.append(agent.age - age0)
+                    n_reg.append(agent.layer.abstraction.n_regions_)
+                    bar.advance(run.duration, agent, sum(ep_edges) + edges, len(ep_end) + 1)
+                    if run.ends_episode:
+                        end = run.end
+                        break
+                    if agent.age - start >= episode_s:
+                        break
+                    if agent.age - age0 >= budget_s:
+                        end = "budget"
+                        break
+                ep_dur.append(agent.age - start)
+                ep_end.append(end)
+                ep_edges.append(edges)
+    finally:
+        agent.on_event = saved_hook
     runs = agent.runs[n_runs0:]
     ra = _run_arrays(runs)
     log = LearningLog(
@@ -411,6 +439,7 @@ def train_agent(
         episode_end=ep_end,
         skill_names=agent.skill_names,
         wall_seconds=_time.perf_counter() - t0_wall,
+        episode_edges=np.asarray(ep_edges, dtype=np.int64),
     )
     return agent.layer, log
 
@@ -457,11 +486,10 @@ class _Progress:
             self._task = self._p.add_task("living", total=self.total, info="")
         return self
 
-    def advance(self, seconds: float, agent: Agent, ends: list[str]) -> None:
+    def advance(self, seconds: float, agent: Agent, edges: int, episodes: int) -> None:
         if self._p is None:
             return
-        n_ok = sum(e in TASK_ENDS for e in ends)
-        info = f"regions={agent.layer.abstraction.n_regions_} edge={n_ok}/{len(ends)}"
+        info = f"regions={agent.layer.abstraction.n_regions_} edges={edges} episode={episodes}"
         self._p.update(self._task, advance=seconds, info=info)
 
     def __exit__(self, *exc: object) -> None:
@@ -585,30 +613,36 @@ def live(
     w = agent.world
     w.reset(seed=rng)
     _set_levels(w, battery=battery)
-    agent.begin_episode()
-    start = agent.age
-    empty = edges = tipped = 0
-    levels, ts = [], []
-    per_skill = dict.fromkeys(agent.skill_names, 0.0)
-    while agent.age - start < seconds:
-        run = agent.step(explore=explore, learn=learn)
-        per_skill[agent.skill_names[run.skill]] += run.duration
-        levels.append(w.energy_drives[agent.robot].battery)
-        ts.append(agent.age - start)
-        if run.end in TASK_ENDS:
-            edges += 1
+    counts = dict.fromkeys(END_REASONS, 0)
+
+    def go_on(end: str) -> bool:
+        counts[end] += 1
+        if end in TASK_ENDS:
             _respawn(w, rng)
-            agent.begin_episode()
-        elif run.end == "empty":
-            empty += 1
+        elif end == "empty":
             _set_levels(w, battery=battery)
-            agent.begin_episode()
-        elif run.end == "tipped":
-            tipped += 1
+        else:  # tipped
             lv = w.energy_drives[agent.robot].battery
             w.reset(seed=rng)
             _set_levels(w, battery=lv)
-            agent.begin_episode()
+        return True
+
+    saved_hook = agent.on_event
+    agent.on_event = go_on
+    agent.begin_episode()
+    start = agent.age
+    levels, ts = [], []
+    per_skill = dict.fromkeys(agent.skill_names, 0.0)
+    try:
+        while agent.age - start < seconds:
+            run = agent.step(explore=explore, learn=learn)
+            per_skill[agent.skill_names[run.skill]] += run.duration
+            levels.append(w.energy_drives[agent.robot].battery)
+            ts.append(agent.age - start)
+    finally:
+        agent.on_event = saved_hook
+    empty, tipped = counts["empty"], counts["tipped"]
+    edges = sum(counts[e] for e in TASK_ENDS)
     return LivingReport(
         battery_empty=empty,
         edges=edges,

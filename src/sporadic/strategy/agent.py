@@ -308,6 +308,9 @@ class SkillRun:
         One of :data:`END_REASONS`.
     t_start : float
         The agent's age (simulated s of living) when the run started.
+    continued : bool
+        An event ended the run but :attr:`Agent.on_event` re-set the world to go on (e.g.
+        a new ball); ``obs_to``/``vec_to``/``region_to`` are then taken after that.
     """
 
     skill: int
@@ -323,11 +326,12 @@ class SkillRun:
     n_steps: int
     end: str
     t_start: float
+    continued: bool = False
 
     @property
     def ends_episode(self) -> bool:
         """Whether an event (edge, delivery, tipping, empty battery) ended the episode."""
-        return self.end not in ("done", "timeout")
+        return self.end not in ("done", "timeout") and not self.continued
 
 
 def _as_rng(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -411,6 +415,12 @@ class Agent:
         Simulated seconds lived (sum of run durations).
     runs : list of SkillRun
         Every own run, in order.
+    on_event : callable or None
+        ``on_event(end) -> bool``, called when an event (``end`` one of ``"edge"``,
+        ``"delivered"``, ``"tipped"``, ``"empty"``) ends a run. If it re-sets the world so
+        that living goes on (a new ball after a delivery, a recharge) and returns True, the
+        run's end observation is taken after that, so the SMDP sees the re-set as part of
+        the world's dynamics (a continuing task); otherwise the episode ends. Default None.
     """
 
     def __init__(
@@ -506,6 +516,7 @@ class Agent:
                     f"the world's {DRIVE_NAMES}"
                 )
         self.layer = layer
+        self.on_event = None
         self._noop: int | None = None
         self.novel_regions = bool(novel_regions)
         self.age = 0.0
@@ -729,6 +740,12 @@ class Agent:
             for rec in (self._st_obs0, self._st_obs1):
                 del rec[n_rec:]
             raise
+        continued = False
+        if self.episode_end is not None and self.on_event is not None:
+            if self.on_event(self.episode_end):
+                continued = True
+                self.begin_episode()
+                obs = self.observe()
         duration = n * dt
         vec1 = self.vector(obs)
         self.age += duration
@@ -752,6 +769,7 @@ class Agent:
             n_steps=n,
             end=end,
             t_start=self.age - duration,
+            continued=continued,
         )
         self.runs.append(run)
         idle = end in ("done", "timeout") and region1 == region0 and bool(np.all(rewards <= 0))
