@@ -22,7 +22,9 @@ One trial, for one seed and one condition:
    (the first time; later it replaces its earlier version), practise for
    ``practice_time`` simulated seconds (the agent's own exploration rule, learning) and
    test the task success over ``n_test`` episodes (ball onto the platform from the
-   imitator's usual starts, full skill set and strategy, no exploration, no learning);
+   imitator's usual starts, full skill set and strategy, no exploration, no learning; the
+   test stops early once its failures rule out ``success_goal``, e.g. at the 5th failure
+   of 20, and the success is then that of the episodes run);
    repeat until the success reaches ``success_goal`` or ``budget`` simulated seconds of
    exploration are spent. Exploration spent counts every simulated second of exploring
    (reaching starts, resting, acting), of trying the new skill and of practice, and every
@@ -450,8 +452,11 @@ def _test(agent: Any, config: GuidedConfig) -> Any:
     from sporadic.imitation.guided import delivery_trials
     from sporadic.skills.explore import place_ball_in_view
 
+    # a sequential test: stop as soon as the failures rule out the success goal
+    stop = config.n_test - math.ceil(config.success_goal * config.n_test - 1e-9) + 1
     return delivery_trials(agent, config.n_test, seed=np.random.default_rng([config.seed, 97]),
-                           time_limit=config.test_time, reset=place_ball_in_view)
+                           time_limit=config.test_time, reset=place_ball_in_view,
+                           stop_after_failures=stop)
 
 
 def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,

@@ -1465,19 +1465,27 @@ def delivery_trials(
     time_limit: float = 60.0,
     reset: Any = None,
     on_step: Any = None,
+    stop_after_failures: int | None = None,
 ) -> DeliveryTrials:
     """Test episodes: from random starts (full battery), put the ball onto the platform.
 
     The agent follows its strategy without exploring and without learning; skills run by
     :func:`run_skill`. An episode succeeds when a ball is delivered within ``time_limit``.
     ``reset(world, rng)`` makes the starts (default ``world.reset(seed=rng)``);
-    ``on_step(world)`` is called after every control step.
+    ``on_step(world)`` is called after every control step. With ``stop_after_failures``
+    the trials stop after that many failures (a sequential test: e.g. 5 failures of 20
+    decide that the success is below 80 %); the result then holds the episodes run.
     """
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
         raise ValueError(f"n must be an int >= 1 (test episodes); got {n!r}")
     rng = _generator(seed)
-    out = [_episode(agent, rng, time_limit, explore=False, learn=False, reset=reset,
-                    on_step=on_step) for _ in range(int(n))]
+    out, failures = [], 0
+    for _ in range(int(n)):
+        out.append(_episode(agent, rng, time_limit, explore=False, learn=False, reset=reset,
+                            on_step=on_step))
+        failures += not out[-1][0]
+        if stop_after_failures is not None and failures >= stop_after_failures:
+            break
     return DeliveryTrials(
         np.array([o[0] for o in out], dtype=bool),
         np.array([o[1] for o in out]),
