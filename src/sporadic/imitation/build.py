@@ -52,6 +52,11 @@ Applicability -- :func:`applicability`
     never used in region s gets :math:`\epsilon`, one use 0.52, nine uses 0.9 (the posterior
     mean of "b works in s" after :math:`n_{sb}` successes, with a pseudo-count of
     :math:`\epsilon` for and :math:`1 - \epsilon` against).
+    RECOGNIZE multiplies the applicability into the vote of *every step*, while
+    :math:`a(s, b)` is the chance that a *run* of b works in s; spread over a run of the
+    skill's mean duration :math:`d(s, b)` (steps), each step carries
+    :math:`a(s, b)^{1 / d(s, b)}`, so that a run of typical length carries :math:`a(s, b)`
+    once (otherwise a long run would pay the same doubt again at every step).
 
 Transitions, durations, prior
     ``transitions`` are the SMDP's :math:`T(s', b, s)`; ``mean_duration`` is the SMDP's mean
@@ -652,7 +657,7 @@ def build_recognition_model(
     return RecognitionModel(
         log_emission=log_e,
         step_votes=votes,
-        applicability=applicability(visits),
+        applicability=applicability(visits) ** (1.0 / dur),
         transitions=trans,
         mean_duration=dur,
         log_prior=prior,
