@@ -7,8 +7,8 @@
    until charged).
 2. Training: ``train_agent`` lives ``--budget`` simulated seconds in episodes of up to
    180 s with random starts (robot, ball, battery level), exploring and learning regions,
-   SMDP and one strategy per drive. A ball brought to the edge is replaced by a new one
-   and the episode goes on (``--episodic``: the episode ends there instead).
+   SMDP and one strategy per drive. An episode ends when the ball reaches the edge
+   (``--continuing``: the ball is replaced by a new one and the episode goes on).
 3. Edge test: ``--episodes`` episodes from random starts with a full battery, no
    exploration, no learning: success = a ball within 0.3 m (surface to side) of the
    platform's side within ``--time-limit`` s. The same starts are run by a scripted rule
@@ -59,7 +59,7 @@ def main() -> None:
     ap.add_argument("--traces", type=int, default=2000, help="exploration traces per skill")
     ap.add_argument("--battery", type=float, default=0.3, help="battery level when living starts")
     ap.add_argument("--gamma", type=float, default=0.99, help="discount per simulated second")
-    ap.add_argument("--episodic", action="store_true", help="training episodes end at the edge")
+    ap.add_argument("--continuing", action="store_true", help="training: a new ball after the edge")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--handcrafted", action="store_true", help="handcrafted approach ball")
     ap.add_argument("--learned-charger", action="store_true", help="learned approach charger")
@@ -103,7 +103,7 @@ def main() -> None:
         args.budget,
         seed=args.seed + 100,
         progress=not args.no_progress,
-        continuing=not args.episodic,
+        continuing=args.continuing,
         agent=agent,
     )
     print(
