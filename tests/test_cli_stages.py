@@ -249,7 +249,9 @@ def test_stage_help_lists_the_options_and_show_config_the_fields(capsys):
 TINY_PAPER = ["approach_ball_traces=60", "life_seconds=40", "runs_per_episode=2",
               "skill_timeout=15", "max_steps=80", "noise_draws=2"]
 OTHER_STAGES = {
-    "demo": (["max_steps=60", "video_width=160", "video_height=120"], []),
+    "demo": (["max_steps=60", "video_width=160", "video_height=120",
+              "approach_ball_traces=150", "life_seconds=150", "guided_budget=60",
+              "guided_tests=1"], ["demonstration_perception", "fig5_recognition"]),
     "observe": (TINY_PAPER, []),
     "recognize": (TINY_PAPER, ["fig5"]),
     # the imitator needs some life to calibrate its votes; about a minute

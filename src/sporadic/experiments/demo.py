@@ -8,6 +8,10 @@ Stages, each written into the one run directory:
    and its strategy by living in the world (it has no lift), observes one demonstration
    with a lift and one push control episode, and RECOGNIZEs both with both decoders and the
    two baselines; the Fig. 5 timeline of the lift episode.
+3. *Guided exploration* (beyond the paper): from the missing link the imitator builds an
+   exploration goal and a start condition, explores there over all its actuators, learns
+   the skill it lacks, adds it to its strategy and is tested on the task; its learning
+   curve (task success against exploration spent).
 
 The run directory ends with ``metrics.json``, ``figures/``, ``video/`` and ``report.html``
 (built by the CLI after the stage returns).
@@ -35,6 +39,14 @@ class DemoConfig:
     """Height of the episode video (px, even)."""
     max_steps: int = 900
     """Longest scripted demonstration, in 0.1 s control steps."""
+    approach_ball_traces: int = 1000
+    """Exploration traces from which the imitator learns approach ball (Sec. 3.2)."""
+    life_seconds: float = 1500.0
+    """Simulated seconds the imitator lives with its skills to learn its strategy."""
+    guided_budget: float = 3000.0
+    """Simulated seconds of guided exploration (and practice) before the demo stops."""
+    guided_tests: int = 10
+    """Test episodes per success measurement of the guided imitator."""
 
 
 @register("demo", config=DemoConfig)
@@ -68,9 +80,12 @@ def demo(config: DemoConfig, run: RunDir) -> dict[str, Any]:
     from sporadic.experiments.paper import PaperConfig, run_paper_demo
 
     log.info("stage 2: the imitator learns, observes one demonstration, and recognises it")
-    paper = run_paper_demo(
-        run.path / "paper", PaperConfig(seed=config.seed, imitator_seed=config.seed), log=log
-    )
+    imitator = {
+        "imitator_seed": config.seed,
+        "approach_ball_traces": config.approach_ball_traces,
+        "life_seconds": config.life_seconds,
+    }
+    paper = run_paper_demo(run.path / "paper", PaperConfig(seed=config.seed, **imitator), log=log)
     shutil.copyfile(run.path / "paper" / "fig5.png", run.figure_path("fig5_recognition"))
     run.write_text(
         "figures/fig5_recognition.txt",
@@ -81,4 +96,19 @@ def demo(config: DemoConfig, run: RunDir) -> dict[str, Any]:
     metrics["imitator"] = paper["imitator"]
     for variant in ("lift", "push"):
         metrics[variant] = paper[variant]
+
+    from sporadic.experiments.guided import GuidedConfig, guided_trial
+
+    log.info("stage 3: guided exploration of the missing link (%.0f s)", config.guided_budget)
+    metrics["guided"] = guided_trial(
+        GuidedConfig(
+            seed=config.seed,
+            **imitator,
+            cache_dir=str(run.path / "paper"),
+            budget=config.guided_budget,
+            n_test=config.guided_tests,
+            video=True,
+        ),
+        run,
+    )
     return metrics
