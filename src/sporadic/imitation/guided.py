@@ -806,8 +806,9 @@ class GapExplorationConfig:
     tries_per_episode: int = 8
     """Tries before the world is reset to a new random situation."""
     rest_time: float = 0.5
-    """Seconds between tries with the gripper at rest (paddles open, lift down, standing):
-    the posture the imitator's skills start from."""
+    """Least seconds between tries with the gripper at rest (paddles open, lift down,
+    standing), the posture the imitator's skills start from; the rest goes on until the
+    gripper is there (at most :data:`REST_MAX` s)."""
     reach_time: float = 20.0
     """Simulated seconds a skill of the path may run to reach the start condition."""
 
@@ -862,6 +863,14 @@ class ExplorationBatch:
         return 0 if self.traces is None else self.traces.n_traces
 
 
+REST_MAX: float = 3.0
+"""Longest rest between tries (s)."""
+REST_PADDLE: float = 0.95
+"""Measured paddle opening at which the gripper counts as at rest."""
+REST_LIFT: float = 0.02
+"""Measured lift height (m) below which the gripper counts as at rest."""
+
+
 def _default_reset(world: Any, rng: np.random.Generator) -> None:
     world.reset(seed=rng)
 
@@ -906,13 +915,24 @@ class _Recorder:
         return True, sum(1 for _, r in rep.deliveries if r == self.robot)
 
     def rest(self, seconds: float) -> tuple[bool, int]:
-        """Stand with the gripper at rest for ``seconds``; (ok, steps)."""
-        n = int(round(seconds / self.dt))
-        for k in range(n):
+        """Stand with the gripper at rest for ``seconds``, and on until it is; (ok, steps).
+
+        The rest posture (stopped, paddles open, lift down) is held at least ``seconds``
+        and at most :data:`REST_MAX` s, until the measured paddles are open and the lift is
+        down (:data:`REST_PADDLE`, :data:`REST_LIFT`): the imitator's skills keep the
+        gripper where they find it, so a try must not start with a raised lift.
+        """
+        n_min = int(round(seconds / self.dt))
+        n_max = max(n_min, int(round(REST_MAX / self.dt)))
+        for k in range(n_max):
             ok, _ = self.step(np.array([0.0, 0.0, 1.0, 0.0]))
             if not ok:
                 return False, k + 1
-        return True, n
+            if k + 1 >= n_min:
+                v, omega, paddle, lift = self.world.actuator_values(self.robot)
+                if paddle >= REST_PADDLE and lift <= REST_LIFT and abs(v) < 0.05:
+                    return True, k + 1
+        return True, n_max
 
     def action(self) -> tuple[bool, int]:
         """One random held action, recorded; (ok, steps). A failed trace is dropped."""
