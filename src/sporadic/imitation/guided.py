@@ -116,10 +116,12 @@ ANGLE_FIELDS: frozenset[str] = frozenset({"theta_z", "theta_c"})
 START_DIMS: tuple[str, ...] = ("x_b", "y_b", "w_b", "h_b")
 """Fields the start condition checks: the ball as the robot sees and holds it."""
 
-START_TOLERANCE: dict[str, float] = {"x_b": 0.2, "y_b": 0.2, "w_b": 0.25, "h_b": 0.05}
+START_TOLERANCE: dict[str, float] = {"x_b": 0.2, "y_b": 0.35, "w_b": 0.25, "h_b": 0.05}
 """Largest absolute difference from ``o_a`` per start field (image fractions, m): wide in
 the image, since ``o_a`` is read off a noisy, smoothed view of another robot (a ball in
-its mouth looks smaller from outside than in one's own camera), and since the path's
+its mouth looks smaller and higher in the image from outside than in one's own camera:
+``w_b`` 0.44-0.49 and ``y_b`` -0.25 to -0.37 against about 0.58 and -0.54 in the imitator's
+own), and since the path's
 skills run to their own end anyway (:func:`reach_start`); tight on the ball's height."""
 
 _IDX6 = {name: k for k, name in enumerate(OBS_FIELDS)}
