@@ -1611,11 +1611,14 @@ def integrate_skill(
         The demonstrator's well-being over the episode.
     region_vectors : ndarray of shape (T, d), optional
         The agent's region vectors of the subjective observations; with them the credited
-        experience is logged between the real observations, and those that are novel to
-        the agent (farther than its novelty radius from every prototype, such as a ball
-        held up for a robot that never held one) first become prototypes of new regions,
-        as its own novel observations do. Without them it is logged between the decoded
-        regions' representatives.
+        experience is logged between the real observations, and those at or after the
+        gap's end that are novel to the agent (farther than its novelty radius from every
+        prototype, such as a ball held up for a robot that never held one) first become
+        prototypes of new regions, as its own novel observations do. Those before the gap
+        are not added: the agent reaches them with its own skills, and seen from outside
+        they are biased (a ball in the mouth looks smaller), so they belong to its own
+        regions. Without vectors the experience is logged between the decoded regions'
+        representatives.
     weight : float
         Weight of each credited transition relative to one own run.
 
@@ -1640,7 +1643,9 @@ def integrate_skill(
                     f"region_vectors must have shape ({n_obs}, d), one per observation; got "
                     f"{V.shape}"
                 )
-            ends = sorted({t for r in rows for t in (r[3], r[4])})
+            # only what follows the gap is new to the agent (a ball held up); what precedes
+            # it, it reached with its own skills, and the other robot's view of it is biased
+            ends = sorted({t for r in rows for t in (r[3], r[4]) if t >= hint.link.t_end})
             agent.layer.abstraction.extend(V[ends])
             agent.layer.replan()
         agent.credit(rows, observations=region_vectors, rewards=R, weight=weight)
