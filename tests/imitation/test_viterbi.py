@@ -1,9 +1,11 @@
+import importlib
 import itertools
 import warnings
 
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from hmmlearn import _hmmc
 from hmmlearn.hmm import CategoricalHMM, GaussianHMM
 from scipy.stats import norm
 
@@ -148,3 +150,80 @@ def test_viterbi_impossible_episode_returns_minus_inf():
 def test_viterbi_bad_input_names_the_argument(args, match):
     with pytest.raises(ValueError, match=match):
         viterbi(*args)
+
+
+# ------------------------------------------------------------------ the two kernels agree
+
+V = importlib.import_module("sporadic.imitation.viterbi")
+
+
+def _tie_heavy_hmm(rng, n_states, n_obs):
+    """Log-probabilities from few distinct values: exact ties between paths and predecessors,
+    impossible transitions, states nobody can enter."""
+    trans = rng.choice([0.0, 0.25, 0.5], size=(n_states, n_states))
+    trans[np.arange(n_states), rng.integers(n_states, size=n_states)] += 0.25
+    if n_states > 2:
+        trans[:, -1] = 0.0  # the last state has no in-edges
+    with np.errstate(divide="ignore"):
+        log_trans = np.log(trans / trans.sum(axis=1, keepdims=True))
+        log_e = np.log(rng.choice([0.0, 0.5, 1.0], size=(n_obs, n_states), p=[0.1, 0.6, 0.3]))
+    return np.log(np.full(n_states, 1.0 / n_states)), log_trans, log_e
+
+
+@pytest.mark.parametrize("seed", range(25))
+def test_stored_and_back_pointer_kernels_agree_bit_for_bit(seed, monkeypatch):
+    rng = np.random.default_rng(seed)
+    n_states, n_obs = int(rng.integers(1, 25)), int(rng.integers(1, 120))
+    if seed % 2:
+        log_start, log_trans, log_e = _tie_heavy_hmm(rng, n_states, n_obs)
+    else:
+        start, trans, _ = _random_hmm(rng, n_states, 3, sparsity=float(rng.uniform(0, 0.9)))
+        log_start = np.log(start)
+        with np.errstate(divide="ignore"):
+            log_trans = np.log(trans)
+        log_e = rng.normal(size=(n_obs, n_states))
+    stored = viterbi(log_start, log_trans, log_e)
+    monkeypatch.setattr(V, "_STORED_BYTES", 0)  # every episode on back-pointers
+    pointers = viterbi(log_start, log_trans, log_e)
+    np.testing.assert_array_equal(stored[0], pointers[0])
+    assert stored[1] == pointers[1] or (np.isneginf(stored[1]) and np.isneginf(pointers[1]))
+
+
+def test_the_tie_heavy_models_do_contain_ties():
+    # otherwise the bit-for-bit test above would prove little about the tie-breaking rule
+    ties = 0
+    for seed in range(1, 25, 2):
+        rng = np.random.default_rng(seed)
+        n_states, n_obs = int(rng.integers(1, 25)), int(rng.integers(1, 120))
+        log_start, log_trans, log_e = _tie_heavy_hmm(rng, n_states, n_obs)
+        v = log_start + log_e[0]
+        for t in range(1, n_obs):
+            cand = v[:, None] + log_trans
+            best = cand.max(axis=0)
+            ties += int(((cand == best) & np.isfinite(best)).sum(axis=0).clip(1).sum() - n_states)
+            v = best + log_e[t]
+    assert ties >= 100
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_stored_kernel_path_is_optimal_and_matches_hmmlearn_on_a_sparse_model(seed):
+    # the benchmark's kind of model: ~10 successors per state, long episode
+    rng = np.random.default_rng(seed)
+    n_states, n_obs = 60, 2000
+    rows = np.repeat(np.arange(n_states), 10)
+    cols = np.concatenate([rng.choice(n_states, 10, replace=False) for _ in range(n_states)])
+    trans = sp.csr_array((rng.random(rows.size) + 0.05, (rows, cols)), shape=(n_states,) * 2)
+    trans = sp.csr_array(sp.diags_array(1.0 / trans.sum(axis=1)) @ trans)
+    dense = trans.toarray()
+    start = np.full(n_states, 1.0 / n_states)
+    log_e = rng.normal(-2.0, 1.0, size=(n_obs, n_states))
+    coo = sp.coo_array(trans)
+    log_sparse = sp.csr_array((np.log(coo.data), (coo.row, coo.col)), shape=trans.shape)
+    path, logprob = viterbi(np.log(start), log_sparse, log_e)
+    # hmmlearn's compiled kernel takes probabilities and log-likelihoods
+    ref_logprob, ref_path = _hmmc.viterbi(start, dense, log_e)
+    assert logprob == pytest.approx(ref_logprob, rel=1e-12)
+    np.testing.assert_array_equal(path, ref_path)
+    with np.errstate(divide="ignore"):
+        score = _path_score(np.log(start), np.log(dense), log_e, path)
+    assert score == pytest.approx(logprob, rel=1e-12)

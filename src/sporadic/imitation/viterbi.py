@@ -111,9 +111,64 @@ def viterbi(
     return _viterbi_kernel(log_start, op, log_e)
 
 
+_STORED_BYTES = 1 << 26
+"""Largest episode, in bytes of per-step scores (T * S * 8), that :func:`viterbi` decodes with
+stored scores (64 MiB: S = 100 up to T ~ 84,000, S = 1000 up to T ~ 8,400); longer ones keep
+back-pointers instead. Both give the same path and the same log-probability, bit for bit."""
+
+
 def _viterbi_kernel(
     log_start: np.ndarray, op: MaxPlusOperator, log_e: np.ndarray
 ) -> tuple[np.ndarray, float]:
+    """Eq. 4-5 on ``op``; stored scores when they fit :data:`_STORED_BYTES`, else back-pointers."""
+    n_obs, n_states = log_e.shape
+    if n_obs * n_states * 8 <= _STORED_BYTES:
+        return _viterbi_stored(log_start, op, log_e)
+    return _viterbi_pointers(log_start, op, log_e)
+
+
+def _viterbi_stored(
+    log_start: np.ndarray, op: MaxPlusOperator, log_e: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """Forward pass without arg-max: V(., t) is stored, phi is recomputed along the path only.
+
+    One step is four numpy calls (:meth:`MaxPlusOperator.maxima` inlined -- gather, add,
+    ``reduceat`` over the nnz unpadded edges -- and the emission add), instead of the
+    back-pointer kernel's gather, add, row arg-max over padded slots, index add and take.
+    The back-track asks :meth:`MaxPlusOperator.best_source` for the one state on the path at
+    each step: the same edge (first maximum in source order), so the same path.
+    """
+    n_obs, n_states = log_e.shape
+    scores = np.empty((n_obs, n_states))
+    np.add(log_start, log_e[0], out=scores[0])
+    buf = np.empty(op.flat_src.size)
+    add, reduceat = np.add, np.maximum.reduceat
+    src, w, starts = op.flat_src, op.flat_w, op.row_starts
+    for prev, v, e in zip(scores[:-1], scores[1:], log_e[1:], strict=True):
+        prev.take(src, out=buf, mode="wrap")
+        add(buf, w, out=buf)
+        reduceat(buf, starts, out=v)
+        add(v, e, out=v)
+    path = np.empty(n_obs, dtype=np.int64)
+    state = int(np.argmax(scores[-1]))
+    logprob = float(scores[-1, state])
+    path[-1] = state
+    # back-track: phi(state, t) = first arg-max over the in-edges of state (Eq. 5)
+    src_pad, w_pad = op.src, op.w
+    row = np.empty(op.width)
+    for t in range(n_obs - 1, 0, -1):
+        cols = src_pad[state]
+        scores[t - 1].take(cols, out=row, mode="wrap")
+        add(row, w_pad[state], out=row)
+        state = int(cols[row.argmax()])
+        path[t - 1] = state
+    return path, logprob
+
+
+def _viterbi_pointers(
+    log_start: np.ndarray, op: MaxPlusOperator, log_e: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """Forward pass storing the arg-max column per step and state (8 bytes, Eq. 5)."""
     n_obs, n_states = log_e.shape
     back = np.empty((max(n_obs - 1, 0), n_states), dtype=np.intp)
     v = log_start + log_e[0]
