@@ -1,17 +1,22 @@
 """RECOGNIZE (viterbi decoder) against hmmlearn's compiled Viterbi, and linearity in T.
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/recognize_speed.py
+    OPENBLAS_NUM_THREADS=1 python benchmarks/recognize_speed.py [--joint]
 
-hmmlearn is timed through its compiled kernel ``hmmlearn._hmmc.viterbi(log_startprob,
-log_transmat, log_frameprob)`` -- exactly what ``decode(algorithm="viterbi")`` runs after
-computing the frame log-likelihoods -- on a *dense* S x S transition matrix (the average of the
-skills' observation-scale transitions) with the same S states, the same T steps and the same
-log-emissions. Ours decodes the full RECOGNIZE model: S regions x B skills joint states, a
-sparse SMDP with ~10 successors per (state, skill), the votes and the stay/leave durations,
-with theta = 0 so the whole episode is one explained segment (the most work).
+hmmlearn is timed through its compiled kernel ``hmmlearn._hmmc.viterbi(startprob, transmat,
+log_frameprob)`` -- exactly what ``decode(algorithm="viterbi")`` runs after computing the frame
+log-likelihoods (hmmlearn 0.3 takes the start and transition *probabilities* and logs them
+itself) -- on a *dense* S x S transition matrix (the average of the skills' observation-scale
+transitions) with the same S states, the same T steps and the same log-emissions. Ours
+decodes the full RECOGNIZE model: S regions x B skills joint states, a sparse SMDP with ~10
+successors per (state, skill), the votes and the stay/leave durations, with theta = 0 so the
+whole episode is one explained segment (the most work).
 
-``--joint`` also times hmmlearn on the equivalent joint model (S*B states, dense) at S = 100,
-the same model ours decodes.
+The plain-HMM decoder :func:`sporadic.imitation.viterbi` is timed on exactly hmmlearn's
+problem too (same start, transition matrix and emissions; the path and log-probability are
+checked equal): the like-for-like comparison of the two Viterbi implementations.
+
+``--joint`` also times hmmlearn on a dense joint model of S*B states at S = 100 (the size of
+the model ours decodes).
 
 At S = 100 the episode (one 10,000-step segment, 48 MB of stored scores) is decoded by the
 stored-score kernel; the back-pointer kernel (what segments over the 64 MiB budget use, and
@@ -22,7 +27,8 @@ thread), the best of ``--repeat`` runs, ours and hmmlearn's interleaved: the mac
 shared, and wall-clock time would mostly measure the other jobs' load.
 
 Ends with one line: ``vs_hmmlearn_100=... vs_hmmlearn_1000=... linear_T=...`` (ratios:
-hmmlearn time / our time; linear_T = time(T=10000) / time(T=5000) / 2, ~1.0 when linear).
+hmmlearn time / RECOGNIZE's time; linear_T = time(T=10000) / time(T=5000) / 2, ~1.0 when
+linear).
 """
 
 from __future__ import annotations
@@ -38,7 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.special import logsumexp
 
-from sporadic.imitation import RecognitionModel, recognize
+from sporadic.imitation import RecognitionModel, recognize, viterbi
 
 # the module (the package re-exports a function of the same name)
 recognize_module = importlib.import_module("sporadic.imitation.recognize")
@@ -115,21 +121,25 @@ def main():
         dense /= dense.sum(axis=1, keepdims=True)
         with np.errstate(divide="ignore"):
             log_a = np.log(dense)
-        log_start = np.ascontiguousarray(model.log_prior)
+        start = np.ascontiguousarray(np.exp(model.log_prior))
         log_e = np.ascontiguousarray(model.log_emission)
         ours = functools.partial(recognize, model, decoding="viterbi")
-        ref = functools.partial(_hmmc.viterbi, log_start, log_a, log_e)
+        # hmmlearn 0.3's kernel takes probabilities for start and transitions, logs them itself
+        ref = functools.partial(_hmmc.viterbi, start, dense, log_e)
+        plain = functools.partial(viterbi, np.log(start), log_a, log_e)
         pointers = functools.partial(back_pointer_kernel, model)
         # interleaved, best of each: the machine is shared, this keeps all under the same load
-        t_ours = t_ref = t_ptr = np.inf
+        t_ours = t_ref = t_ptr = t_plain = np.inf
         if n_regions <= 100:
             for _ in range(args.repeat):
                 t_ours = min(t_ours, best_of(ours, 1))
                 t_ref = min(t_ref, best_of(ref, 1))
                 t_ptr = min(t_ptr, best_of(pointers, 1))
+                t_plain = min(t_plain, best_of(plain, 1))
         else:  # hmmlearn takes ~20 s here: once, between two halves of ours
             t_ours = best_of(ours, (args.repeat + 1) // 2)
             t_ref = best_of(ref, 1)
+            t_plain = best_of(plain, 1)
             t_ours = min(t_ours, best_of(ours, args.repeat // 2))
         ratios[n_regions] = t_ref / t_ours
         rows = [
@@ -139,6 +149,16 @@ def main():
         for name, t in rows:
             print(f"{name:<44} {t:>10.3f} {t / args.steps * 1e6:>14.1f}")
         print(f"{'  ratio hmmlearn / ours':<44} {ratios[n_regions]:>10.2f}")
+        ref_logprob, ref_path = ref()
+        path, logprob = plain()
+        nnz = int(np.isfinite(log_a).sum())
+        name = f"viterbi(), same HMM as hmmlearn ({nnz / n_regions:.0f}/row)"
+        print(f"{name:<44} {t_plain:>10.3f} {t_plain / args.steps * 1e6:>14.1f}")
+        print(f"{'  ratio hmmlearn / viterbi()':<44} {t_ref / t_plain:>10.2f}")
+        same = np.array_equal(path, ref_path) and abs(logprob - ref_logprob) <= 1e-9 * abs(
+            ref_logprob
+        )
+        print(f"{'  same path and log-probability':<44} {'yes' if same else 'NO':>10}")
         if n_regions <= 100:
             name = f"  same, back-pointer kernel (S={n_regions})"
             print(f"{name:<44} {t_ptr:>10.3f} {t_ptr / args.steps * 1e6:>14.1f}")
@@ -153,10 +173,10 @@ def main():
         if args.joint and n_regions == 100:
             n_joint = n_regions * args.skills
             joint = rng.random((n_joint, n_joint))
-            log_j = np.log(joint / joint.sum(axis=1, keepdims=True))
-            log_sj = np.full(n_joint, -np.log(n_joint))
+            joint /= joint.sum(axis=1, keepdims=True)
+            start_j = np.full(n_joint, 1.0 / n_joint)
             log_ej = rng.normal(size=(args.steps, n_joint))
-            t_joint = best_of(functools.partial(_hmmc.viterbi, log_sj, log_j, log_ej), 1)
+            t_joint = best_of(functools.partial(_hmmc.viterbi, start_j, joint, log_ej), 1)
             name = f"hmmlearn, dense joint S*B={n_joint}"
             print(f"{name:<44} {t_joint:>10.3f} {t_joint / args.steps * 1e6:>14.1f}")
             print(f"{'  ratio hmmlearn(joint) / ours':<44} {t_joint / t_ours:>10.2f}")
