@@ -63,7 +63,9 @@ def viterbi(
 
     computed with logarithms, then back-tracks :math:`\phi` from the best final state.
     Time O(T * nnz) for nnz finite transition entries (O(T S^2) for a dense matrix),
-    memory O(T S) for the back-pointers.
+    memory O(T S): the scores :math:`V(\cdot, t)` are kept (8 bytes per step and state) and
+    :math:`\phi` is recomputed along the path only; an episode over 64 MiB of scores keeps
+    back-pointers instead (same bytes, one arg-max per step), with the same result.
 
     Parameters
     ----------
