@@ -2,10 +2,13 @@
 
 One imitator is trained (or loaded from the cache) and observes, for every seed, one lift
 demonstration (approach ball -> lift -> approach goal) and two control demonstrations
-that never lift (``push``: :class:`~sporadic.skills.PushDemonstrator`; ``skillset``: the
-imitator's own kinds of skill). Every episode is recognised by both RECOGNIZE decoders
-and the two baselines (per-step arg-max of the votes; plain Viterbi on the greedy policy's
-transitions) and scored against the true labels (see :mod:`sporadic.experiments.paper`).
+that never lift: ``skillset``, the issue's control (only the imitator's own skills: its
+learned approach ball, then its approach goal to the platform's edge), and ``push``
+(:class:`~sporadic.skills.PushDemonstrator`, which backs off and drives round behind the
+ball, behaviour the imitator does not have; reported, not a goal). Every episode is
+recognised by both RECOGNIZE decoders and the two baselines (per-step arg-max of the
+votes; plain Viterbi on the greedy policy's transitions) and scored against the true
+labels (see :mod:`sporadic.experiments.paper`).
 
 Usage::
 
@@ -13,8 +16,9 @@ Usage::
         [--set min_gap=3 ...]
 
 Prints the table (one row per method) and ends with one line for the ``viterbi`` decoder:
-``agreement=... link_found=... link_iou=... false_links=...`` (false links on the ``push``
-control).
+``agreement=... link_found=... link_iou=... false_links=... control=skillset
+false_links_push=...`` (``false_links`` on the ``skillset`` control, the push control's
+rate beside it).
 """
 
 from __future__ import annotations
@@ -78,28 +82,29 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {k + 1}/{a.seeds} seeds  ({time.perf_counter() - t1:.0f} s)", flush=True)
     summary = {}
     for m in METHODS:
-        s = summarize_metrics(rows[m]["lift"] + rows[m]["push"])
-        s["false_links_skillset"] = summarize_metrics(rows[m]["skillset"])["false_links"]
-        s["agreement_skillset"] = summarize_metrics(rows[m]["skillset"])["push_agreement"]
+        s = summarize_metrics(rows[m]["lift"] + rows[m]["skillset"])
+        s["false_links_push"] = summarize_metrics(rows[m]["push"])["false_links"]
+        s["agreement_push"] = summarize_metrics(rows[m]["push"])["push_agreement"]
         summary[m] = s
     print()
     print(f"episodes: {a.seeds} lift (mean {np.mean(steps['lift']):.0f} steps), "
           f"{a.seeds} push, {a.seeds} skillset; imitator seed {a.imitator_seed}")
     head = (f"{'method':<9} {'agreement':>9} {'link_found':>10} {'link_iou':>8} "
-            f"{'extra_links':>11} {'false_links':>11} {'false(skillset)':>15}")
+            f"{'extra_links':>11} {'false(skillset)':>15} {'false(push)':>11}")
     print(head)
     print("-" * len(head))
     for m in METHODS:
         s = summary[m]
         print(f"{m:<9} {s['agreement']:>9.3f} {s['link_found']:>10.3f} {s['link_iou']:>8.3f} "
-              f"{s['extra_links']:>11.2f} {s['false_links']:>11.3f} "
-              f"{s['false_links_skillset']:>15.3f}")
+              f"{s['extra_links']:>11.2f} {s['false_links']:>15.3f} "
+              f"{s['false_links_push']:>11.3f}")
     print(f"wall time: {time.perf_counter() - t0:.0f} s")
     if a.json:
         Path(a.json).write_text(json.dumps({"summary": summary, "episodes": rows}, default=float))
     v = summary["viterbi"]
     print(f"agreement={v['agreement']:.3f} link_found={v['link_found']:.3f} "
-          f"link_iou={v['link_iou']:.3f} false_links={v['false_links']:.3f}")
+          f"link_iou={v['link_iou']:.3f} false_links={v['false_links']:.3f} control=skillset "
+          f"false_links_push={v['false_links_push']:.3f}")
     return 0
 
 

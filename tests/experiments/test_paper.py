@@ -46,6 +46,10 @@ def test_trained_imitator_is_consistent_and_reloads_from_the_cache(imitator):
     for a, b in zip(imit.knowledge.votes, again.knowledge.votes, strict=True):
         assert a.vote(x, 0.01) == pytest.approx(b.vote(x, 0.01))
     assert isinstance(TrainedImitator.load(imit.path), TrainedImitator)
+    # the own change range (the evidence of a missing link) survives the round trip
+    lo, hi = imit.knowledge.change_range.T
+    assert (lo < 0).all() and (hi > 0).all()
+    np.testing.assert_allclose(again.knowledge.change_range, imit.knowledge.change_range)
 
 
 def test_observed_demonstration_shows_all_three_skills_and_no_labels(lift):
@@ -76,6 +80,35 @@ def test_recognition_of_a_real_lift_finds_a_missing_link_over_the_lift(imitator,
         assert m["link_iou"] > 0.4, m
     # the greedy baseline cannot declare a missing link at all
     assert res["greedy"].metrics["n_links"] == 0
+
+
+def test_skillset_control_runs_the_imitators_own_skills(imitator):
+    from sporadic.experiments.paper import SkillsetDemonstrator
+    from sporadic.world import World
+
+    imit = imitator[0]
+    demo = SkillsetDemonstrator.from_world(World(), approach_ball=imit.approach_ball)
+    assert demo.skills["approach_ball"] is imit.approach_ball
+    cfg = dataclasses.replace(TINY, max_steps=300)
+    ep = observe_demonstration(imit, 3, "skillset", cfg)
+    assert set(ep.labels.tolist()) <= {"approach_ball", "approach_goal"}
+    assert "approach_ball" in set(ep.labels.tolist())
+    assert not ep.delivered  # it cannot lift, so it never delivers
+    # the imitator's own skill object is not used (a copy is): its state is untouched
+    assert observe_demonstration(imit, 3, "skillset", cfg).labels.tolist() == ep.labels.tolist()
+
+
+def test_link_evidence_only_removes_missing_links(imitator, lift):
+    with_ev = recognize_episode(imitator[0], lift, ("viterbi",), TINY)["viterbi"]
+    without = recognize_episode(imitator[0], lift, ("viterbi",),
+                                dataclasses.replace(TINY, link_evidence=False))["viterbi"]
+    assert with_ev.model.novelty is not None and without.model.novelty is None
+    def vote_links(r):
+        return {(g.t_start, g.t_end) for g in r.recognition.missing_links if g.cause == "votes"}
+
+    assert vote_links(with_ev) <= vote_links(without)
+    # the lift drops the approach-goal error by its held-ball penalty: novel, so it stays
+    assert with_ev.metrics["link_found"]
 
 
 def test_metrics_match_a_hand_count():

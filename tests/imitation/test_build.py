@@ -15,8 +15,11 @@ from sporadic.imitation.build import (
     applicability,
     build_recognition_model,
     change_noise,
+    change_range,
     greedy_policy,
     marginal_log_emission,
+    novel_steps,
+    span_changes,
     window_changes,
 )
 from sporadic.imitation.perspective import SubjectiveEpisode, perspective_transform
@@ -252,3 +255,55 @@ def test_change_noise_is_zero_without_noise_and_grows_with_it():
     louder = change_noise(episode(ObserverConfig(pose_noise_xy=0.08)), perspective_transform,
                           fns, window=3, rng=0)
     assert louder[:, 1].mean() > 2 * loud[:, 1].mean()
+
+
+# --------------------------------------------------------------------------- novelty
+
+
+def test_span_changes_and_change_range_match_brute_force():
+    rng = np.random.default_rng(3)
+    e = rng.normal(size=(40, 2)).cumsum(axis=0)
+    lengths = [7, 1, 12, 20]
+    for span in (1, 3, 9):
+        d = span_changes(e, span)
+        for t in range(39):
+            a = min(max(t - span // 2, 0), 39)
+            b = min(a + span, 39)
+            assert d[t] == pytest.approx(e[b] - e[a])
+        own = [e[k + span] - e[k] for a0, n in zip(np.cumsum([0] + lengths[:-1]), lengths,
+                                                  strict=True)
+               for k in range(a0, a0 + n - span)]
+        got = change_range(e, lengths, span=span)
+        assert got[:, 0] == pytest.approx(np.min(own, axis=0))
+        assert got[:, 1] == pytest.approx(np.max(own, axis=0))
+    with_nan = e.copy()
+    with_nan[0, 1] = np.nan  # a skill's error missing at one step is ignored
+    assert np.isfinite(change_range(with_nan)).all()
+    with pytest.raises(ValueError, match="lengths"):
+        change_range(e, [5, 5])
+    with pytest.raises(ValueError, match="span"):
+        change_range(e, span=40)
+
+
+def test_novel_steps_flag_progress_beyond_the_own_range_only():
+    # an error falling at most 0.1 per own step; observed: steady, then a drop of 1
+    e = np.array([3.0, 2.95, 2.9, 1.9, 1.85, 1.8, 2.8, 2.75])[:, None]
+    own = np.array([[-0.1, 0.1]])
+    valid = np.ones(8, dtype=bool)
+    assert novel_steps(e, valid, own, 0.01).tolist() == [False, False, True, False, False,
+                                                         False, False]
+    # a rise as large is a failure, not a skill: novel only both ways
+    both = novel_steps(e, valid, own, 0.01, both_ways=True)
+    assert both.tolist() == [False, False, True, False, False, True, False]
+    # within the noise it is not novel
+    assert not novel_steps(e, valid, own, 0.3).any()
+    # a span of 3 steps (clipped to the episode) sees the drop from the steps around it too
+    assert novel_steps(e, valid, own * 3, 0.01, span=3).tolist()[:5] == [True, True, True,
+                                                                       True, False]
+    # an invalid frame at an end of the span: no information
+    valid[3] = False
+    assert not novel_steps(e, valid, own, 0.01)[2]
+    with pytest.raises(ValueError, match="own_range"):
+        novel_steps(e, valid, [[0.1, -0.1]], 0.01)
+    with pytest.raises(ValueError, match="tolerance"):
+        novel_steps(e, valid, own, 0.01, tolerance=-1.0)

@@ -232,6 +232,98 @@ def test_explained_segments_smoothing_rules():
     assert segs == ((0, 4), (10, 13))
 
 
+def _brute_force_evidence_gaps(v, theta, min_gap, min_explained, evidence, reach):
+    """The smoothing rules step by step on a plain list, then the evidence rule."""
+    low = [bool(x < theta) for x in v.max(axis=1)]
+    n = len(low)
+
+    def runs(flag):
+        out, t = [], 0
+        while t < n:
+            if low[t] == flag:
+                u = t
+                while t < n and low[t] == flag:
+                    t += 1
+                out.append((u, t))
+            else:
+                t += 1
+        return out
+
+    for a, b in runs(True):
+        if b - a < min_gap:
+            low[a:b] = [False] * (b - a)
+    if any(low):
+        for a, b in runs(False):
+            if b - a < min_explained and a > 0 and b < n:
+                low[a:b] = [True] * (b - a)
+    for a, b in runs(True):
+        if not any(evidence[k] for k in range(max(0, a - reach), min(n, b + reach))):
+            low[a:b] = [False] * (b - a)
+    return tuple(runs(True))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_explained_segments_with_evidence_equals_brute_force(data):
+    n = data.draw(st.integers(1, 25))
+    v = np.array(data.draw(st.lists(st.sampled_from([0.1, 0.9]), min_size=n, max_size=n)))[:, None]
+    ev = np.array(data.draw(st.lists(st.booleans(), min_size=n, max_size=n)), dtype=bool)
+    min_gap, min_explained = data.draw(st.integers(1, 4)), data.draw(st.integers(1, 3))
+    reach = data.draw(st.integers(0, 3))
+    segs, gaps = explained_segments(v, 0.5, min_gap=min_gap, min_explained=min_explained,
+                                    evidence=ev, reach=reach)
+    assert gaps == _brute_force_evidence_gaps(v, 0.5, min_gap, min_explained, ev, reach)
+    # the segments are what lies between the gaps
+    assert len(segs) == len(gaps) + 1
+
+
+def test_a_run_of_low_votes_without_evidence_is_explained_and_decoded():
+    v = np.full((12, 2), 0.05)
+    v[:4, 0] = 0.9
+    v[8:, 1] = 0.9
+    none = np.zeros(12, dtype=bool)
+    segs, gaps = explained_segments(v, 0.5, min_gap=2, min_explained=1, evidence=none)
+    assert gaps == () and segs == ((0, 12),)
+    near = none.copy()
+    near[9] = True  # one step after the run [4, 8): within reach 2, not within reach 1
+    assert explained_segments(v, 0.5, min_gap=2, evidence=near, reach=1)[1] == ()
+    assert explained_segments(v, 0.5, min_gap=2, evidence=near, reach=2)[1] == ((4, 8),)
+    T = 13
+    log_e = np.log(np.full((T, 2), 0.5))
+    kw = dict(log_emission=log_e, step_votes=v, applicability=np.ones((2, 2)),
+              transitions=[sp.csr_array(np.array([[0.5, 0.5], [0.5, 0.5]]))] * 2,
+              mean_duration=np.full((2, 2), 4.0), log_prior=np.log([0.5, 0.5]),
+              skill_names=["a", "b"])
+    plain = recognize(RecognitionModel(**kw), min_gap=2, min_explained=1)
+    assert [(g.t_start, g.t_end) for g in plain.missing_links] == [(4, 8)]
+    model = RecognitionModel(**kw, novelty=none)
+    rec = recognize(model, min_gap=2, min_explained=1)
+    assert rec.missing_links == ()
+    _check_tiling(rec, model)
+    # the online decoder (Alg. 1 as printed) ignores the evidence
+    online = recognize(model, decoding="online")
+    assert [(g.t_start, g.t_end) for g in online.missing_links] == [(4, 8)]
+    rec = recognize(RecognitionModel(**kw, novelty=near), min_gap=2, evidence_reach=2)
+    assert [(g.t_start, g.t_end) for g in rec.missing_links] == [(4, 8)]
+
+
+def test_evidence_arguments_are_checked():
+    v = np.full((5, 1), 0.1)
+    with pytest.raises(ValueError, match="evidence"):
+        explained_segments(v, 0.5, evidence=np.zeros(4, dtype=bool))
+    with pytest.raises(ValueError, match="evidence"):
+        explained_segments(v, 0.5, evidence=np.zeros(5))
+    with pytest.raises(ValueError, match="reach"):
+        explained_segments(v, 0.5, evidence=np.zeros(5, dtype=bool), reach=-1)
+    kw = dict(log_emission=np.zeros((6, 1)), step_votes=v, applicability=np.ones((1, 1)),
+              transitions=[sp.csr_array(np.ones((1, 1)))], mean_duration=np.full((1, 1), 2.0),
+              log_prior=np.zeros(1), skill_names=["a"])
+    with pytest.raises(ValueError, match="novelty"):
+        RecognitionModel(**kw, novelty=np.zeros(6, dtype=bool))
+    with pytest.raises(TypeError, match="evidence_reach"):
+        recognize(RecognitionModel(**kw), evidence_reach=1.5)
+
+
 def test_explained_segments_all_unexplained_gives_single_observation_segments():
     segs, gaps = explained_segments(np.zeros((5, 2)), 0.5)
     assert gaps == ((0, 5),) and segs == ((0, 0), (5, 5))

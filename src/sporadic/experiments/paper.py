@@ -13,9 +13,11 @@ Stages
 2. :func:`observe_demonstration` -- a world with the demonstrator (robot 0) and the imitator
    (robot 1). The demonstrator starts facing a ball (1.5-4 m away, clear of the platform)
    and runs :class:`~sporadic.skills.ScriptedDemonstrator` (``"lift"``: approach ball ->
-   lift ball -> approach goal), :class:`~sporadic.skills.PushDemonstrator` (``"push"``,
-   the control: approach ball -> push ball, never lifting) or :class:`SkillsetDemonstrator`
-   (``"skillset"``, a second control made of the imitator's own kinds of skill). The
+   lift ball -> approach goal), :class:`~sporadic.skills.PushDemonstrator` (``"push"``, a
+   control with behaviour the imitator lacks: approach ball -> back off, drive round
+   behind the ball, push it; never lifting) or :class:`SkillsetDemonstrator`
+   (``"skillset"``, the issue's control: the imitator's own learned approach ball and its
+   approach goal, never lifting). The
    imitator stands at a vantage point from which it sees the demonstrator, the ball and
    the platform, and turns on the spot to keep the demonstrator in view (towards where it
    last saw it; after 3 s out of sight it scans, turning the way the demonstrator was
@@ -45,11 +47,12 @@ Metrics
 ``extra_links``
     Number of missing links that do not overlap the lift.
 ``false_link``
-    Push control: whether any missing link was declared (``false_links`` is its mean).
+    Control episode: whether any missing link was declared (``false_links`` is its mean).
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
@@ -70,6 +73,7 @@ from sporadic.imitation.build import (
     SkillVotes,
     build_recognition_model,
     change_noise,
+    change_range,
     greedy_policy,
 )
 from sporadic.imitation.perspective import (
@@ -120,9 +124,10 @@ METHODS = ("viterbi", "online", "argmax", "greedy")
 """Decoders and baselines, in table order."""
 VARIANTS = ("lift", "push", "skillset")
 """Demonstration variants: ``lift`` (:class:`~sporadic.skills.ScriptedDemonstrator`),
-``push`` (the control, :class:`~sporadic.skills.PushDemonstrator`: its push retreats
-and drives round behind the ball before pushing) and ``skillset`` (a second control made
-of the imitator's own kinds of skill, :class:`SkillsetDemonstrator`)."""
+``push`` (:class:`~sporadic.skills.PushDemonstrator`: its push retreats and drives round
+behind the ball before pushing, which the imitator cannot do) and ``skillset`` (the
+issue's control: only the imitator's own skills, :class:`SkillsetDemonstrator` with its
+learned approach ball)."""
 
 TRUE_CLASSES = {
     "approach_ball": "B",
@@ -176,6 +181,13 @@ class PaperConfig:
     creeping to the platform) seen through observation noise (docs/results.md has the sweep)."""
     min_explained: int = 3
     """Shortest explained run between two missing links that survives (viterbi)."""
+    link_evidence: bool = True
+    """A run of low votes is a missing link only if some step in it (or within half a vote
+    window) changes an error over ``vote_window`` steps as none of the imitator's own runs
+    ever did (viterbi; :func:`~sporadic.imitation.build.novel_steps`). Off: every run of low
+    votes is one."""
+    evidence_tolerance: float = 4.0
+    """Noise standard deviations by which a change must leave the imitator's own range."""
     max_steps: int = 1200
     """Longest observed episode (control steps of 0.1 s)."""
     ball_distance: tuple[float, float] = (1.5, 4.0)
@@ -188,7 +200,7 @@ class PaperConfig:
     """Observe with the default noise of :class:`~sporadic.world.ObserverConfig`."""
 
 
-IMITATOR_VERSION = 2
+IMITATOR_VERSION = 4
 """Bumped when training changes, so that cached imitators of older code are not reused."""
 
 
@@ -266,6 +278,8 @@ class TrainedImitator:
             "fields": list(self.knowledge.fields),
             "skill_names": list(self.knowledge.skill_names),
             "control_dt": self.knowledge.control_dt,
+            "change_range": (None if self.knowledge.change_range is None
+                             else np.asarray(self.knowledge.change_range).tolist()),
             "stats": self.stats,
         })
         self.path = d
@@ -280,9 +294,11 @@ class TrainedImitator:
         names = tuple(meta["skill_names"])
         votes = tuple(SkillVotes.load(d / f"votes_{n}.npz") for n in names)
         skill = LearnedSkill.load(d / "approach_ball.npz", error=approach_ball_error)
+        rng_ = meta.get("change_range")
         knowledge = ImitatorKnowledge(
             layer=layer, fields=tuple(meta["fields"]), skill_names=names,
             error_fns=IMITATOR_ERRORS, votes=votes, control_dt=float(meta["control_dt"]),
+            change_range=None if rng_ is None else np.asarray(rng_, dtype=np.float64),
         )
         return cls(knowledge, skill, dict(meta["stats"]), d)
 
@@ -294,6 +310,18 @@ def _own_error_traces(agent, skill: int) -> tuple[np.ndarray, np.ndarray]:
     for r in np.unique(a["run"][a["skill"] == skill]):
         m = a["run"] == r
         e = np.r_[a["error_before"][m, skill][:1], a["error_after"][m, skill]]
+        errs.append(e)
+        lengths.append(e.shape[0])
+    return np.concatenate(errs), np.asarray(lengths)
+
+
+def _own_all_error_traces(agent) -> tuple[np.ndarray, np.ndarray]:
+    """Every skill's error over each of the agent's own runs: (errors (N, B), lengths)."""
+    a = agent.step_arrays()
+    errs, lengths = [], []
+    for r in np.unique(a["run"]):
+        m = a["run"] == r
+        e = np.vstack([a["error_before"][m][:1], a["error_after"][m]])
         errs.append(e)
         lengths.append(e.shape[0])
     return np.concatenate(errs), np.asarray(lengths)
@@ -363,6 +391,7 @@ def train_imitator(
         e, n = _own_error_traces(agent, b)
         votes.append(SkillVotes(window=cfg.vote_window, prior=cfg.vote_prior).fit(e, n))
     ra = agent.run_arrays()
+    own_range = change_range(*_own_all_error_traces(agent), span=cfg.vote_window)
     stats = {
         "training_key": _training_key(cfg),
         "imitator_seed": cfg.imitator_seed,
@@ -375,10 +404,12 @@ def train_imitator(
         "regions": int(agent.layer.abstraction.n_regions_),
         "calibration_steps": [int(v.changes_.shape[0]) for v in votes],
         "approach_ball_degrees": list(learned.skill.degrees),
+        "change_range": own_range.round(4).tolist(),
     }
     knowledge = ImitatorKnowledge(
         layer=agent.layer, fields=tuple(agent.fields), skill_names=tuple(agent.skill_names),
         error_fns=IMITATOR_ERRORS, votes=tuple(votes), control_dt=agent.dt,
+        change_range=own_range,
     )
     imitator = TrainedImitator(knowledge, learned.skill, stats)
     if log:
@@ -393,53 +424,67 @@ def train_imitator(
 
 
 class SkillsetDemonstrator:
-    """Control demonstrator made of the imitator's own kinds of skill.
+    """Control demonstrator made of the imitator's own skills.
 
-    Approach ball (the demonstrator's handcrafted :class:`~sporadic.skills.ApproachBall`),
-    then approach goal without lifting (:class:`PlatformApproach`), which pushes the ball
-    between its open paddles towards the platform and stops at the platform's edge; if the
-    approach fails it approaches the ball again. Labels ``approach_ball`` and
-    ``approach_goal``; :attr:`finished` once at the platform's edge.
+    Approach ball -- the imitator's own learned skill when given (``approach_ball``, the
+    control of the issue: the demonstrator uses only skills the imitator has), else the
+    handcrafted :class:`~sporadic.skills.ApproachBall` -- then approach goal without
+    lifting (:class:`PlatformApproach`, the imitator's own), which pushes the ball between
+    its open paddles towards the platform and stops at the platform's edge (the end of the
+    imitator's own task). If approach ball did not reach its goal, or approach goal fails, it
+    approaches the ball again. Labels ``approach_ball`` and ``approach_goal``;
+    :attr:`finished` once at the platform's edge.
     """
 
     labels = ("approach_ball", "approach_goal")
 
-    def __init__(self, platform_center, charger_center, platform_size):
+    def __init__(self, platform_center, charger_center, platform_size, *, approach_ball=None):
         from sporadic.skills.handcrafted import ApproachBall
 
         self.skills = {
-            "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
+            "approach_ball": (ApproachBall(platform_center, charger_center, platform_size)
+                              if approach_ball is None else approach_ball),
             "approach_goal": PlatformApproach(platform_center, charger_center, platform_size),
         }
         self.reset(None)
 
     @classmethod
-    def from_world(cls, world) -> SkillsetDemonstrator:
-        """The demonstrator for a world's map."""
+    def from_world(cls, world, *, approach_ball=None) -> SkillsetDemonstrator:
+        """The demonstrator for a world's map (``approach_ball``: see the class docstring)."""
         c = world.config
-        return cls(c.platform_center, c.charger_center, c.platform_size)
+        return cls(c.platform_center, c.charger_center, c.platform_size,
+                   approach_ball=approach_ball)
 
     def reset(self, obs) -> None:
         """Start with approach ball."""
         self.finished = False
         self.current_skill = "approach_ball"
-        self.skills["approach_ball"].start(obs)
+        if obs is not None or not isinstance(self.skills["approach_ball"], LearnedSkill):
+            self.skills["approach_ball"].start(obs)
+
+    @staticmethod
+    def _succeeded(skill, obs) -> bool:
+        if hasattr(skill, "succeeded"):
+            return bool(skill.succeeded)
+        goal = getattr(skill, "goal_error", None)  # a learned skill: did it reach its goal?
+        return goal is not None and skill.error(obs) <= goal
 
     def act(self, obs, actuators):
         """Command (4,) for this step; updates :attr:`current_skill` first."""
         name = self.current_skill
         skill = self.skills[name]
         if not self.finished and skill.done(obs):
+            ok = self._succeeded(skill, obs)
             if name == "approach_ball":
-                self.current_skill = "approach_goal" if skill.succeeded else "approach_ball"
+                self.current_skill = "approach_goal" if ok else "approach_ball"
             else:
-                self.finished = bool(skill.succeeded)
-                self.current_skill = "approach_goal" if skill.succeeded else "approach_ball"
+                self.finished = ok
+                self.current_skill = "approach_goal" if ok else "approach_ball"
             self.skills[self.current_skill].start(obs)
         if self.finished:
             return np.array([0.0, 0.0, 1.0, 0.0])
-        return self.skills[self.current_skill].act(obs, np.asarray(actuators, dtype=float))
-
+        cmd = self.skills[self.current_skill].act(obs, np.asarray(actuators, dtype=float))
+        return np.asarray(cmd, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -543,8 +588,9 @@ def observe_demonstration(
     Parameters
     ----------
     imitator : TrainedImitator or None
-        Not consulted while observing (the imitator only turns to watch); accepted so that
-        the stage reads as "the imitator observes".
+        Not consulted while observing (the imitator only turns to watch), except that the
+        ``"skillset"`` demonstrator runs a copy of its learned approach ball (None: the
+        handcrafted one).
     seed : int
         Seeds the start, the vantage point and the observation noise.
     variant : {"lift", "push", "skillset"}
@@ -564,8 +610,11 @@ def observe_demonstration(
     rng = np.random.default_rng([int(seed), VARIANTS.index(variant)])
     demo_pose, ball, imit_pose = _scenario(cfg, wcfg, rng)
     world.reset(seed=rng, robot_poses=[demo_pose, imit_pose], ball_positions=[ball])
-    demo = {"lift": ScriptedDemonstrator, "push": PushDemonstrator,
-            "skillset": SkillsetDemonstrator}[variant].from_world(world)
+    if variant == "skillset":
+        own = None if imitator is None else copy.deepcopy(imitator.approach_ball)
+        demo = SkillsetDemonstrator.from_world(world, approach_ball=own)
+    else:
+        demo = {"lift": ScriptedDemonstrator, "push": PushDemonstrator}[variant].from_world(world)
     ocfg = ObserverConfig() if cfg.observation_noise else ObserverConfig(
         pose_noise_xy=0.0, pose_noise_yaw=0.0, ball_noise=0.0, wellbeing_noise=0.0)
     observer = Observer(target=0, observer=1, config=ocfg, seed=rng)
@@ -655,7 +704,16 @@ def prepare_model(
     k = imitator.knowledge
     noise = change_noise(demo.observed, transform, k.error_fns, window=cfg.vote_window,
                          n_draws=cfg.noise_draws, rng=np.random.default_rng([demo.seed, 7]))
-    model = build_recognition_model(k, sub, noise=noise, theta=cfg.theta)
+    step_noise = None
+    if cfg.link_evidence:
+        step_noise = change_noise(demo.observed, transform, k.error_fns,
+                                  window=cfg.vote_window, n_draws=cfg.noise_draws,
+                                  rng=np.random.default_rng([demo.seed, 8]),
+                                  span=cfg.vote_window)
+    model = build_recognition_model(k, sub, noise=noise, theta=cfg.theta,
+                                    novelty_noise=step_noise,
+                                    novelty_tolerance=cfg.evidence_tolerance,
+                                    novelty_span=cfg.vote_window)
     return model, sub
 
 
@@ -692,7 +750,8 @@ def recognize_episode(
     for m in methods:
         if m in DECODERS:
             rec = recognize(model, decoding=m, min_gap=cfg.min_gap,
-                            min_explained=cfg.min_explained)
+                            min_explained=cfg.min_explained,
+                            evidence_reach=cfg.vote_window // 2)
         elif m == "argmax":
             rec = recognize_argmax(model)
         else:

@@ -58,6 +58,23 @@ Applicability -- :func:`applicability`
     :math:`a(s, b)^{1 / d(s, b)}`, so that a run of typical length carries :math:`a(s, b)`
     once (otherwise a long run would pay the same doubt again at every step).
 
+Novelty -- :func:`change_range`, :func:`novel_steps`
+    A vote weighs "my skill" against "standing still", and a skill that stalls (turning
+    against a ball in its paddles, pushing into the platform's side) is also seen standing
+    still: low votes alone do not tell an unknown skill from a known one that makes no
+    progress. The evidence of an unknown skill is progress the imitator's own skills never
+    made: over its own executions it records, for every one of its error functions, the
+    smallest and largest change over ``span`` steps (:func:`change_range`); an observed step
+    whose error falls over the ``span`` steps around it by more than the imitator's own
+    largest fall, beyond ``tolerance`` noise standard deviations (:func:`change_noise` with
+    ``span``), is *novel* (:func:`novel_steps`). A span, not a single step, because an error
+    with a step (approach goal's held-ball penalty) is as sensitive to noise as its step is
+    high right at the step, but not a few frames before and after it. A run of low votes is
+    a missing link only if it holds a novel step
+    (:func:`~sporadic.imitation.explained_segments`). In the paper's experiment the lift is
+    such a step: the approach-goal error drops by its held-ball penalty, which no approach
+    of the imitator's (it cannot lift) ever did.
+
 Transitions, durations, prior
     ``transitions`` are the SMDP's :math:`T(s', b, s)`; ``mean_duration`` is the SMDP's mean
     run time (seconds) divided by the control step (observation steps), where a skill was
@@ -87,12 +104,16 @@ from sporadic.world import ObservedEpisode
 
 __all__ = [
     "APPLICABILITY_FLOOR",
+    "NOVELTY_TOLERANCE",
     "VOTE_WINDOW",
     "ImitatorKnowledge",
     "SkillVotes",
     "applicability",
     "build_recognition_model",
     "change_noise",
+    "change_range",
+    "novel_steps",
+    "span_changes",
     "greedy_policy",
     "smoothed_durations",
     "smoothed_transitions",
@@ -105,6 +126,9 @@ VOTE_WINDOW: int = 9
 
 APPLICABILITY_FLOOR: float = 0.05
 """Applicability :math:`\\epsilon` of a skill in a region where it was never used."""
+
+NOVELTY_TOLERANCE: float = 4.0
+"""Noise standard deviations by which a step's change must leave the own range to be novel."""
 
 _NOISE_LEVELS = np.geomspace(1e-3, 2.0, 34)
 _FORMAT = "sporadic.skill_votes/1"
@@ -311,6 +335,7 @@ def change_noise(
     window: int = VOTE_WINDOW,
     n_draws: int = 8,
     rng: int | np.random.Generator | None = None,
+    span: int | None = None,
 ) -> np.ndarray:
     r"""Per-step noise standard deviation of every skill's observed window change.
 
@@ -334,6 +359,9 @@ def change_noise(
         Bootstrap draws.
     rng : int, Generator or None
         Source of the bootstrap noise.
+    span : int, optional
+        Given, the noise of the changes over ``span`` steps (:func:`span_changes`) instead of
+        the window medians, and not averaged over steps.
 
     Returns
     -------
@@ -348,6 +376,8 @@ def change_noise(
 
     def changes(ep: ObservedEpisode) -> np.ndarray:
         sub = transform(ep)
+        if span is not None:
+            return span_changes(np.stack([f(sub.obs) for f in error_fns], axis=1), span)
         return np.stack([window_changes(f(sub.obs), window) for f in error_fns], axis=1)
 
     base = changes(observed)
@@ -366,13 +396,172 @@ def change_noise(
         )
         sq += (changes(again) - base) ** 2
     var = sq / n_draws
-    h = window // 2
+    h = window // 2 if span is None else 0
     if h and var.shape[0] > 1:
         c = np.vstack([np.zeros((1, var.shape[1])), np.cumsum(var, axis=0)])
         idx = np.arange(var.shape[0])
         a, b = np.maximum(idx - h, 0), np.minimum(idx + h + 1, var.shape[0])
         var = (c[b] - c[a]) / (b - a)[:, None]
     return np.sqrt(var)
+
+
+# --------------------------------------------------------------------------- novelty
+
+
+def span_changes(errors: Any, span: int) -> np.ndarray:
+    """Change of each error over the ``span`` steps centred on every step.
+
+    For step t (from :math:`o_t` to :math:`o_{t+1}`) the change is ``e[b] - e[a]`` with
+    ``a = t - span // 2`` and ``b = a + span``, both clipped to the sequence.
+
+    Parameters
+    ----------
+    errors : array-like of shape (T,) or (T, B)
+        Error values at every observation.
+    span : int >= 1
+        Steps over which each change is taken.
+
+    Returns
+    -------
+    ndarray of shape (T - 1,) or (T - 1, B)
+
+    Examples
+    --------
+    >>> span_changes([0.0, 1.0, 3.0, 6.0], 1).tolist()
+    [1.0, 2.0, 3.0]
+    >>> span_changes([0.0, 1.0, 3.0, 6.0], 2).tolist()
+    [3.0, 3.0, 5.0]
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    if isinstance(span, bool) or not isinstance(span, int | np.integer) or span < 1:
+        raise ValueError(f"span must be an int >= 1; got {span!r}")
+    if e.ndim not in (1, 2) or e.shape[0] < 2:
+        raise ValueError(f"errors must have shape (T >= 2,) or (T >= 2, B); got {e.shape}")
+    t = np.arange(e.shape[0] - 1)
+    a = np.clip(t - span // 2, 0, e.shape[0] - 1)
+    b = np.clip(a + span, 0, e.shape[0] - 1)
+    return e[b] - e[a]
+
+
+def change_range(errors: Any, lengths: Any = None, span: int = 1) -> np.ndarray:
+    """Smallest and largest change of every error over ``span`` steps of the imitator's own life.
+
+    Parameters
+    ----------
+    errors : array-like of shape (N, B)
+        Every error function's value at every observation of each of its own executions,
+        concatenated (whichever skill acted; NaN entries are ignored).
+    lengths : array-like of int, optional
+        Observations per execution (HMM style); None: one execution.
+    span : int >= 1
+        Steps over which the change is taken (only whole spans inside an execution).
+
+    Returns
+    -------
+    ndarray of shape (B, 2)
+        ``[min, max]`` of ``e[t + span] - e[t]`` per error function.
+
+    Examples
+    --------
+    >>> change_range([[1.0, 2.0], [0.9, 2.0], [0.7, 1.5]]).round(2).tolist()
+    [[-0.2, -0.1], [-0.5, 0.0]]
+    >>> change_range([[1.0, 2.0], [0.9, 2.0], [0.7, 1.5]], span=2).round(2).tolist()
+    [[-0.3, -0.3], [-0.5, -0.5]]
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    if e.ndim != 2:
+        raise ValueError(f"errors must have shape (N, B); got {e.shape}")
+    n = np.asarray([e.shape[0]] if lengths is None else lengths, dtype=np.int64)
+    if n.sum() != e.shape[0] or (n < 1).any():
+        raise ValueError(f"lengths must be positive and sum to len(errors) = {e.shape[0]}")
+    if isinstance(span, bool) or not isinstance(span, int | np.integer) or span < 1:
+        raise ValueError(f"span must be an int >= 1; got {span!r}")
+    parts = [e[a + span:b] - e[a:b - span]
+             for a, b in zip(np.r_[0, np.cumsum(n)[:-1]], np.cumsum(n), strict=True)
+             if b - a > span]
+    if not parts:
+        raise ValueError(f"no execution is longer than span = {span} steps")
+    d = np.concatenate(parts)
+    ok = np.isfinite(d)
+    if not ok.any(axis=0).all():
+        raise ValueError("every error function needs at least one finite own change")
+    lo = np.where(ok, d, np.inf).min(axis=0)
+    hi = np.where(ok, d, -np.inf).max(axis=0)
+    return np.column_stack([lo, hi])
+
+
+def novel_steps(
+    errors: Any,
+    valid: Any,
+    own_range: Any,
+    noise: Any,
+    tolerance: float = NOVELTY_TOLERANCE,
+    span: int = 1,
+    both_ways: bool = False,
+) -> np.ndarray:
+    r"""Steps whose error progress none of the imitator's own executions ever made (see Novelty).
+
+    Step t is novel when, for some error b, its change over the ``span`` steps centred on it
+    (:func:`span_changes`) lies below ``own_range[b, 0] - tolerance * noise[t, b]`` (more
+    progress than the imitator ever made: the demonstrator got somewhere its skills do not
+    get), and both ends of the span are valid frames (an invalid frame carries no
+    information). An error that rises faster than ever in the imitator's life (a ball lost
+    from view, seen from another robot's side) is a failure, not a skill, and counts only
+    with ``both_ways``: then also a change above ``own_range[b, 1] + tolerance * noise[t, b]``
+    is novel.
+
+    Parameters
+    ----------
+    errors : array-like of shape (T, B)
+        The error functions on the observed episode.
+    valid : array-like of shape (T,) of bool
+        Which frames were seen.
+    own_range : array-like of shape (B, 2)
+        :func:`change_range` of the imitator's own executions over the same ``span``.
+    noise : float or array-like of shape (T - 1, B)
+        Noise standard deviation of each span change (:func:`change_noise` with ``span``).
+    tolerance : float >= 0
+        Noise standard deviations by which a change must leave the own range.
+    span : int >= 1
+        Steps of each change (the ``span`` of ``own_range`` and ``noise``).
+    both_ways : bool
+        Also count changes above the own range.
+
+    Returns
+    -------
+    ndarray of shape (T - 1,) of bool
+
+    Examples
+    --------
+    An error that falls by 0.1 per own step at most, then drops by 1 at once:
+
+    >>> e = np.array([[3.0], [2.95], [2.9], [1.9], [1.85]])
+    >>> novel_steps(e, np.ones(5, bool), [[-0.1, 0.1]], 0.01).tolist()
+    [False, False, True, False]
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    if e.ndim != 2 or e.shape[0] < 2:
+        raise ValueError(f"errors must have shape (T >= 2, B); got {e.shape}")
+    T, B = e.shape
+    ok = np.asarray(valid, dtype=bool).reshape(-1)
+    if ok.shape != (T,):
+        raise ValueError(f"valid must have shape (T,) = ({T},); got {ok.shape}")
+    lim = np.asarray(own_range, dtype=np.float64)
+    if lim.shape != (B, 2) or not np.all(lim[:, 0] <= lim[:, 1]):
+        raise ValueError(f"own_range must be (B, 2) = ({B}, 2) [min, max] rows; got {lim}")
+    sd = np.broadcast_to(np.asarray(noise, dtype=np.float64), (T - 1, B))
+    if not (np.all(np.isfinite(sd)) and np.all(sd >= 0)):
+        raise ValueError("noise must be finite and >= 0")
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be a finite number >= 0; got {tolerance!r}")
+    d = span_changes(e, span)
+    t = np.arange(T - 1)
+    a = np.clip(t - span // 2, 0, T - 1)
+    b = np.clip(a + span, 0, T - 1)
+    out = d < lim[:, 0] - tolerance * sd
+    if both_ways:
+        out |= d > lim[:, 1] + tolerance * sd
+    return out.any(axis=1) & ok[a] & ok[b]
 
 
 # --------------------------------------------------------------------------- emissions
@@ -532,6 +721,8 @@ class ImitatorKnowledge:
     duration_pseudocount, transition_pseudocount : float
         Smoothing of the SMDP's durations and transitions (:func:`smoothed_durations`,
         :func:`smoothed_transitions`).
+    change_range : ndarray of shape (B, 2) or None
+        :func:`change_range` of its own executions (for :func:`novel_steps`); None if unknown.
     """
 
     layer: StrategyLayer
@@ -542,6 +733,7 @@ class ImitatorKnowledge:
     control_dt: float = 0.1
     duration_pseudocount: float = 1.0
     transition_pseudocount: float = 0.5
+    change_range: np.ndarray | None = None
 
     def check(self) -> None:
         """Raise a clear error if the parts do not describe the same states and skills."""
@@ -569,6 +761,11 @@ class ImitatorKnowledge:
                 f"mismatched skills: the SMDP has {model.n_actions_} actions but the imitator "
                 f"{B} skills {list(self.skill_names)}"
             )
+        if self.change_range is not None and np.shape(self.change_range) != (B, 2):
+            raise ValueError(
+                f"change_range must have shape ({B}, 2) (one [min, max] row per skill's error); "
+                f"got {np.shape(self.change_range)}"
+            )
 
 
 def _region_values(sub: SubjectiveEpisode, fields: Sequence[str]) -> tuple[np.ndarray, list]:
@@ -589,6 +786,9 @@ def build_recognition_model(
     *,
     noise: np.ndarray | float = 0.0,
     theta: float = 0.5,
+    novelty_noise: np.ndarray | float | None = None,
+    novelty_tolerance: float = NOVELTY_TOLERANCE,
+    novelty_span: int = 1,
 ) -> RecognitionModel:
     """The RECOGNIZE input for one observed episode (see the module docstring).
 
@@ -602,6 +802,15 @@ def build_recognition_model(
         Noise standard deviation of each observed window change (:func:`change_noise`).
     theta : float in [0, 1]
         Missing-link threshold; also the neutral vote of steps touching invalid frames.
+    novelty_noise : float or ndarray of shape (T - 1, B), optional
+        Noise standard deviation of each error's change over ``novelty_span`` steps
+        (:func:`change_noise` with ``span``). Given, the model's ``novelty``
+        (:func:`novel_steps` against ``knowledge.change_range``) is the evidence a missing
+        link needs; None: no evidence is required.
+    novelty_tolerance : float
+        ``tolerance`` of :func:`novel_steps`.
+    novelty_span : int
+        ``span`` of :func:`novel_steps` (the same as ``knowledge.change_range``'s).
 
     Returns
     -------
@@ -633,6 +842,7 @@ def build_recognition_model(
     log_e[~subjective.valid] = 0.0
 
     votes = np.empty((T - 1, B))
+    errors = np.empty((T, B))
     for b, (fn, sv) in enumerate(zip(knowledge.error_fns, knowledge.votes, strict=True)):
         e = np.asarray(fn(subjective.obs), dtype=np.float64)
         if e.shape != (T,):
@@ -640,8 +850,19 @@ def build_recognition_model(
                 f"error function of {knowledge.skill_names[b]!r} returned shape {e.shape} for "
                 f"{T} observations"
             )
+        errors[:, b] = e
         votes[:, b] = sv.vote(window_changes(e, sv.window), sd[:, b])
     votes[~subjective.step_valid] = theta
+    novelty = None
+    if novelty_noise is not None:
+        if knowledge.change_range is None:
+            raise ValueError(
+                "novelty_noise was given but knowledge.change_range is None; record the "
+                "imitator's own error changes (change_range(error_before, error_after)) or "
+                "pass novelty_noise=None"
+            )
+        novelty = novel_steps(errors, subjective.valid, knowledge.change_range, novelty_noise,
+                              novelty_tolerance, novelty_span)
 
     visits = model.visits_
     S = ab.n_regions_
@@ -664,4 +885,5 @@ def build_recognition_model(
         skill_names=list(knowledge.skill_names),
         theta=theta,
         wellbeing=subjective.wellbeing,
+        novelty=novelty,
     )

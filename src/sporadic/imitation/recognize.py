@@ -20,6 +20,8 @@ log_prior      (S,)         :math:`\log P(s)`
 skill_names    B            names of the imitator's skills
 theta          scalar       missing-link threshold :math:`\theta` in [0, 1]
 wellbeing      (T,) or None the demonstrator's visible well-being :math:`e_t` (optional)
+novelty        (T-1,) bool  evidence of a behaviour none of the skills shows (optional, see
+               or None      :func:`explained_segments`)
 ============== ============ =================================================================
 
 **The full vote factorises.** Eq. 7's region-dependent vote is
@@ -220,6 +222,14 @@ def _check_count(name: str, value: object) -> int:
     return int(value)
 
 
+def _check_reach(name: str, value: object) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer >= 0; got {type(value).__name__}")
+    if int(value) < 0:
+        raise ValueError(f"{name} must be >= 0 (a number of steps); got {value}")
+    return int(value)
+
+
 def _readonly(arr: np.ndarray) -> np.ndarray:
     arr.flags.writeable = False
     return arr
@@ -306,6 +316,10 @@ class RecognitionModel:
     """Missing-link threshold: a step no skill votes >= theta for is unexplained."""
     wellbeing: np.ndarray | None = field(default=None)
     """(T,) the demonstrator's well-being :math:`e_t`, or None if not observed."""
+    novelty: np.ndarray | None = field(default=None)
+    """(T-1,) bool: step t -> t+1 shows a change none of the imitator's skills ever made (the
+    evidence a missing link needs, see :func:`explained_segments`), or None: no evidence is
+    required (every run of unexplained steps is a missing link)."""
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -405,6 +419,16 @@ class RecognitionModel:
                     f"must be a finite array of shape (T,) = ({n_obs},); got shape {e.shape}",
                 )
             set_(self, "wellbeing", _readonly(e))
+
+        if self.novelty is not None:
+            nov = np.asarray(self.novelty)
+            if nov.dtype != np.bool_ or nov.shape != (n_obs - 1,):
+                raise _fail(
+                    "novelty",
+                    f"must be a bool array of shape (T-1,) = ({n_obs - 1},) or None; got dtype "
+                    f"{nov.dtype} and shape {nov.shape}",
+                )
+            set_(self, "novelty", _readonly(nov.copy()))
 
     def _validated_transitions(self, n_regions: int, n_skills: int) -> tuple[sp.csr_array, ...]:
         value = self.transitions
@@ -537,6 +561,8 @@ def explained_segments(
     *,
     min_gap: int = MIN_GAP,
     min_explained: int = MIN_EXPLAINED,
+    evidence: np.ndarray | None = None,
+    reach: int = 0,
 ) -> tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]:
     r"""Split an episode at its missing links: runs of steps no skill votes for.
 
@@ -546,9 +572,16 @@ def explained_segments(
     1. an unexplained run shorter than ``min_gap`` steps becomes explained (one noisy step is
        not a missing link; the decoders floor its votes at :data:`VOTE_FLOOR`);
     2. then an explained run shorter than ``min_explained`` steps *between* two missing links
-       becomes unexplained (one lucky step does not split a gap in two).
+       becomes unexplained (one lucky step does not split a gap in two);
+    3. with ``evidence``, a run that has no evidence step within ``reach`` steps of it
+       becomes explained. A vote only says "my skill rather than standing still"; a skill
+       that stalls or creeps (turning against a ball, pushing into the platform) looks like
+       standing still as well, so low votes alone do not tell an unknown skill from a known
+       one that makes no progress. The evidence is a change that none of the imitator's own
+       skills ever made (``RecognitionModel.novelty``); the run's low-vote steps around it
+       form the missing link. Runs without it are the current skill going on.
 
-    ``min_gap = min_explained = 1`` is the raw rule.
+    ``min_gap = min_explained = 1`` (no ``evidence``) is the raw rule.
 
     Parameters
     ----------
@@ -560,6 +593,11 @@ def explained_segments(
         Shortest unexplained run that counts as a missing link.
     min_explained : int >= 1
         Shortest explained run between two missing links that survives.
+    evidence : ndarray of shape (T-1,) of bool, optional
+        Steps that show a behaviour none of the skills shows; None: not required.
+    reach : int >= 0
+        How many steps from a run its evidence may lie (a vote looks at a window of steps,
+        so a run's ends are uncertain by about half of it).
 
     Returns
     -------
@@ -574,6 +612,11 @@ def explained_segments(
     >>> import numpy as np
     >>> v = np.array([[.9], [.9], [.1], [.1], [.1], [.9], [.2], [.9]])
     >>> explained_segments(v, 0.5, min_gap=2, min_explained=1)
+    (((0, 2), (5, 8)), ((2, 5),))
+    >>> explained_segments(v, 0.5, min_gap=2, min_explained=1, evidence=np.zeros(8, bool))
+    (((0, 8),), ())
+    >>> ev = np.zeros(8, bool); ev[3] = True
+    >>> explained_segments(v, 0.5, min_gap=2, min_explained=1, evidence=ev)
     (((0, 2), (5, 8)), ((2, 5),))
     """
     votes = np.asarray(step_votes, dtype=np.float64)
@@ -593,6 +636,17 @@ def explained_segments(
             between = a > 0 and b < n_step  # a run at either end has no gap on one side
             if b - a < min_explained and between:
                 low[a:b] = True
+    if evidence is not None:
+        ev = np.asarray(evidence)
+        if ev.dtype != np.bool_ or ev.shape != (n_step,):
+            raise ValueError(
+                f"evidence must be a bool array of shape (T-1,) = ({n_step},); got dtype "
+                f"{ev.dtype} and shape {ev.shape}"
+            )
+        reach = _check_reach("reach", reach)
+        for a, b in _runs(low):
+            if not ev[max(0, a - reach):min(n_step, b + reach)].any():
+                low[a:b] = False
     gaps = tuple((a, b) for a, b in _runs(low))
     segments = []
     start = 0
@@ -1003,9 +1057,11 @@ def _assemble(
     )
 
 
-def _decode_viterbi(prep: _Prepared, theta: float, min_gap: int, min_explained: int) -> Recognition:
+def _decode_viterbi(prep: _Prepared, theta: float, min_gap: int, min_explained: int,
+                    evidence_reach: int = 0) -> Recognition:
     segments, vote_gaps = explained_segments(
-        prep.model.step_votes, theta, min_gap=min_gap, min_explained=min_explained
+        prep.model.step_votes, theta, min_gap=min_gap, min_explained=min_explained,
+        evidence=prep.model.novelty, reach=evidence_reach,
     )
     paths: list[_SegmentPath] = []
     gaps: list[tuple[int, int, str]] = [(a, b, "votes") for a, b in vote_gaps]
@@ -1098,6 +1154,7 @@ def recognize(
     theta: float | None = None,
     min_gap: int = MIN_GAP,
     min_explained: int = MIN_EXPLAINED,
+    evidence_reach: int = 0,
 ) -> Recognition:
     r"""RECOGNIZE (Alg. 1): decode an observed episode into :math:`\Gamma` and :math:`\Psi`.
 
@@ -1112,6 +1169,10 @@ def recognize(
     min_gap, min_explained : int >= 1
         Smoothing of the missing links for ``"viterbi"`` (see :func:`explained_segments`).
         ``"online"`` is Alg. 1 as printed and does not smooth.
+    evidence_reach : int >= 0
+        ``"viterbi"`` with ``model.novelty``: how far from a run of unexplained steps its
+        evidence may lie (see :func:`explained_segments`). ``"online"`` ignores the novelty
+        (Alg. 1 as printed declares a link from the votes alone).
 
     Returns
     -------
@@ -1220,10 +1281,11 @@ def recognize(
     theta = model.theta if theta is None else _check_theta(theta)
     min_gap = _check_count("min_gap", min_gap)
     min_explained = _check_count("min_explained", min_explained)
+    evidence_reach = _check_reach("evidence_reach", evidence_reach)
     prep = _Prepared(model)
     if decoding == "online":
         return _decode_online(prep, theta)
-    return _decode_viterbi(prep, theta, min_gap, min_explained)
+    return _decode_viterbi(prep, theta, min_gap, min_explained, evidence_reach)
 
 
 # --------------------------------------------------------------------------- future work
