@@ -27,7 +27,13 @@ censored at the cap: its mean is then a lower bound (printed ">="), and so is th
 unguided / guided. The learning-curve figure (mean task success against exploration spent,
 95 % bands over seeds) is written to ``--figure``.
 
-The last line is ``exploration_ratio=... guided_success=... two_gaps_found=...``.
+The guided success is the task success after learning over 20 fresh test episodes (not
+the test that stopped the loop). When no unguided trace ever delivered a ball, the rule of
+three bounds the expected exploration the unguided learner needs before it can learn
+anything (two delivering traces) at 95 % confidence: ``ratio_bound_rule_of_three``.
+
+The last line is ``exploration_ratio=... guided_success=... two_gaps_found=...
+ratio_bound_rule_of_three=...``.
 """
 
 from __future__ import annotations
@@ -111,7 +117,7 @@ def main() -> None:
           f"{args.budget:.0f} simulated s, {wall / 60:.1f} min wall "
           f"({result.n_run} trials run, {result.n_skipped} resumed)\n")
     print(f"{'condition':<18} {'reached':>8} {'exploration s to 80 % (mean, 95% CI)':>44} "
-          f"{'traces to 80 %':>30} {'success':>8}")
+          f"{'traces to 80 %':>30} {'final success':>14}")
     means: dict[str, tuple[float, int]] = {}
     success: dict[str, float] = {}
     for c in ("guided", "guided_no_credit", "unguided"):
@@ -121,12 +127,13 @@ def main() -> None:
         sec, cs = spent(rs, "seconds_to_goal", "seconds_censored")
         tr, ct = spent(rs, "traces_to_goal", "traces_spent")
         ms, mt = mean_ci(sec), mean_ci(tr)
-        succ = float(np.mean([r["success"] for r in rs]))
+        # the success after learning, on fresh starts (the loop stops on a lucky test)
+        succ = float(np.mean([r.get("final_success", r["success"]) for r in rs]))
         reached = sum(bool(r["reached"]) for r in rs)
         means[c] = (ms[0], cs)
         success[c] = succ
         print(f"{c:<18} {reached:>4}/{len(rs):<3} {fmt(*ms, cs):>44} {fmt(*mt, ct):>30} "
-              f"{succ:>8.2f}")
+              f"{succ:>14.2f}")
     ratio_txt, ratio = "n/a", float("nan")
     if "guided" in means and "unguided" in means:
         ratio = means["unguided"][0] / means["guided"][0]
@@ -136,6 +143,20 @@ def main() -> None:
                  if means["unguided"][1] else "")
               + ("; guided trials censored too, so the ratio is not a clean bound"
                  if means["guided"][1] else ""))
+    bound = float("nan")
+    if rows.get("unguided") and "guided" in means:
+        # the unguided learner needs at least two traces with a delivery before it can
+        # learn anything (learn_unguided_skill); with none in all its exploration, the rule
+        # of three bounds the rate of such traces at 95 % confidence
+        ru = rows["unguided"]
+        events = sum(int(r.get("n_events", 0)) for r in ru)
+        total = sum(float(r["seconds_censored"]) for r in ru)
+        print(f"unguided: {events} traces with a delivery in {total:.0f} simulated s of "
+              f"exploration over {len(ru)} seeds")
+        if events == 0:
+            bound = (2 * total / 3.0) / means["guided"][0]
+            print(f"  rule of three: expected time to its first two deliveries >= "
+                  f"{2 * total / 3:.0f} s (95 %), i.e. >= {bound:.1f} x the guided mean")
     if "guided_no_credit" in means and "guided" in means:
         print(f"ablation: crediting Gamma -> {means['guided'][0]:.0f} s, without -> "
               f"{means['guided_no_credit'][0]:.0f} s; success {success['guided']:.2f} vs "
@@ -161,7 +182,7 @@ def main() -> None:
     gs = success.get("guided", float("nan"))
     prefix = ">=" if means.get("unguided", (0, 0))[1] else ""
     print(f"exploration_ratio={prefix}{ratio:.1f} guided_success={gs:.2f} "
-          f"two_gaps_found={found:.2f}")
+          f"two_gaps_found={found:.2f} ratio_bound_rule_of_three=>={bound:.1f}")
 
 
 if __name__ == "__main__":

@@ -387,3 +387,21 @@ def test_guided_lift_learned_on_a_tiny_budget_lifts_the_ball():
         run = execute(w, fit.skill, max_time=10.0, stop_on_done=False)
         lifted += run.observations[:, 3].max() > PLATFORM_HEIGHT
     assert lifted >= 4, f"the learned lift raised the ball above the platform in {lifted}/5"
+
+
+def test_the_start_is_reached_first_by_the_skill_whose_goal_it_is():
+    """Gamma explained the last stretch before the gap by approach goal (path = [push]):
+    the skill run first is the candidate with the lowest error at o_a, approach ball."""
+    from sporadic.imitation.guided import _closest_skill
+    from sporadic.skills.handcrafted import ApproachBall, PushBall
+    from sporadic.world import World
+
+    obs, link = _scripted_lift_link()
+    start = start_condition(link, obs)
+    w = World()
+    w.reset(seed=0)
+    now = w.perceive(0)
+    push, ball = PushBall(), ApproachBall()
+    assert _closest_skill([push], start, now) is push
+    assert _closest_skill([push, ball], start, now) is ball
+    assert _closest_skill([ball, push], start, now) is ball

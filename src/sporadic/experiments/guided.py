@@ -329,6 +329,9 @@ class GuidedConfig:
     own_time: float = 120.0
     """Simulated seconds of the imitator's own life watched to find the fields its own
     skills move (not exploration: it knows itself)."""
+    n_final: int = 20
+    """Test episodes of the final task success, from fresh starts, after the loop ended
+    (0: not measured)."""
     video: bool = False
     """Write a video of one test episode after learning (guided conditions)."""
 
@@ -459,6 +462,15 @@ def _test(agent: Any, config: GuidedConfig) -> Any:
                            stop_after_failures=stop)
 
 
+def _final_test(agent: Any, config: GuidedConfig) -> Any:
+    """The task success after learning, on fresh starts (not those the loop stopped on)."""
+    from sporadic.imitation.guided import delivery_trials
+    from sporadic.skills.explore import place_ball_in_view
+
+    return delivery_trials(agent, config.n_final, seed=np.random.default_rng([config.seed, 98]),
+                           time_limit=config.test_time, reset=place_ball_in_view)
+
+
 def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
                   config: GuidedConfig, *, precheck: Any = None,
                   log: Any = None) -> dict[str, Any]:
@@ -488,7 +500,10 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
     dict
         ``curve`` (list of :class:`Point` as dicts), ``reached`` (bool), ``seconds`` and
         ``traces`` spent until the goal (or until the budget ran out), ``success`` (the
-        last measured task success), ``skill`` (the learned skill or None), ``n_fits``.
+        last measured task success), ``skill`` (the learned skill or None), ``skill_id``
+        (its action in the SMDP, or None if it never joined), ``n_fits``, ``n_improving``
+        and ``n_events`` (recorded traces during which a ball was delivered: the unguided
+        learner's only signal; 0 for the guided explorers, which record no reward).
     """
     from sporadic.imitation.guided import practice
     from sporadic.skills.explore import place_ball_in_view
@@ -502,7 +517,7 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         # needs: the success is 0 by construction (tests/experiments/test_guided.py runs it)
         base, measured = 0.0, False
     curve = [Point(0.0, 0, base, measured)]
-    seconds, n_traces, parts, errs = 0.0, 0, [], []
+    seconds, n_traces, parts, errs, n_events = 0.0, 0, [], [], 0
     skill_id, fit, n_fits, reached = None, None, 0, base >= config.success_goal
     k = 0
     while not reached and seconds < config.budget:
@@ -512,6 +527,11 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         if batch.traces is not None:
             parts.append(batch.traces)
             errs.append(batch.errors)
+            if batch.errors is not None:
+                # unguided: a trace during which a ball was delivered (its error fell to 0)
+                off = batch.traces.offsets
+                n_events += int(np.count_nonzero(np.minimum.reduceat(batch.errors, off[:-1])
+                                                 <= 0.0))
         k += 1
         new = None
         if parts:
@@ -548,6 +568,9 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         if log:
             log.info("batch %d: %.0f s, %d traces, %d improving, success %.2f", k, seconds,
                      n_traces, fit.n_improving, res.rate)
+            for ok, t, names in zip(res.success, res.time, res.skills):
+                if not ok:
+                    log.info("  failed test (%.0f s): %s", t, " > ".join(names) or "-")
     return {
         "curve": [dataclasses.asdict(p) for p in curve],
         "reached": bool(reached),
@@ -557,6 +580,8 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         "skill": None if fit is None else fit.skill,
         "n_fits": n_fits,
         "n_improving": 0 if fit is None else fit.n_improving,
+        "n_events": n_events,
+        "skill_id": skill_id,
     }
 
 
@@ -639,9 +664,10 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
             "link_on_lift": _overlap(hint.link, lift),
         })
         path = [agent.skills[b] for b in hint.path] or [agent.skills[0]]
+        own = list(agent.skills)  # its own skills, before anything is learned
         explorer = GapExplorer(_exploration_world(agent), path, hint.start, config=cfg,
                                rng=np.random.default_rng([config.seed, 5]),
-                               reset=place_ball_in_view)
+                               reset=place_ball_in_view, candidates=own)
         credit = config.condition == "guided"
         vectors = _region_vectors(sub, agent.fields)
 
@@ -660,7 +686,8 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
         def precheck(skill: Any, k: int) -> tuple[bool, float]:
             rate, t = check_skill(check_world, path, hint.start, skill, hint.goal,
                                   config.precheck_runs, [config.seed, 41, k],
-                                  goal_error=2 * config.goal_error, reset=place_ball_in_view)
+                                  goal_error=2 * config.goal_error, reset=place_ball_in_view,
+                                  candidates=own)
             return rate > 0.5, t
 
         res = learning_loop(agent, explorer, learn, integrate, config,
@@ -677,6 +704,17 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
         "n_improving": res["n_improving"],
         "curve": res["curve"],
     })
+    if res["skill_id"] is not None and config.n_final > 0:
+        # the loop stops on the first test that reaches the goal: re-measured on fresh
+        # starts, so that the reported success is not the lucky draw that stopped it
+        final = _final_test(agent, config)
+        out["final_success"] = final.rate
+        out["final_measured"] = True
+    else:
+        # no new skill joined: no initial skill raises the ball, the success is 0
+        out["final_success"] = 0.0
+        out["final_measured"] = False
+    out["n_events"] = res["n_events"]
     run.write_json("curve.json", res["curve"])
     if res["skill"] is not None:
         res["skill"].save(run.model_path("learned_skill"))
@@ -712,11 +750,13 @@ def _video(agent: Any, config: GuidedConfig, run: Any) -> str:
 
 def check_skill(world: Any, path: Sequence[Any], start: Any, skill: Any, goal: Any, n: int,
                 seed: Any, *, goal_error: float, reset: Any,
-                max_time: float = 15.0) -> tuple[float, float]:
+                max_time: float = 15.0,
+                candidates: Sequence[Any] | None = None) -> tuple[float, float]:
     """Runs of ``skill`` from its start condition: (fraction that reach its goal, seconds).
 
     Each run: ``reset(world, rng)``, reach the start condition with the ``path`` skills
-    (:func:`~sporadic.imitation.guided.reach_start`), run ``skill`` for at most
+    (:func:`~sporadic.imitation.guided.reach_start`, the first skill chosen from
+    ``candidates``), run ``skill`` for at most
     ``max_time`` s; it reached its goal if the goal's error fell to ``goal_error`` or
     below. A run whose start was not reached counts as a failure. ``seconds`` is the
     simulated time all of it took.
@@ -728,7 +768,7 @@ def check_skill(world: Any, path: Sequence[Any], start: Any, skill: Any, goal: A
     ok, seconds = 0, 0.0
     for _ in range(int(n)):
         reset(world, rng)
-        reached, t = reach_start(world, path, start)
+        reached, t = reach_start(world, path, start, candidates=candidates)
         seconds += t
         if not reached:
             continue

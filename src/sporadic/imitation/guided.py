@@ -972,23 +972,48 @@ class _Recorder:
 
 
 def reach_start(world: Any, path: Sequence[Any], start: StartCondition, *,
-                max_time: float = 20.0, robot: int = 0) -> tuple[bool, float]:
-    """Reach a start condition with the imitator's own skills; (reached, simulated s).
+                max_time: float = 20.0, robot: int = 0,
+                candidates: Sequence[Any] | None = None) -> tuple[bool, float]:
+    r"""Reach a start condition with the imitator's own skills; (reached, simulated s).
 
-    Each skill of ``path`` runs by :func:`sporadic.skills.execute` until it ends by its own
-    rule (its goal reached or its progress stalled) or ``max_time``; after each the start
-    condition is checked, and the last skill is given one more run. The skills run to their
-    own end rather than stopping the moment the start condition holds, because that
-    condition is read off a noisy view of another robot: it says roughly where the gap
-    began, the skill says precisely where its own work ends (for approach ball: the ball
-    between the open paddles).
+    The skill of ``candidates`` (default: the path's; the experiment gives all the
+    imitator's skills, since :math:`\Gamma` may have explained the demonstrator's last
+    stretch before the gap by another skill) whose own error is lowest at :math:`o_a` --
+    the one whose work ends where the gap began -- runs first (by :func:`sporadic.skills.execute`, until it
+    ends by its own rule: its goal reached or its progress stalled; or ``max_time``); if
+    the start condition does not hold then, the whole path runs from its first skill, that
+    skill given one more run at the end, the condition checked after each. The skills run
+    to their own end rather than stopping the moment the start condition holds (a start
+    that holds before any skill ran, e.g. after a try that left the ball between the
+    paddles, is taken as it is), because that condition is read off a noisy view of
+    another robot: it says roughly where the gap began, the skill says precisely where its
+    own work ends (for approach ball: the ball between the open paddles). The
+    demonstrator's whole path is not replayed first: the imitator starts elsewhere, and
+    another skill of the path (approach goal, where the demonstrator turned to the
+    platform before it lifted) takes it away from the start (measured on the random
+    starts of seeds 5 and 7: replaying the path first reached the start in 1 of 8, the
+    lowest-error skill first in 8 of 8 for seed 7).
+
+    Parameters
+    ----------
+    world : World
+    path : sequence of Skill
+        The skills :math:`\Gamma` explained before the gap (non-empty).
+    start : StartCondition
+    max_time : float
+        Simulated seconds each skill may run.
+    robot : int
+    candidates : sequence of Skill, optional
+        Skills to choose the first one from.
     """
     from sporadic.skills.explore import execute
 
     spent = 0.0
-    if start.matches(world.perceive(robot)):
+    now = world.perceive(robot)
+    if start.matches(now):
         return True, spent
-    for skill in [*path, path[-1]]:
+    first = _closest_skill(list(path) if candidates is None else list(candidates), start, now)
+    for skill in [first, *path, first] if len(path) > 1 else [first, first]:
         ex = execute(world, skill, max_time=max_time, robot=robot)
         spent += ex.time
         if ex.reason in ("tipped", "diverged"):
@@ -996,6 +1021,23 @@ def reach_start(world: Any, path: Sequence[Any], start: StartCondition, *,
         if start.matches(world.perceive(robot)):
             return True, spent
     return False, spent
+
+
+def _closest_skill(path: Sequence[Any], start: StartCondition, now: Any) -> Any:
+    """The skill of ``path`` with the lowest error at the start's :math:`o_a` (first if tied).
+
+    :math:`o_a` as an :class:`~sporadic.world.Observation`: the six fields of the paper's
+    ``o`` from the start condition, the charger and battery as the robot perceives them
+    ``now`` (the demonstrator's are not observed).
+    """
+    o = start.obs
+    o_a = Observation(
+        x_b=float(o[0]), y_b=float(o[1]), w_b=float(o[2]), h_b=float(o[3]), d_z=float(o[4]),
+        theta_z=float(o[5]), ball_in_view=bool(o[2] > 0), d_c=float(now.d_c),
+        theta_c=float(now.theta_c), battery=float(now.battery),
+    )
+    errors = [float(sk.error(o_a)) for sk in path]
+    return path[int(np.argmin(errors))]
 
 
 class GapExplorer:
@@ -1022,6 +1064,8 @@ class GapExplorer:
         ``reset(world, rng)`` starts a new episode; default ``world.reset(seed=rng)``
         (random starts), e.g. :func:`sporadic.skills.explore.place_ball_in_view` for an
         imitator whose life starts with the ball in view.
+    candidates : sequence of Skill, optional
+        Skills :func:`reach_start` may start with (default: the path's).
 
     Notes
     -----
@@ -1041,6 +1085,7 @@ class GapExplorer:
         rng: int | np.random.Generator | None = None,
         robot: int = 0,
         reset: Any = None,
+        candidates: Sequence[Any] | None = None,
     ) -> None:
         if not isinstance(start, StartCondition):
             raise TypeError(f"start must be a StartCondition; got {type(start).__name__}")
@@ -1052,6 +1097,7 @@ class GapExplorer:
                 "imitator's first skill"
             )
         self.path = path
+        self.candidates = None if candidates is None else list(candidates)
         self.start = start
         self.config = GapExplorationConfig() if config is None else config
         self._rec = _Recorder(world, self.config, _generator(rng), robot)
@@ -1061,7 +1107,8 @@ class GapExplorer:
 
     def _reach(self) -> tuple[bool, float]:
         return reach_start(self.world, self.path, self.start,
-                           max_time=self.config.reach_time, robot=self.robot)
+                           max_time=self.config.reach_time, robot=self.robot,
+                           candidates=self.candidates)
 
     def run(self, n_tries: int) -> ExplorationBatch:
         """Explore for ``n_tries`` tries; returns the traces and what it cost."""
