@@ -2,9 +2,11 @@
 
 1. Skills: the imitator's learned approach ball (the skill pipeline on exploration
    traces; ``--handcrafted`` uses the handcrafted ApproachBall instead), the approach goal
-   without a lift (the handcrafted PushBall), and approach charger: the handcrafted
-   stand-in, or with ``--learned-charger`` the learned one (wrapped to wait on the spot
-   until charged).
+   without a lift (the handcrafted PushBall), and approach charger: learned by the same
+   pipeline (wrapped to wait on the spot until charged), or with ``--handcrafted-charger``
+   the handcrafted stand-in. The charger in use is first measured: how often it reaches
+   the spot from ``--reach`` random starts and from 20 starts beside the platform with the
+   platform in the way.
 2. Training: ``train_agent`` lives ``--budget`` simulated seconds in episodes of up to
    180 s with random starts (robot, ball, battery level), exploring and learning regions,
    SMDP and one strategy per drive. An episode ends when the ball reaches the edge
@@ -19,7 +21,8 @@
    at the edge are replaced; an empty battery is counted and recharged), and the same
    by the scripted rule, which never charges, to show what the energy strategy prevents.
 
-Ends with ``edge_success=... battery_empty=... regions=...``.
+Ends with ``edge_success=... battery_empty=... regions=... charger_reach=...
+charger_reach_behind=...``.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/strategy.py --episodes 50
 """
@@ -31,6 +34,7 @@ import time
 
 import numpy as np
 
+from sporadic.skills.explore import reach_charger
 from sporadic.strategy import Agent, edge_trials, imitator_skills, live, train_agent
 from sporadic.world import World
 
@@ -62,7 +66,10 @@ def main() -> None:
     ap.add_argument("--continuing", action="store_true", help="training: a new ball after the edge")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--handcrafted", action="store_true", help="handcrafted approach ball")
-    ap.add_argument("--learned-charger", action="store_true", help="learned approach charger")
+    ap.add_argument("--handcrafted-charger", action="store_true",
+                    help="the handcrafted stand-in instead of the learned approach charger")
+    ap.add_argument("--learned-charger", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--reach", type=int, default=50, help="random starts of the charger test")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--save", default=None, help="save the trained strategy to this directory")
     args = ap.parse_args()
@@ -73,7 +80,7 @@ def main() -> None:
 
     for name, wanted, learn, rng in (
         ("approach ball", not args.handcrafted, learn_approach_ball, args.seed),
-        ("approach charger", args.learned_charger, learn_approach_charger, args.seed + 1),
+        ("approach charger", not args.handcrafted_charger, learn_approach_charger, args.seed + 1),
     ):
         if not wanted:
             continue
@@ -85,7 +92,9 @@ def main() -> None:
             ball_skill = res.skill
         else:
             charger_skill = res.skill
-    skills = imitator_skills(ball_skill, charger_skill)
+    skills = imitator_skills(
+        ball_skill, charger_skill, handcrafted_charger=args.handcrafted_charger
+    )
     print(
         "skill set:",
         [s.name for s in skills],
@@ -95,6 +104,18 @@ def main() -> None:
     )
 
     world = World()
+    t0 = time.perf_counter()
+    reach = {
+        st: reach_charger(world, skills[2], n, rng=args.seed + 3000, starts=st)
+        for st, n in (("random", args.reach), ("behind_platform", 20))
+    }
+    print(f"\ncharger test ({type(skills[2]).__name__}, {time.perf_counter() - t0:.0f} s wall)")
+    print("| starts | reached the spot | median time |")
+    print("|---|---:|---:|")
+    for st, r in reach.items():
+        med = float(np.median(r.time[r.success])) if r.success.any() else float("nan")
+        print(f"| {st} ({r.success.size}) | {r.rate:.2f} | {med:.1f} s |")
+
     agent = Agent(world, skills, gamma=args.gamma, seed=args.seed)
     t0 = time.perf_counter()
     layer, log = train_agent(
@@ -167,7 +188,11 @@ def main() -> None:
             f"{r.skill_seconds.get('approach_charger', 0.0):.0f} |"
         )
     print(f"\ntotal wall time {time.perf_counter() - t_all:.0f} s")
-    print(f"edge_success={ev.rate:.2f} battery_empty={lv.battery_empty} regions={ab.n_regions_}")
+    print(
+        f"edge_success={ev.rate:.2f} battery_empty={lv.battery_empty} regions={ab.n_regions_} "
+        f"charger_reach={reach['random'].rate:.2f} "
+        f"charger_reach_behind={reach['behind_platform'].rate:.2f}"
+    )
 
 
 if __name__ == "__main__":

@@ -34,6 +34,7 @@ from sporadic.world.perception import OBS_ALL_FIELDS
 __all__ = [
     "APPROACH_BALL_EXPLORATION",
     "APPROACH_CHARGER_EXPLORATION",
+    "REACH_STARTS",
     "Execution",
     "ExplorationConfig",
     "LearnedResult",
@@ -43,8 +44,11 @@ __all__ = [
     "learn_approach_ball",
     "learn_approach_charger",
     "learn_skill",
-    "place_ball_in_view",
+    "reach_charger",
+    "Reach",
     "place_anywhere",
+    "place_ball_in_view",
+    "place_near_platform",
 ]
 
 GRIP_WIDTH = 0.47
@@ -109,6 +113,55 @@ def place_anywhere(world: World, rng: np.random.Generator) -> None:
     world.reset(seed=rng)
 
 
+def place_near_platform(
+    world: World,
+    rng: np.random.Generator,
+    *,
+    gap: tuple[float, float] = (0.45, 1.5),
+    behind_from: Sequence[float] | None = None,
+    max_tries: int = 10000,
+) -> None:
+    """Reset ``world`` with robot 0 near the platform, at a random heading, the ball at random.
+
+    The robot's centre lies ``gap`` (m, uniform in area) from the platform's square
+    footprint, inside the field. With ``behind_from`` (a point, e.g. the charger's centre)
+    only places from which the straight line to that point crosses the platform are drawn:
+    the platform is in the way.
+    """
+    lo, hi = gap
+    if not 0.0 <= lo < hi:
+        raise ValueError(f"gap must be a range 0 <= low < high (m); got {gap}")
+    c = np.asarray(world.config.platform_center, dtype=float)
+    half = 0.5 * world.config.platform_size
+    lim = 0.5 * world.config.field_size - 0.3
+    for _ in range(max_tries):
+        xy = c + rng.uniform(-(half + hi), half + hi, size=2)
+        if np.any(np.abs(xy) > lim) or not lo <= _platform_gap(world, xy) <= hi:
+            continue
+        if behind_from is not None and not _crosses_square(
+            xy, np.asarray(behind_from, dtype=float), c, half
+        ):
+            continue
+        world.reset(seed=rng, robot_poses=[[xy[0], xy[1], rng.uniform(-math.pi, math.pi)]])
+        return
+    raise RuntimeError(f"no place near the platform found in {max_tries} tries; widen gap")
+
+
+def _crosses_square(p: np.ndarray, q: np.ndarray, c: np.ndarray, half: float) -> bool:
+    """Whether the segment p-q meets the open square of half-side ``half`` round ``c``."""
+    d = q - p
+    t0, t1 = 0.0, 1.0
+    for k in range(2):
+        lo, hi = c[k] - half, c[k] + half
+        if abs(d[k]) < 1e-12:
+            if not lo < p[k] < hi:
+                return False
+            continue
+        ta, tb = (lo - p[k]) / d[k], (hi - p[k]) / d[k]
+        t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
+    return t0 < t1
+
+
 # ------------------------------------------------------------------------ exploration
 @dataclass(frozen=True)
 class ExplorationConfig:
@@ -129,6 +182,9 @@ class ExplorationConfig:
     """Ball distance range (m) for ``"ball_in_view"`` starts."""
     stop_when_ball_lost: bool = True
     """End the episode (after recording the step) once the ball leaves the view."""
+    near_platform: float = 0.0
+    """Fraction of ``"anywhere"`` episodes that start near the platform instead
+    (:func:`place_near_platform`): the platform in the way, or right beside the robot."""
 
 
 APPROACH_BALL_EXPLORATION = ExplorationConfig(
@@ -138,12 +194,17 @@ APPROACH_BALL_EXPLORATION = ExplorationConfig(
 ball must end up between open paddles)."""
 
 APPROACH_CHARGER_EXPLORATION = ExplorationConfig(
-    command_low=(0.0, -1.5, 1.0, 0.0), command_high=(0.8, 1.5, 1.0, 0.0), hold=(0.5, 3.0),
-    actions_per_episode=6, start="anywhere", stop_when_ball_lost=False,
+    command_low=(0.0, -3.0, 1.0, 0.0), command_high=(0.5, 3.0, 1.0, 0.0), hold=(0.5, 2.0),
+    actions_per_episode=8, start="anywhere", stop_when_ball_lost=False, near_platform=0.3,
 )
-"""Approach charger: drive forward and turn at random from anywhere on the field. Without
-reversing, a trace facing away from the charger improves only by turning towards it (with
-reversing, backing up improves too, and the mean improving action does neither well)."""
+"""Approach charger: drive forward and turn at random from anywhere on the field, a third
+of the episodes starting near the platform. Without reversing, a trace facing away from
+the charger improves only by turning towards it (with reversing, backing up improves too,
+and the mean improving action does neither well). Turn rates up to 3 rad/s and speeds
+up to 0.5 m/s: the mean improving action is then a tight turn (radius about 0.2 m), so
+that the learned skill turns round on the spot instead of circling into walls or round
+the charging spot (with +-1.5 rad/s and 0.8 m/s it reached the spot from 0.60-0.83 of
+random starts, with these ranges from 0.93-0.98)."""
 
 _STARTS = ("ball_in_view", "anywhere")
 
@@ -197,6 +258,8 @@ def explore(
             "command_low and command_high need 4 values each with low <= high; got "
             f"{config.command_low}, {config.command_high}"
         )
+    if not 0.0 <= config.near_platform <= 1.0:
+        raise ValueError(f"config.near_platform must lie in [0, 1]; got {config.near_platform}")
     h0, h1 = config.hold
     if not 0 < h0 <= h1:
         raise ValueError(f"hold must be a range 0 < low <= high (s); got {config.hold}")
@@ -210,6 +273,8 @@ def explore(
     def start_episode() -> None:
         if config.start == "ball_in_view":
             place_ball_in_view(world, gen, distance=config.ball_distance)
+        elif config.near_platform > 0.0 and gen.uniform() < config.near_platform:
+            place_near_platform(world, gen)
         else:
             place_anywhere(world, gen)
 
@@ -458,3 +523,83 @@ def execute(
             reason = "done"
             break
     return Execution(ok, steps * dt, np.array(Os), np.array(es, dtype=float), reason)
+
+
+# ------------------------------------------------------------------ reaching the charger
+REACH_STARTS = ("random", "behind_platform")
+"""Starting situations of :func:`reach_charger`: the world's random starts, or a place
+0.45-0.9 m beside the platform from which it lies between the robot and the charger
+(where a robot stands after pushing a ball to the platform's far side)."""
+
+
+@dataclass(frozen=True)
+class Reach:
+    """Outcome of :func:`reach_charger`, one entry per start."""
+
+    success: np.ndarray
+    """Whether the robot's centre came within ``dock_radius`` of the charger's, (n,)."""
+    time: np.ndarray
+    """Simulated seconds until then, or until the run ended, (n,)."""
+    reason: list[str]
+    """How each run ended (:attr:`Execution.reason`)."""
+    starts: np.ndarray
+    """Starting pose (x, y, yaw) of each run, (n, 3)."""
+
+    @property
+    def rate(self) -> float:
+        """Fraction of runs that reached the spot."""
+        return float(self.success.mean()) if self.success.size else 0.0
+
+
+def reach_charger(
+    world: World,
+    skill: Any,
+    n: int,
+    *,
+    rng: int | np.random.Generator | None = None,
+    starts: str = "random",
+    max_time: float = 60.0,
+    dock_radius: float = 0.35,
+) -> Reach:
+    """How often ``skill`` brings robot 0 onto the charging spot from ``n`` starts.
+
+    Each run starts from a world reset (``starts``: one of :data:`REACH_STARTS`) and
+    succeeds the first time ``d_c <= dock_radius`` (the spot's radius is 0.4 m), within
+    ``max_time`` simulated seconds; it also ends when the skill is done, the robot tips
+    over or the simulation diverges.
+
+    Parameters
+    ----------
+    world : World
+        Reset for every run.
+    skill : Skill
+        The approach-charger skill (learned, wrapped or handcrafted).
+    n : int
+        Number of runs.
+    rng : int, Generator or None
+        Seeds the starts.
+    starts : {"random", "behind_platform"}
+        Starting situations (:data:`REACH_STARTS`).
+    max_time : float
+        Simulated seconds per run at most.
+    dock_radius : float
+        Distance (m) of the robot's centre from the charger's that counts as arrived.
+    """
+    if int(n) != n or n < 1:
+        raise ValueError(f"n must be a positive integer; got {n}")
+    if starts not in REACH_STARTS:
+        raise ValueError(f"starts must be one of {REACH_STARTS}; got {starts!r}")
+    gen = _rng(rng)
+    charger = np.asarray(world.config.charger_center, dtype=float)
+    succ, times, reasons, poses = [], [], [], []
+    for _ in range(int(n)):
+        if starts == "random":
+            world.reset(seed=gen)
+        else:
+            place_near_platform(world, gen, gap=(0.45, 0.9), behind_from=charger)
+        poses.append(world.robot_pose(0))
+        ex = execute(world, skill, max_time=max_time, success=lambda o: o.d_c <= dock_radius)
+        succ.append(ex.success)
+        times.append(ex.time)
+        reasons.append(ex.reason)
+    return Reach(np.array(succ, dtype=bool), np.array(times), reasons, np.array(poses))

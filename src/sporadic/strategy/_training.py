@@ -7,8 +7,9 @@
 * :func:`live` -- continuous living with both drives for a stretch of simulated time:
   balls that reach the edge are replaced by a new one elsewhere; how often does the
   battery run empty?
-* :class:`ApproachCharger` -- a handcrafted stand-in for the learned approach-charger
-  skill, and :func:`imitator_skills`, the imitator's skill set.
+* :func:`imitator_skills`, the imitator's skill set, with the learned approach-charger
+  skill (:func:`learned_charger`, wrapped by :class:`ChargeOnArrival` to wait on the spot
+  until charged) or its handcrafted stand-in :class:`ApproachCharger`.
 
 A *respawn* (after a ball reached the edge while living) is a world reset with every
 robot kept at its pose and a new random ball; the drives' levels are carried over. A
@@ -34,6 +35,8 @@ from sporadic.world import CONTROL_DT, DRIVE_NAMES, Observation, World, WorldCon
 from sporadic.world._mjcf import CHARGER_CENTER, PLATFORM_CENTER, PLATFORM_SIZE
 
 __all__ = [
+    "CHARGER_SEED",
+    "CHARGER_TRACES",
     "ApproachCharger",
     "ChargeOnArrival",
     "EdgeTrials",
@@ -41,6 +44,7 @@ __all__ = [
     "LivingReport",
     "edge_trials",
     "imitator_skills",
+    "learned_charger",
     "live",
     "train_agent",
 ]
@@ -149,13 +153,22 @@ class ApproachCharger:
 
 
 class ChargeOnArrival:
-    """Run an approach-charger skill, then wait on the spot until the battery is full.
+    """Run an approach-charger skill, stop on the spot and wait there until charged.
 
-    A learned approach-charger skill ends when its error stops falling near the spot; the
-    battery then still has to fill. This wrapper runs the wrapped skill until it is done,
-    and if the robot is then within ``dock_radius`` of the charger's centre it stands
-    still while the battery rises, until ``full`` (or until the battery has not risen for
-    ``patience`` s: not on the spot after all). Same name and error as the wrapped skill.
+    A learned approach-charger skill steers by the charger's error; it does not know that
+    a battery has to fill on the spot, and its stopping rule (no improvement for
+    ``patience`` steps) also fires when it was knocked off course (a ball in the way, a
+    turn on the spot that first raises the error). This wrapper adds only *when* to stop,
+    never how to steer:
+
+    * it runs the wrapped skill; the first time the robot is within ``dock_radius`` of
+      the charger's centre (or the skill is done there) it stands still while the battery
+      rises, until ``full`` (or until the battery has not risen for ``patience`` s: not
+      on the spot after all);
+    * if the wrapped skill ends away from the spot, it is started again from where the
+      robot is, until ``retry`` s have passed since the run began (0: never).
+
+    Same name and error as the wrapped skill.
 
     Parameters
     ----------
@@ -165,16 +178,24 @@ class ChargeOnArrival:
     dock_radius : float, default 0.35
         The charging spot's radius is 0.4 m (of the robot's axle centre).
     patience : float, default 2.0
+    retry : float, default 30.0
+        Seconds since the start within which a skill that ended off the spot is restarted.
     """
 
     def __init__(
-        self, skill: Skill, full: float = 0.98, dock_radius: float = 0.35, patience: float = 2.0
+        self,
+        skill: Skill,
+        full: float = 0.98,
+        dock_radius: float = 0.35,
+        patience: float = 2.0,
+        retry: float = 30.0,
     ) -> None:
         self.skill = skill
         self.name = skill.name
         self.full = full
         self.dock_radius = dock_radius
         self.patience = patience
+        self.retry = retry
         self.start(None)
 
     def error(self, obs: Observation) -> float:
@@ -184,9 +205,10 @@ class ChargeOnArrival:
     def start(self, obs: Observation | None) -> None:
         """Start the wrapped skill."""
         self._waiting = False
-        self._finished = False
         self._best = -1.0
         self._since = 0
+        self._steps = 0
+        self.restarts = 0
         if obs is not None:
             self.skill.start(obs)
 
@@ -197,11 +219,19 @@ class ChargeOnArrival:
         return np.asarray(self.skill.act(obs, actuators), dtype=float)
 
     def done(self, obs: Observation) -> bool:
-        """Charged, or the wrapped skill ended away from the spot."""
+        """Charged, or the wrapped skill ended away from the spot and no retry is left."""
+        self._steps += 1
         if not self._waiting:
-            if not self.skill.done(obs):
+            arrived = obs.d_c <= self.dock_radius
+            if not arrived and not self.skill.done(obs):
                 return False
-            if obs.d_c > self.dock_radius or obs.battery >= self.full:
+            if not arrived:
+                if self._steps * CONTROL_DT < self.retry - 1e-9:
+                    self.skill.start(obs)
+                    self.restarts += 1
+                    return False
+                return True
+            if obs.battery >= self.full:
                 return True
             self._waiting = True
             self._best, self._since = obs.battery, 0
@@ -215,8 +245,38 @@ class ChargeOnArrival:
         return self._since * CONTROL_DT >= self.patience
 
 
+CHARGER_TRACES = 2000
+"""Exploration traces of the approach-charger skill that :func:`imitator_skills` learns."""
+CHARGER_SEED = 1
+"""Seed of that exploration and learning (``learn_approach_charger(rng=CHARGER_SEED)``)."""
+
+_LEARNED_CHARGERS: dict[tuple[int, int], Skill] = {}
+
+
+def learned_charger(n_traces: int = CHARGER_TRACES, seed: int = CHARGER_SEED) -> Skill:
+    """The learned approach-charger skill, explored and learned once per process.
+
+    ``learn_approach_charger(None, n_traces, rng=seed).skill`` (about 30 s wall for 2,000
+    traces), kept for later calls with the same arguments; every call returns its own
+    copy (a skill keeps its stopping rule's state).
+    """
+    import copy
+
+    from sporadic.skills.explore import learn_approach_charger
+
+    key = (int(n_traces), int(seed))
+    if key not in _LEARNED_CHARGERS:
+        _LEARNED_CHARGERS[key] = learn_approach_charger(None, key[0], rng=key[1]).skill
+    return copy.deepcopy(_LEARNED_CHARGERS[key])
+
+
 def imitator_skills(
-    approach_ball: Skill | None = None, approach_charger: Skill | None = None
+    approach_ball: Skill | None = None,
+    approach_charger: Skill | None = None,
+    *,
+    handcrafted_charger: bool = False,
+    charger_traces: int = CHARGER_TRACES,
+    charger_seed: int = CHARGER_SEED,
 ) -> list[Skill]:
     """The imitator's skill set: approach ball, approach goal (no lift), approach charger.
 
@@ -227,7 +287,13 @@ def imitator_skills(
         default the handcrafted :class:`~sporadic.skills.handcrafted.ApproachBall`.
     approach_charger : Skill, optional
         The learned approach-charger skill (wrapped in :class:`ChargeOnArrival`); default
-        the stand-in :class:`ApproachCharger`.
+        the one :func:`learned_charger` learns (``charger_traces``, ``charger_seed``), or
+        with ``handcrafted_charger`` the stand-in :class:`ApproachCharger`.
+    handcrafted_charger : bool, default False
+        Use the handcrafted stand-in instead of a learned charger (for comparison, and for
+        fast tests: it needs no exploration).
+    charger_traces, charger_seed : int
+        Exploration of the default learned charger.
 
     Returns
     -------
@@ -237,11 +303,18 @@ def imitator_skills(
         ball, push it to the platform's side): the handcrafted ``ApproachGoal`` needs a
         lifted ball and gives up at once without one.
     """
-    return [
-        ApproachBall() if approach_ball is None else approach_ball,
-        PushBall(),
-        ApproachCharger() if approach_charger is None else ChargeOnArrival(approach_charger),
-    ]
+    if approach_charger is not None and handcrafted_charger:
+        raise ValueError(
+            "approach_charger is given and handcrafted_charger=True; give one of them"
+        )
+    if handcrafted_charger:
+        charger: Skill = ApproachCharger()
+    else:
+        inner = learned_charger(charger_traces, charger_seed) if approach_charger is None else (
+            approach_charger
+        )
+        charger = ChargeOnArrival(inner)
+    return [ApproachBall() if approach_ball is None else approach_ball, PushBall(), charger]
 
 
 # ---------------------------------------------------------------------- episodes
