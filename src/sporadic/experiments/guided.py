@@ -568,7 +568,7 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         if log:
             log.info("batch %d: %.0f s, %d traces, %d improving, success %.2f", k, seconds,
                      n_traces, fit.n_improving, res.rate)
-            for ok, t, names in zip(res.success, res.time, res.skills):
+            for ok, t, names in zip(res.success, res.time, res.skills, strict=True):
                 if not ok:
                     log.info("  failed test (%.0f s): %s", t, " > ".join(names) or "-")
     return {

@@ -979,8 +979,9 @@ def reach_start(world: Any, path: Sequence[Any], start: StartCondition, *,
     The skill of ``candidates`` (default: the path's; the experiment gives all the
     imitator's skills, since :math:`\Gamma` may have explained the demonstrator's last
     stretch before the gap by another skill) whose own error is lowest at :math:`o_a` --
-    the one whose work ends where the gap began -- runs first (by :func:`sporadic.skills.execute`, until it
-    ends by its own rule: its goal reached or its progress stalled; or ``max_time``); if
+    the one whose work ends where the gap began -- runs first (by
+    :func:`sporadic.skills.execute`, until it ends by its own rule: its goal reached or its
+    progress stalled; or ``max_time``); if
     the start condition does not hold then, the whole path runs from its first skill, that
     skill given one more run at the end, the condition checked after each. The skills run
     to their own end rather than stopping the moment the start condition holds (a start
@@ -997,12 +998,15 @@ def reach_start(world: Any, path: Sequence[Any], start: StartCondition, *,
     Parameters
     ----------
     world : World
+        In the situation to start from.
     path : sequence of Skill
         The skills :math:`\Gamma` explained before the gap (non-empty).
     start : StartCondition
+        Where the gap began.
     max_time : float
         Simulated seconds each skill may run.
     robot : int
+        The robot that runs them.
     candidates : sequence of Skill, optional
         Skills to choose the first one from.
     """
