@@ -427,7 +427,8 @@ def recognize_demonstration(imitator: Any, demo: Any, paper_cfg: Any) -> tuple[A
 
     model, sub = prepare_model(imitator, demo, paper_cfg)
     rec = recognize(model, decoding="viterbi", min_gap=paper_cfg.min_gap,
-                    min_explained=paper_cfg.min_explained)
+                    min_explained=paper_cfg.min_explained,
+                    evidence_reach=paper_cfg.vote_window // 2)  # as the paper experiment
     return rec, sub
 
 

@@ -283,11 +283,17 @@ def own_moved_dimensions(
 ) -> tuple[str, ...]:
     """Fields the imitator's own skills move, from its own runs (not from the demonstration).
 
-    The agent lives for ``seconds`` (simulated; greedy choices, nothing learned), every
-    skill run by :func:`sporadic.skills.execute`; a field is moved when within some run its
-    5 %-95 % range exceeds ``threshold`` times the field's resolution
-    :data:`FIELD_RESOLUTION` (its own perception is noise-free). ``reset(world, rng)`` starts
-    an episode (default ``world.reset(seed=rng)``).
+    Each of the agent's skills in turn runs from a fresh start (``reset(world, rng)``,
+    default ``world.reset(seed=rng)``) by :func:`sporadic.skills.execute` for at most 30 s,
+    round after round, until ``seconds`` (simulated) are spent; nothing is learned. A field
+    is moved when within some run its 5 %-95 % range exceeds ``threshold`` times the
+    field's resolution :data:`FIELD_RESOLUTION` (its own perception is noise-free).
+
+    Every skill is run, rather than the agent's greedy strategy followed: a strategy from a
+    short life may never choose a skill where it works (measured: the paper experiment's
+    imitator, 2 regions, greedily chose approach goal whenever a ball was in view, so in
+    120 s its approach ball never saw a ball and ``x_b, w_b`` counted as not moved by its
+    own skills).
 
     Returns
     -------
@@ -301,18 +307,14 @@ def own_moved_dimensions(
     floor = np.array([FIELD_RESOLUTION[n] for n in OBS_FIELDS])
     runs: list[np.ndarray] = []
     spent = 0.0
+    k = 0
     while spent < seconds:
         reset(agent.world, rng)
-        agent.begin_episode()
-        t_ep = 0.0
-        while t_ep < 60.0 and spent < seconds:
-            b, _ = agent.choose(explore=False)
-            ex = execute(agent.world, agent.skills[b], max_time=30.0, robot=agent.robot)
-            runs.append(ex.observations[:, [_IDX10[n] for n in OBS_FIELDS]])
-            t_ep += max(ex.time, agent.dt)
-            spent += max(ex.time, agent.dt)
-            if ex.reason in ("tipped", "diverged"):
-                break
+        skill = agent.skills[k % len(agent.skills)]
+        k += 1
+        ex = execute(agent.world, skill, max_time=30.0, robot=agent.robot)
+        runs.append(ex.observations[:, [_IDX10[n] for n in OBS_FIELDS]])
+        spent += max(ex.time, agent.dt)
     o = np.concatenate(runs)
     bounds = np.cumsum([0] + [r.shape[0] for r in runs])
     spans = [(int(a), int(b) - 1) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
