@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -152,3 +154,53 @@ def test_learned_approach_ball_large(world):
 @pytest.mark.slow
 def test_votes_top1_large(world):
     assert _top1(world, 20, 10) >= 0.85
+
+
+def _crosses(p, q, c, half, k=400):
+    t = np.linspace(0.0, 1.0, k)[:, None]
+    pts = p[None, :] + t * (q - p)[None, :]
+    return bool(np.any(np.all(np.abs(pts - c) < half, axis=1)))
+
+
+def test_starts_near_the_platform_lie_in_the_gap_and_behind_it_when_asked(world):
+    from sporadic.skills.explore import _platform_gap, place_near_platform
+
+    rng = np.random.default_rng(4)
+    c = np.asarray(world.platform_center, dtype=float)
+    charger = np.asarray(world.charger_center, dtype=float)
+    half = 0.5 * world.config.platform_size
+    behind = 0
+    for k in range(30):
+        kw = {"behind_from": charger} if k % 2 else {}
+        place_near_platform(world, rng, gap=(0.45, 0.9), **kw)
+        xy = world.robot_pose(0)[:2]
+        assert 0.45 - 1e-9 <= _platform_gap(world, xy) <= 0.9 + 1e-9
+        if kw:
+            assert _crosses(xy, charger, c, half)  # the platform is in the way
+        behind += _crosses(xy, charger, c, half)
+    assert behind < 30  # without behind_from, places all round the platform
+    with pytest.raises(ValueError, match="gap"):
+        place_near_platform(world, rng, gap=(1.0, 0.5))
+
+
+def test_charger_exploration_starts_near_the_platform_in_its_share_of_episodes(world):
+    from sporadic.skills.explore import APPROACH_CHARGER_EXPLORATION
+
+    cfg = replace(APPROACH_CHARGER_EXPLORATION, actions_per_episode=1)
+    tr = explore(world, 60, config=cfg, rng=2)
+    _, O0 = tr.starts()
+    d_z = O0[:, OBS_ALL_FIELDS.index("d_z")]
+    # d_z <= 0.5 * sqrt(2) + 1.5 for every start near the platform; few random ones
+    share = float(np.mean(d_z < 0.5 * np.sqrt(2.0) + 1.5))
+    assert 0.15 <= share <= 0.5
+    with pytest.raises(ValueError, match="near_platform"):
+        explore(world, 3, config=replace(cfg, near_platform=1.5))
+
+
+def test_reach_charger_checks_its_arguments(world):
+    from sporadic.skills.explore import reach_charger
+
+    with pytest.raises(ValueError, match="n must"):
+        reach_charger(world, ApproachBall(), 0)
+    with pytest.raises(ValueError, match="starts"):
+        reach_charger(world, ApproachBall(), 1, starts="moon")

@@ -47,7 +47,7 @@ def small_agent(seed=0, **kw):
     world = World()
     world.reset(seed=seed)
     kw.setdefault("skill_timeout", 8.0)
-    return Agent(world, imitator_skills(), seed=seed, **kw)
+    return Agent(world, imitator_skills(handcrafted_charger=True), seed=seed, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -277,31 +277,31 @@ def test_nan_commands_from_a_skill_raise():
 def test_constructor_checks_its_arguments():
     w = World()
     with pytest.raises(ValueError, match="fields"):
-        Agent(w, imitator_skills(), fields=("w_b", "nope"))
+        Agent(w, imitator_skills(handcrafted_charger=True), fields=("w_b", "nope"))
     with pytest.raises(ValueError, match="skills"):
         Agent(w, [])
     with pytest.raises(TypeError, match="world"):
-        Agent(None, imitator_skills())
+        Agent(None, imitator_skills(handcrafted_charger=True))
     with pytest.raises(ValueError, match="unique"):
         Agent(w, [Spin(), Spin()])
     with pytest.raises(ValueError, match="drives"):
-        Agent(w, imitator_skills(), drives=("hunger",))
+        Agent(w, imitator_skills(handcrafted_charger=True), drives=("hunger",))
     with pytest.raises(ValueError, match="probability"):
         ExplorationRule(epsilon=1.5)
     with pytest.raises(ValueError, match="low_battery"):
         RewardRule(low_battery=0.0)
     with pytest.raises(ValueError, match="budget_s"):
-        train_agent(None, imitator_skills(), -1.0, progress=False)
+        train_agent(None, imitator_skills(handcrafted_charger=True), -1.0, progress=False)
 
 
 def test_a_trained_layer_can_be_reused_and_must_match_the_skills(trained):
     _, layer, _ = trained
     w = World()
-    Agent(w, imitator_skills(), layer=layer)
+    Agent(w, imitator_skills(handcrafted_charger=True), layer=layer)
     with pytest.raises(ValueError, match="skills"):
-        Agent(w, imitator_skills()[:2], layer=layer)
+        Agent(w, imitator_skills(handcrafted_charger=True)[:2], layer=layer)
     with pytest.raises(ValueError, match="dimensions"):
-        Agent(w, imitator_skills(), layer=layer, fields=("w_b",))
+        Agent(w, imitator_skills(handcrafted_charger=True), layer=layer, fields=("w_b",))
 
 
 def test_region_vector_and_edge_reward_geometry():
@@ -310,7 +310,7 @@ def test_region_vector_and_edge_reward_geometry():
     w.reset(
         seed=0, robot_poses=[[-3.0, -3.0, 0.0]], ball_positions=[[c[0] - 0.5 - 0.11 - 0.2, c[1]]]
     )
-    agent = Agent(w, imitator_skills())
+    agent = Agent(w, imitator_skills(handcrafted_charger=True))
     obs = agent.observe()
     assert region_vector(obs).tolist() == [
         float(obs.ball_in_view),
@@ -352,7 +352,7 @@ def test_edge_trials_report_one_outcome_per_episode():
 @pytest.mark.slow
 def test_trained_imitator_brings_the_ball_to_the_edge():
     world = World()
-    agent = Agent(world, imitator_skills(), seed=0)
+    agent = Agent(world, imitator_skills(handcrafted_charger=True), seed=0)
     train_agent(None, None, 3600.0, seed=1, progress=False, agent=agent)
     ev = edge_trials(agent, 8, seed=5, time_limit=180.0)
     assert ev.rate >= 0.6, (ev.end, ev.skills)
@@ -395,7 +395,7 @@ def test_on_event_continues_living_and_the_run_ends_after_the_respawn():
     c = w.platform_center
     # ball 0.5 m in front of the platform's west side, robot behind it facing east
     w.reset(seed=0, robot_poses=[[c[0] - 2.3, c[1], 0.0]], ball_positions=[[c[0] - 1.2, c[1]]])
-    agent = Agent(w, imitator_skills(), seed=0, skill_timeout=60.0)
+    agent = Agent(w, imitator_skills(handcrafted_charger=True), seed=0, skill_timeout=60.0)
     rng = np.random.default_rng(0)
     calls = []
 

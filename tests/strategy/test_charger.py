@@ -1,0 +1,101 @@
+"""The approach-charger skill: learned by the pipeline, wrapped to charge on arrival."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sporadic.skills import LearnedSkill
+from sporadic.skills.explore import learn_approach_charger, reach_charger
+from sporadic.strategy import Agent, ApproachCharger, imitator_skills
+from sporadic.strategy._training import ChargeOnArrival, learned_charger
+from sporadic.world import World
+
+
+class Straight:
+    """Drive straight at 0.4 m/s; done after ``n`` steps (or never, ``n=None``)."""
+
+    name = "approach_charger"
+
+    def __init__(self, n: int | None):
+        self.n = n
+
+    def error(self, obs):
+        return obs.d_c
+
+    def start(self, obs):
+        self.k = 0
+
+    def act(self, obs, actuators):
+        self.k += 1
+        return np.array([0.4, 0.0, 1.0, 0.0])
+
+    def done(self, obs):
+        return self.n is not None and self.k >= self.n
+
+
+def _facing_the_charger(w, distance):
+    cx, cy = w.charger_center
+    w.reset(seed=0, robot_poses=[[cx + distance, cy, math.pi]], ball_positions=[[2.0, -2.0]])
+
+
+def test_charge_on_arrival_stops_on_the_spot_and_waits_until_full():
+    w = World()
+    _facing_the_charger(w, 1.5)
+    w.energy_drives[0].battery = 0.7
+    agent = Agent(w, [ChargeOnArrival(Straight(None))], seed=0)
+    run = agent.run_skill(0)
+    assert run.end == "done" and run.obs_to.battery >= 0.98
+    # stopped where it arrived (0.35 m from the centre), not driven through the spot
+    assert 0.15 <= run.obs_to.d_c <= 0.36
+
+
+def test_charge_on_arrival_restarts_a_skill_that_ended_off_the_spot():
+    w = World()
+    runs = {}
+    for retry in (0.0, 30.0):
+        _facing_the_charger(w, 2.0)
+        w.energy_drives[0].battery = 0.9
+        skill = ChargeOnArrival(Straight(10), retry=retry)  # each try drives about 0.3 m
+        runs[retry] = Agent(w, [skill], seed=0).run_skill(0)
+        assert (skill.restarts == 0) if retry == 0.0 else (skill.restarts >= 3)
+    assert runs[0.0].obs_to.d_c > 1.5  # one try, then done off the spot
+    assert runs[30.0].obs_to.d_c <= 0.36 and runs[30.0].obs_to.battery >= 0.98
+
+
+def test_imitator_skills_default_to_the_learned_charger_and_keep_the_stand_in():
+    learned = imitator_skills(charger_traces=150, charger_seed=3)
+    assert [s.name for s in learned] == ["approach_ball", "push_ball", "approach_charger"]
+    assert isinstance(learned[2], ChargeOnArrival) and isinstance(learned[2].skill, LearnedSkill)
+    ref = learn_approach_charger(None, 150, rng=3).skill
+    for c, c_ref in zip(learned[2].skill.coefs, ref.coefs, strict=True):
+        np.testing.assert_array_equal(c, c_ref)
+    again = learned_charger(150, 3)  # learned once per process, a fresh copy each call
+    assert again is not learned[2].skill and again.degrees == ref.degrees
+    assert isinstance(imitator_skills(handcrafted_charger=True)[2], ApproachCharger)
+    with pytest.raises(ValueError, match="handcrafted_charger"):
+        imitator_skills(approach_charger=ref, handcrafted_charger=True)
+
+
+@pytest.fixture(scope="module")
+def small_charger():
+    # half the benchmark's 2,000 traces; small budgets vary by seed (rng=1 with 1,000
+    # traces learns a turn bias near the spot and circles it), see the slow test below
+    return learn_approach_charger(World(), 1000, rng=2)
+
+
+def test_learned_charger_on_a_small_budget_reaches_the_spot_from_random_starts(small_charger):
+    w = World()
+    r = reach_charger(w, ChargeOnArrival(small_charger.skill, full=0.0), 20, rng=7)
+    assert r.rate >= 0.85, list(zip(r.starts.round(1).tolist(), r.reason, strict=True))
+    assert np.all(r.time[r.success] < 60.0)
+
+
+@pytest.mark.slow
+def test_learned_charger_reaches_the_spot_from_95_percent_of_random_starts():
+    w = World()
+    skill = learn_approach_charger(w, 2000, rng=1).skill
+    r = reach_charger(w, ChargeOnArrival(skill, full=0.0), 200, rng=11)
+    assert r.rate >= 0.95, r.rate
