@@ -405,3 +405,16 @@ def test_the_start_is_reached_first_by_the_skill_whose_goal_it_is():
     assert _closest_skill([push], start, now) is push
     assert _closest_skill([push, ball], start, now) is ball
     assert _closest_skill([ball, push], start, now) is ball
+
+
+def test_own_moved_dimensions_come_from_every_own_skill(small_agent):
+    """Even where the strategy would always choose approach goal, approach ball is watched:
+    the ball's image fields count as moved by the agent's own skills, its height does not."""
+    from sporadic.imitation.guided import own_moved_dimensions
+    from sporadic.skills.explore import place_ball_in_view
+
+    moved = own_moved_dimensions(small_agent, 60.0, seed=1, reset=place_ball_in_view)
+    assert {"x_b", "w_b", "d_z"} <= set(moved)
+    assert "h_b" not in moved
+    again = own_moved_dimensions(small_agent, 60.0, seed=1, reset=place_ball_in_view)
+    assert again == moved
