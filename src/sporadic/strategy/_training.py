@@ -180,6 +180,11 @@ class ChargeOnArrival:
     patience : float, default 2.0
     retry : float, default 30.0
         Seconds since the start within which a skill that ended off the spot is restarted.
+
+    Attributes
+    ----------
+    restarts : int
+        Restarts of the wrapped skill in the current run.
     """
 
     def __init__(
