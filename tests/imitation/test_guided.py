@@ -418,3 +418,51 @@ def test_own_moved_dimensions_come_from_every_own_skill(small_agent):
     assert "h_b" not in moved
     again = own_moved_dimensions(small_agent, 60.0, seed=1, reset=place_ball_in_view)
     assert again == moved
+
+
+def test_from_rest_opens_the_gripper_before_the_skill_runs():
+    from sporadic.imitation.guided import REST_MAX, FromRest, gripper_at_rest
+    from sporadic.skills.handcrafted import ApproachBall
+    from sporadic.world import World
+
+    class Spy(ApproachBall):
+        def start(self, obs):
+            super().start(obs)
+            self.first = None
+
+        def act(self, obs, actuators):
+            if self.first is None:
+                self.first = np.array(actuators, dtype=float)
+            return super().act(obs, actuators)
+
+    w = World()
+    w.reset(seed=4)
+    cmd = np.zeros((w.n_robots, 4))
+    cmd[:, 2] = 1.0
+    cmd[0] = [0.0, 0.0, 0.0, 0.2]  # paddles shut, lift raised: a failed lift
+    for _ in range(20):
+        w.step(cmd)
+    assert not gripper_at_rest(w.actuator_values(0))
+    inner = Spy()
+    sk = FromRest(inner)
+    assert sk.name == inner.name
+    obs = w.perceive(0)
+    sk.start(obs)
+    steps = 0
+    while True:
+        cmd[0] = sk.act(obs, w.actuator_values(0))
+        if inner.first is not None:
+            break
+        w.step(cmd)
+        obs = w.perceive(0)
+        assert not sk.done(obs), "done while resting"
+        steps += 1
+    assert 0 < steps * w.config.control_dt <= REST_MAX
+    assert gripper_at_rest(inner.first), f"the skill started with the gripper at {inner.first[2:]}"
+    assert sk.error(obs) == inner.error(obs)
+    # already at rest: the skill runs at once
+    inner2 = Spy()
+    sk2 = FromRest(inner2)
+    sk2.start(obs)
+    sk2.act(obs, w.actuator_values(0))
+    assert inner2.first is not None

@@ -851,7 +851,7 @@ def learn_strategy_stage(config: LearnStrategyConfig, run: RunDir) -> dict[str, 
     rows: list[dict[str, str]] = []
     metrics: dict[str, Any] = {}
     if config.handcrafted_skills:
-        skillset = imitator_skills()
+        skillset = imitator_skills(handcrafted_charger=True)
         metrics["skills_source"] = "handcrafted"
     else:
         if config.skills is not None:

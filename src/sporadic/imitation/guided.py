@@ -61,7 +61,7 @@ from typing import Any
 import numpy as np
 
 from sporadic.imitation.recognize import MissingLink, Recognition, homogeneous_subgaps
-from sporadic.world import OBS_FIELDS, Observation
+from sporadic.world import CONTROL_DT, OBS_FIELDS, Observation
 from sporadic.world.perception import OBS_ALL_FIELDS
 
 __all__ = [
@@ -72,6 +72,7 @@ __all__ = [
     "START_DIMS",
     "START_TOLERANCE",
     "ExplorationBatch",
+    "FromRest",
     "ExplorationGoal",
     "GapExplorationConfig",
     "GapExplorer",
@@ -83,6 +84,7 @@ __all__ = [
     "delivery_trials",
     "exploration_goal",
     "gap_hints",
+    "gripper_at_rest",
     "integrate_skill",
     "learn_gap_skill",
     "learn_unguided_skill",
@@ -869,6 +871,75 @@ class ExplorationBatch:
 
 REST_MAX: float = 3.0
 """Longest rest between tries (s)."""
+HELD_H_B: float = 0.02
+"""``h_b`` (m) above which a ball counts as held up (no rest then: it would drop it)."""
+
+
+def gripper_at_rest(actuators: np.ndarray) -> bool:
+    """Whether the measured paddles are open and the lift is down (the rest posture)."""
+    return bool(actuators[2] >= REST_PADDLE and actuators[3] <= REST_LIFT)
+
+
+class FromRest:
+    """A learned gap skill that starts with the gripper at rest, as its tries did.
+
+    The explorers rest between tries (:meth:`_Recorder.rest`: standing, paddles open, lift
+    down, until the gripper is there), so every trace began with the gripper at rest; the
+    imitator's other skills keep the gripper where they find it. When this skill starts
+    with the gripper elsewhere (after a failed try of its own: paddles shut, lift raised)
+    and no ball held up (``h_b`` at most :data:`HELD_H_B`), it first rests the same way
+    (at most :data:`REST_MAX` s), then runs ``skill``. Measured: without it, a lift that
+    failed once was retried from shut paddles and failed again until the test episode's
+    end (the commonest failure of guided seeds 6 and 7). ``error``, ``name``, ``save`` and
+    the rest are ``skill``'s; ``done`` is False while resting.
+
+    Parameters
+    ----------
+    skill : LearnedSkill
+    dt : float
+        Control step (s), to bound the rest (default the world's).
+    """
+
+    def __init__(self, skill: Any, dt: float = CONTROL_DT) -> None:
+        self.skill = skill
+        self.name = skill.name
+        self._max_steps = max(1, int(round(REST_MAX / dt)))
+        self._resting, self._steps = False, 0
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "skill":  # not set yet (while unpickling)
+            raise AttributeError(name)
+        return getattr(self.skill, name)
+
+    def error(self, obs: Any) -> Any:
+        """The skill's error."""
+        return self.skill.error(obs)
+
+    def start(self, obs: Any) -> None:
+        """Start; whether to rest first is decided at the first :meth:`act`."""
+        self._resting, self._steps, self._first = False, 0, True
+        self.skill.start(obs)
+
+    def act(self, obs: Any, actuators: np.ndarray) -> np.ndarray:
+        """The rest posture's command while resting, then the skill's."""
+        if self._first:
+            self._first = False
+            self._resting = not gripper_at_rest(actuators) and float(obs.h_b) <= HELD_H_B
+        if self._resting:
+            if gripper_at_rest(actuators) or self._steps >= self._max_steps:
+                self._resting = False
+                self.skill.start(obs)
+            else:
+                self._steps += 1
+                return np.array([0.0, 0.0, 1.0, 0.0])
+        return self.skill.act(obs, actuators)
+
+    def done(self, obs: Any) -> bool:
+        """False while resting, then the skill's stopping rule."""
+        return False if self._resting else self.skill.done(obs)
+
+    def __repr__(self) -> str:
+        return f"FromRest({self.skill!r})"
 REST_PADDLE: float = 0.95
 """Measured paddle opening at which the gripper counts as at rest."""
 REST_LIFT: float = 0.02
@@ -1263,7 +1334,7 @@ def learn_gap_skill(
         name or "learned_" + "_".join(goal.dims), goal, goal_error=goal_error,
         patience=patience, error_name=goal.name,
     )
-    return GapSkillFit(skill, learner, n_improving)
+    return GapSkillFit(FromRest(skill), learner, n_improving)
 
 
 # ================================================================ the unguided baseline
@@ -1397,7 +1468,7 @@ def learn_unguided_skill(
         return None
     skill = fit.learner.to_skill(name, _no_goal_error, goal_error=None, patience=10,
                                  error_name="task_reward")
-    return GapSkillFit(skill, fit.learner, fit.n_improving)
+    return GapSkillFit(FromRest(skill), fit.learner, fit.n_improving)
 
 
 _UNGUIDED_GOAL = ExplorationGoal(

@@ -49,11 +49,13 @@ __all__ = [
 
 # the agent living in the world (issue 4)
 from sporadic.strategy._training import ApproachCharger as ApproachCharger  # noqa: E402
+from sporadic.strategy._training import ChargeOnArrival as ChargeOnArrival  # noqa: E402
 from sporadic.strategy._training import EdgeTrials as EdgeTrials  # noqa: E402
 from sporadic.strategy._training import LearningLog as LearningLog  # noqa: E402
 from sporadic.strategy._training import LivingReport as LivingReport  # noqa: E402
 from sporadic.strategy._training import edge_trials as edge_trials  # noqa: E402
 from sporadic.strategy._training import imitator_skills as imitator_skills  # noqa: E402
+from sporadic.strategy._training import learned_charger as learned_charger  # noqa: E402
 from sporadic.strategy._training import live as live  # noqa: E402
 from sporadic.strategy._training import train_agent as train_agent  # noqa: E402
 from sporadic.strategy.agent import CHOICE_KINDS as CHOICE_KINDS  # noqa: E402
@@ -74,6 +76,7 @@ __all__ += [
     "REGION_RANGES",
     "Agent",
     "ApproachCharger",
+    "ChargeOnArrival",
     "EdgeTrials",
     "ExplorationRule",
     "LearningLog",
@@ -83,6 +86,7 @@ __all__ += [
     "ball_edge_gaps",
     "edge_trials",
     "imitator_skills",
+    "learned_charger",
     "live",
     "region_vector",
     "train_agent",
