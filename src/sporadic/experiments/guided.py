@@ -780,7 +780,8 @@ def check_skill(world: Any, path: Sequence[Any], start: Any, skill: Any, goal: A
 
 
 def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
-                    config: GuidedConfig, salt: int) -> dict[str, Any]:
+                    config: GuidedConfig, salt: int,
+                    candidates: Sequence[Any] | None = None) -> dict[str, Any]:
     """Explore one sub-gap until its skill reaches its goal in most checks, or the budget."""
     from sporadic.imitation.guided import GapExplorer, learn_gap_skill
     from sporadic.skills.explore import place_ball_in_view
@@ -789,7 +790,7 @@ def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
     cfg = config.exploration()
     explorer = GapExplorer(world, path, hint.start, config=cfg,
                            rng=np.random.default_rng([config.seed, salt]),
-                           reset=place_ball_in_view)
+                           reset=place_ball_in_view, candidates=candidates)
     parts, seconds, fit, rate, k = [], 0.0, None, 0.0, 0
     while seconds < budget:
         batch = explorer.run(config.tries_per_batch)
@@ -808,7 +809,8 @@ def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
         fit = new
         rate, _ = check_skill(world, path, hint.start, fit.skill, hint.goal,
                               config.skill_checks, [config.seed, salt, k],
-                              goal_error=2 * config.goal_error, reset=place_ball_in_view)
+                              goal_error=2 * config.goal_error, reset=place_ball_in_view,
+                              candidates=candidates)
         if rate >= 0.6:
             break
     return {"seconds": seconds, "traces": sum(p.n_traces for p in parts),
@@ -841,6 +843,7 @@ def _two_gaps_arm(config: GuidedConfig, imitator: Any, agent: Any, moved: tuple,
     out["subgap_goals"] = ";".join(",".join(h.goal.dims) for h in hints
                                    if first is not None and h.parent == first.parent)
     path = [agent.skills[b] for b in (first.path if first else ())] or [agent.skills[0]]
+    own = list(agent.skills)
     world = _exploration_world(agent)
     budget = 0.5 * config.budget
     learned = []
@@ -850,7 +853,10 @@ def _two_gaps_arm(config: GuidedConfig, imitator: Any, agent: Any, moved: tuple,
                         f"{name}_seconds": None, f"{name}_traces": 0})
             continue
         p = path + (extra if extra is not None else [learned[-1]])
-        res = _explore_subgap(hint, p, world, budget, config, salt=7 if name == "gap1" else 8)
+        # the first skill to reach the start is chosen from the own skills and those
+        # learned so far (the second gap begins where the learned lift ends)
+        res = _explore_subgap(hint, p, world, budget, config, salt=7 if name == "gap1" else 8,
+                              candidates=[*own, *learned])
         ok = res["skill"] is not None and res["check"] >= 0.6
         out.update({f"{name}_learned": ok, f"{name}_check": res["check"],
                     f"{name}_seconds": res["seconds"], f"{name}_traces": res["traces"]})
