@@ -278,9 +278,10 @@ def explore(
         else:
             place_anywhere(world, gen)
 
+    from rich.console import Console
     from rich.progress import Progress
 
-    with Progress(disable=not progress, transient=True) as bar:
+    with Progress(disable=not progress, transient=True, console=Console(stderr=True)) as bar:
         task = bar.add_task("exploring", total=int(n_traces))
         while len(A_list) < n_traces:
             start_episode()

@@ -544,6 +544,7 @@ class _Progress:
 
     def __enter__(self) -> _Progress:
         if self.enabled:
+            from rich.console import Console
             from rich.progress import (
                 BarColumn,
                 Progress,
@@ -559,6 +560,7 @@ class _Progress:
                 TextColumn("{task.fields[info]}"),
                 TimeElapsedColumn(),
                 TimeRemainingColumn(),
+                console=Console(stderr=True),  # stdout stays for results
             )
             self._p.__enter__()
             self._task = self._p.add_task("living", total=self.total, info="")
