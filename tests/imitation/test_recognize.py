@@ -305,6 +305,15 @@ def test_a_run_of_low_votes_without_evidence_is_explained_and_decoded():
     assert [(g.t_start, g.t_end) for g in online.missing_links] == [(4, 8)]
     rec = recognize(RecognitionModel(**kw, novelty=near), min_gap=2, evidence_reach=2)
     assert [(g.t_start, g.t_end) for g in rec.missing_links] == [(4, 8)]
+    # ... unless asked to apply the same condition: no evidence, no link
+    online = recognize(model, decoding="online", online_evidence=True)
+    assert online.missing_links == ()
+    _check_tiling(online, model)
+    with_near = RecognitionModel(**kw, novelty=near)
+    for reach, links in ((1, []), (2, [(4, 8)])):
+        online = recognize(with_near, decoding="online", online_evidence=True,
+                           evidence_reach=reach)
+        assert [(g.t_start, g.t_end) for g in online.missing_links] == links
 
 
 def test_evidence_arguments_are_checked():

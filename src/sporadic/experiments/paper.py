@@ -751,7 +751,8 @@ def recognize_episode(
         if m in DECODERS:
             rec = recognize(model, decoding=m, min_gap=cfg.min_gap,
                             min_explained=cfg.min_explained,
-                            evidence_reach=cfg.vote_window // 2)
+                            evidence_reach=cfg.vote_window // 2,
+                            online_evidence=cfg.link_evidence)
         elif m == "argmax":
             rec = recognize_argmax(model)
         else:

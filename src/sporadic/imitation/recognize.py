@@ -1074,11 +1074,19 @@ def _decode_viterbi(prep: _Prepared, theta: float, min_gap: int, min_explained: 
     return _assemble(prep, transitions, gaps, "viterbi", theta, log_likelihood)
 
 
-def _decode_online(prep: _Prepared, theta: float) -> Recognition:
+def _decode_online(prep: _Prepared, theta: float, evidence_reach: int | None = None
+                   ) -> Recognition:
     model = prep.model
     n_obs, n_regions, n_skills = model.n_steps, prep.S, prep.B
     op = prep.op
     low = model.step_votes.max(axis=1) < theta
+    if evidence_reach is not None and model.novelty is not None:
+        # the evidence condition on the missing links (as the viterbi decoder's): a run of
+        # low votes with no evidence step within reach is the current skill going on
+        ev = np.asarray(model.novelty, dtype=bool)
+        for a, b in _runs(low):
+            if not ev[max(0, a - evidence_reach):min(low.shape[0], b + evidence_reach)].any():
+                low[a:b] = False
     rows = np.arange(n_regions)
     transitions: list[Transition] = []
     gaps: list[tuple[int, int, str]] = []
@@ -1155,6 +1163,7 @@ def recognize(
     min_gap: int = MIN_GAP,
     min_explained: int = MIN_EXPLAINED,
     evidence_reach: int = 0,
+    online_evidence: bool = False,
 ) -> Recognition:
     r"""RECOGNIZE (Alg. 1): decode an observed episode into :math:`\Gamma` and :math:`\Psi`.
 
@@ -1172,7 +1181,12 @@ def recognize(
     evidence_reach : int >= 0
         ``"viterbi"`` with ``model.novelty``: how far from a run of unexplained steps its
         evidence may lie (see :func:`explained_segments`). ``"online"`` ignores the novelty
-        (Alg. 1 as printed declares a link from the votes alone).
+        (Alg. 1 as printed declares a link from the votes alone) unless ``online_evidence``.
+    online_evidence : bool
+        ``"online"`` with ``model.novelty``: a run of steps whose best vote is below theta
+        is a missing link only with an evidence step within ``evidence_reach`` steps of it
+        (the viterbi decoder's condition); otherwise Alg. 1 goes on with the current skill.
+        False (default): Alg. 1 as printed.
 
     Returns
     -------
@@ -1284,7 +1298,7 @@ def recognize(
     evidence_reach = _check_reach("evidence_reach", evidence_reach)
     prep = _Prepared(model)
     if decoding == "online":
-        return _decode_online(prep, theta)
+        return _decode_online(prep, theta, evidence_reach if online_evidence else None)
     return _decode_viterbi(prep, theta, min_gap, min_explained, evidence_reach)
 
 
