@@ -1,6 +1,6 @@
 """Guided against unguided exploration: how much exploration the hints of RECOGNIZE save.
 
-Run (about 30-40 min on 2 cores; resumable -- rerun the same command to finish a stopped
+Run (about 40 min on 2 idle cores; resumable -- rerun the same command to finish a stopped
 sweep):
 
     OPENBLAS_NUM_THREADS=1 MUJOCO_GL=egl .venv/bin/python benchmarks/guided.py --seeds 20
@@ -89,7 +89,7 @@ def fmt(m: float, lo: float, hi: float, censored: int, unit: str = "") -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="seeds per condition")
-    ap.add_argument("--budget", type=float, default=6000.0,
+    ap.add_argument("--budget", type=float, default=4000.0,
                     help="cap on the exploration spent per trial (simulated s)")
     ap.add_argument("--workers", type=int, default=2, help="worker processes")
     ap.add_argument("--out", default=str(REPO / "runs" / "bench-guided"), help="sweep directory")
