@@ -293,19 +293,19 @@ class GuidedConfig:
     """Task success at which the loop stops."""
     credit_weight: float = 0.5
     """Weight of a credited (understood) transition relative to one own run."""
-    delta_low: tuple[float, float, float, float] = (-0.02, -0.06, -0.6, -0.03)
+    delta_low: tuple[float, float, float, float] = GapExplorationConfig.delta_low
     """Lowest per-step change of (v, omega, paddle, lift) of a random action."""
-    delta_high: tuple[float, float, float, float] = (0.02, 0.06, 0.6, 0.03)
+    delta_high: tuple[float, float, float, float] = GapExplorationConfig.delta_high
     """Highest per-step change of (v, omega, paddle, lift) of a random action."""
-    hold: tuple[float, float] = (1.0, 3.0)
+    hold: tuple[float, float] = GapExplorationConfig.hold
     """Range (s) an action is held."""
-    actions_per_try: int = 1
+    actions_per_try: int = GapExplorationConfig.actions_per_try
     """Random actions chained in one try (1: every trace starts at the start condition)."""
-    tries_per_episode: int = 8
+    tries_per_episode: int = GapExplorationConfig.tries_per_episode
     """Tries before the world is reset."""
-    rest_time: float = 0.5
+    rest_time: float = GapExplorationConfig.rest_time
     """Seconds with the gripper at rest between tries."""
-    reach_time: float = 20.0
+    reach_time: float = GapExplorationConfig.reach_time
     """Simulated seconds a skill may run to reach the start condition."""
     follow_time: tuple[float, float] = (0.0, 30.0)
     """Unguided: range (s) the own strategy is followed before a try."""
@@ -452,24 +452,24 @@ def _hint_order(hints: Sequence[Any]) -> list[Any]:
     return sorted(hints, key=lambda h: (not h.goal.novel, -(h.link.t_end - h.link.t_start)))
 
 
-def _test(agent: Any, config: GuidedConfig) -> Any:
+def _test(agent: Any, config: GuidedConfig, *, final: bool = False) -> Any:
+    """Task-success test episodes: the loop's sequential test, or ``final`` the last one.
+
+    The final test, after learning, runs on fresh starts (not those the loop stopped on)
+    and to the end.
+    """
     from sporadic.imitation.guided import delivery_trials
     from sporadic.skills.explore import place_ball_in_view
 
-    # a sequential test: stop as soon as the failures rule out the success goal
-    stop = config.n_test - math.ceil(config.success_goal * config.n_test - 1e-9) + 1
-    return delivery_trials(agent, config.n_test, seed=np.random.default_rng([config.seed, 97]),
+    if final:
+        n, salt, stop = config.n_final, 98, None
+    else:
+        # a sequential test: stop as soon as the failures rule out the success goal
+        n, salt = config.n_test, 97
+        stop = config.n_test - math.ceil(config.success_goal * config.n_test - 1e-9) + 1
+    return delivery_trials(agent, n, seed=np.random.default_rng([config.seed, salt]),
                            time_limit=config.test_time, reset=place_ball_in_view,
                            stop_after_failures=stop)
-
-
-def _final_test(agent: Any, config: GuidedConfig) -> Any:
-    """The task success after learning, on fresh starts (not those the loop stopped on)."""
-    from sporadic.imitation.guided import delivery_trials
-    from sporadic.skills.explore import place_ball_in_view
-
-    return delivery_trials(agent, config.n_final, seed=np.random.default_rng([config.seed, 98]),
-                           time_limit=config.test_time, reset=place_ball_in_view)
 
 
 def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
@@ -708,7 +708,7 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
     if res["skill_id"] is not None and config.n_final > 0:
         # the loop stops on the first test that reaches the goal: re-measured on fresh
         # starts, so that the reported success is not the lucky draw that stopped it
-        final = _final_test(agent, config)
+        final = _test(agent, config, final=True)
         out["final_success"] = final.rate
         out["final_measured"] = True
     else:

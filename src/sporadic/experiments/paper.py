@@ -303,18 +303,6 @@ class TrainedImitator:
         return cls(knowledge, skill, dict(meta["stats"]), d)
 
 
-def _own_error_traces(agent, skill: int) -> tuple[np.ndarray, np.ndarray]:
-    """Skill ``skill``'s error over each of the agent's own runs of it: (errors, lengths)."""
-    a = agent.step_arrays()
-    errs, lengths = [], []
-    for r in np.unique(a["run"][a["skill"] == skill]):
-        m = a["run"] == r
-        e = np.r_[a["error_before"][m, skill][:1], a["error_after"][m, skill]]
-        errs.append(e)
-        lengths.append(e.shape[0])
-    return np.concatenate(errs), np.asarray(lengths)
-
-
 def _own_all_error_traces(agent) -> tuple[np.ndarray, np.ndarray]:
     """Every skill's error over each of the agent's own runs: (errors (N, B), lengths)."""
     a = agent.step_arrays()
@@ -388,7 +376,7 @@ def train_imitator(
     t2 = time.perf_counter()
     votes = []
     for b in range(agent.n_skills):
-        e, n = _own_error_traces(agent, b)
+        e, n = agent.error_traces(b)
         votes.append(SkillVotes(window=cfg.vote_window, prior=cfg.vote_prior).fit(e, n))
     ra = agent.run_arrays()
     own_range = change_range(*_own_all_error_traces(agent), span=cfg.vote_window)

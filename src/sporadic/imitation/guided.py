@@ -871,6 +871,10 @@ class ExplorationBatch:
 
 REST_MAX: float = 3.0
 """Longest rest between tries (s)."""
+REST_PADDLE: float = 0.95
+"""Measured paddle opening at which the gripper counts as at rest."""
+REST_LIFT: float = 0.02
+"""Measured lift height (m) below which the gripper counts as at rest."""
 HELD_H_B: float = 0.02
 """``h_b`` (m) above which a ball counts as held up (no rest then: it would drop it)."""
 
@@ -904,7 +908,7 @@ class FromRest:
         self.skill = skill
         self.name = skill.name
         self._max_steps = max(1, int(round(REST_MAX / dt)))
-        self._resting, self._steps = False, 0
+        self._resting, self._steps, self._first = False, 0, True
 
     def __getattr__(self, name: str) -> Any:
         if name == "skill":  # not set yet (while unpickling)
@@ -940,10 +944,6 @@ class FromRest:
 
     def __repr__(self) -> str:
         return f"FromRest({self.skill!r})"
-REST_PADDLE: float = 0.95
-"""Measured paddle opening at which the gripper counts as at rest."""
-REST_LIFT: float = 0.02
-"""Measured lift height (m) below which the gripper counts as at rest."""
 
 
 def _default_reset(world: Any, rng: np.random.Generator) -> None:
@@ -1004,8 +1004,8 @@ class _Recorder:
             if not ok:
                 return False, k + 1
             if k + 1 >= n_min:
-                v, omega, paddle, lift = self.world.actuator_values(self.robot)
-                if paddle >= REST_PADDLE and lift <= REST_LIFT and abs(v) < 0.05:
+                a = self.world.actuator_values(self.robot)
+                if gripper_at_rest(a) and abs(a[0]) < 0.05:
                     return True, k + 1
         return True, n_max
 
@@ -1100,8 +1100,8 @@ def reach_start(world: Any, path: Sequence[Any], start: StartCondition, *,
     return False, spent
 
 
-def _closest_skill(path: Sequence[Any], start: StartCondition, now: Any) -> Any:
-    """The skill of ``path`` with the lowest error at the start's :math:`o_a` (first if tied).
+def _closest_skill(skills: Sequence[Any], start: StartCondition, now: Any) -> Any:
+    """The skill of ``skills`` with the lowest error at the start's :math:`o_a` (first if tied).
 
     :math:`o_a` as an :class:`~sporadic.world.Observation`: the six fields of the paper's
     ``o`` from the start condition, the charger and battery as the robot perceives them
@@ -1113,8 +1113,8 @@ def _closest_skill(path: Sequence[Any], start: StartCondition, now: Any) -> Any:
         theta_z=float(o[5]), ball_in_view=bool(o[2] > 0), d_c=float(now.d_c),
         theta_c=float(now.theta_c), battery=float(now.battery),
     )
-    errors = [float(sk.error(o_a)) for sk in path]
-    return path[int(np.argmin(errors))]
+    errors = [float(sk.error(o_a)) for sk in skills]
+    return skills[int(np.argmin(errors))]
 
 
 class GapExplorer:

@@ -214,20 +214,20 @@ def _check_theta(value: object, name: str = "theta") -> float:
     return theta
 
 
-def _check_count(name: str, value: object) -> int:
+def _check_steps(name: str, value: object, least: int) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer >= 1; got {type(value).__name__}")
-    if int(value) < 1:
-        raise ValueError(f"{name} must be >= 1 (a number of steps); got {value}")
+        raise TypeError(f"{name} must be an integer >= {least}; got {type(value).__name__}")
+    if int(value) < least:
+        raise ValueError(f"{name} must be >= {least} (a number of steps); got {value}")
     return int(value)
+
+
+def _check_count(name: str, value: object) -> int:
+    return _check_steps(name, value, 1)
 
 
 def _check_reach(name: str, value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer >= 0; got {type(value).__name__}")
-    if int(value) < 0:
-        raise ValueError(f"{name} must be >= 0 (a number of steps); got {value}")
-    return int(value)
+    return _check_steps(name, value, 0)
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -555,6 +555,14 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
+def _drop_unsupported(low: np.ndarray, evidence: np.ndarray, reach: int) -> None:
+    """Clear (in place) every run of ``low`` with no ``evidence`` step within ``reach`` of it."""
+    n = low.shape[0]
+    for a, b in _runs(low):
+        if not evidence[max(0, a - reach):min(n, b + reach)].any():
+            low[a:b] = False
+
+
 def explained_segments(
     step_votes: np.ndarray,
     theta: float,
@@ -643,10 +651,7 @@ def explained_segments(
                 f"evidence must be a bool array of shape (T-1,) = ({n_step},); got dtype "
                 f"{ev.dtype} and shape {ev.shape}"
             )
-        reach = _check_reach("reach", reach)
-        for a, b in _runs(low):
-            if not ev[max(0, a - reach):min(n_step, b + reach)].any():
-                low[a:b] = False
+        _drop_unsupported(low, ev, _check_reach("reach", reach))
     gaps = tuple((a, b) for a, b in _runs(low))
     segments = []
     start = 0
@@ -1083,10 +1088,7 @@ def _decode_online(prep: _Prepared, theta: float, evidence_reach: int | None = N
     if evidence_reach is not None and model.novelty is not None:
         # the evidence condition on the missing links (as the viterbi decoder's): a run of
         # low votes with no evidence step within reach is the current skill going on
-        ev = np.asarray(model.novelty, dtype=bool)
-        for a, b in _runs(low):
-            if not ev[max(0, a - evidence_reach):min(low.shape[0], b + evidence_reach)].any():
-                low[a:b] = False
+        _drop_unsupported(low, np.asarray(model.novelty, dtype=bool), evidence_reach)
     rows = np.arange(n_regions)
     transitions: list[Transition] = []
     gaps: list[tuple[int, int, str]] = []
