@@ -481,7 +481,7 @@ class ApproachGoal:
 
 
 class PushBall:
-    """Push a ball along the floor towards the platform (open paddles, lift down).
+    """Push a ball along the floor towards the platform (lift down).
 
     Phases: ``retreat`` -- back off 1.2 s so the ball leaves the mouth; ``behind`` -- from
     the ball's estimated position ``b`` (image width and
@@ -493,9 +493,34 @@ class PushBall:
     line to the platform by more than 45 deg, or out of view, retreat and go behind it again. Done
     when the robot reaches the platform (``d_z`` < :data:`GOAL_DISTANCE` + 0.4), or timed
     out. The ball cannot climb the vertical side, so pushing never delivers.
+
+    A ball at a wall (or in a corner): when the stage point ``b - 0.6 u`` lies more than
+    :attr:`pin_tolerance` outside the reachable field (0.45 m from the walls), nobody can
+    get behind the ball, and pushing it from the field side only presses it into the wall
+    (measured: a robot pushing along a wall cannot turn off it with the ball against the
+    wall-side paddle). So ``behind`` hands over to four wall phases that pull the ball
+    off the wall first, with the paddles and never the lift (``h_b`` stays on the floor):
+    ``wall_catch`` -- drive at the ball as :class:`ApproachBall` does until it sits
+    between the open paddles (lost from view or 15 s: ``retreat``); ``wall_grip`` -- stand
+    and close the paddles until they stop moving (closed on nothing: release);
+    ``wall_pull`` -- back off with the ball gripped at 0.3 m/s, the way the robot came,
+    which is open field, until ``b - 0.6 u`` lies :attr:`pull_margin` inside the reachable
+    field, or the rear nears a wall, or after :attr:`pull_steps` steps; ``wall_release``
+    -- stand and open the paddles; then ``retreat`` and the normal phases. (Turning on the
+    spot with the gripped ball, to push on at once, was tried: the ball drags on the
+    floor and the robot pivots about it.) Where the stage point is reachable nothing
+    changes: the paddles stay open.
     """
 
     name = "push_ball"
+
+    pin_tolerance = 0.05
+    """How far (m) the stage point may lie outside the reachable field before the ball
+    counts as pinned against a wall."""
+    pull_margin = 0.15
+    """How far (m) inside the reachable field the stage point must be to end a pull."""
+    pull_steps = 60
+    """Longest pull (control steps; 6 s at 0.3 m/s, about 1.8 m)."""
 
     def __init__(
         self,
@@ -520,10 +545,29 @@ class PushBall:
         self._phase = "retreat"
         self._phase_steps = 0
         self._ball = None
+        self._last_paddle = None
+        self._still = 0
 
     def _next(self, phase: str) -> None:
         self._phase = phase
         self._phase_steps = 0
+        self._last_paddle = None
+        self._still = 0
+
+    @staticmethod
+    def _excess(b: np.ndarray, u: np.ndarray, lim: float) -> float:
+        """How far (m, per axis, the larger) ``b - 0.6 u`` lies outside ``[-lim, lim]^2``."""
+        return float(np.max(np.abs(b - 0.6 * u)) - lim)
+
+    def _paddles_still(self, actuators: np.ndarray) -> bool:
+        """Whether the measured paddle opening stopped changing (2 steps in a row)."""
+        paddle = float(actuators[2])
+        if self._last_paddle is not None and abs(paddle - self._last_paddle) < 0.003:
+            self._still += 1
+        else:
+            self._still = 0
+        self._last_paddle = paddle
+        return self._still >= 2
 
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
         """Command (4,) of the current phase."""
@@ -532,6 +576,8 @@ class PushBall:
         pose = pose_from_landmarks(obs, self.platform_center, self.charger_center)
         if obs.ball_in_view:
             self._ball = self._eye._ball_estimate(obs, pose)
+        if self._phase.startswith("wall_"):
+            return self._act_wall(obs, np.asarray(actuators, dtype=float), pose)
         if obs.d_z < GOAL_DISTANCE + 0.4:
             self.arrived = True
             return _command(0.0, 0.0, 1.0, 0.0)
@@ -540,11 +586,15 @@ class PushBall:
         b = self._ball
         u = np.asarray(self.platform_center, dtype=float) - b
         u /= max(float(np.linalg.norm(u)), 1e-6)
+        lim = 0.5 * FIELD_SIZE - 0.45
         if self._phase == "retreat":
             if self._phase_steps >= 12:
                 self._next("behind")
             return _command(-0.3, 0.0, 1.0, 0.0)
         if self._phase == "behind":
+            if self._excess(b, u, lim) > self.pin_tolerance:
+                self._next("wall_catch")
+                return self._act_wall(obs, np.asarray(actuators, dtype=float), pose)
             stage = b - 0.6 * u
             to_ball = b - pose[:2]
             # If the ball lies between robot and stage point, pass it on the near side.
@@ -552,7 +602,6 @@ class PushBall:
                 side = np.array([-u[1], u[0]])
                 side = side if float(np.dot(pose[:2] - b, side)) > 0 else -side
                 stage = b + 0.7 * side - 0.3 * u
-            lim = 0.5 * FIELD_SIZE - 0.45
             stage = np.clip(stage, -lim, lim)
             v, omega, dist = _steer_to(pose, stage, v_max=0.5)
             if dist < 0.15 or self._phase_steps > 100:
@@ -572,6 +621,39 @@ class PushBall:
             return _command(0.0, 0.0, 1.0, 0.0)
         omega = float(np.clip(obs.theta_z - 1.5 * obs.x_b, -0.5, 0.5))
         return _command(0.25, omega, 1.0, 0.0)
+
+    def _act_wall(self, obs: Observation, actuators: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        """Command (4,) of the wall phases: catch, grip, pull back, release."""
+        if self._phase == "wall_catch":
+            if self._eye._grippable(obs):
+                self._next("wall_grip")
+                return _command(0.0, 0.0, 0.0, 0.0)
+            if not obs.ball_in_view or self._phase_steps > 150:
+                self._next("retreat")
+                return _command(0.0, 0.0, 1.0, 0.0)
+            omega = float(np.clip(-2.0 * obs.x_b, -1.5, 1.5))
+            closeness = np.clip((GRIP_WIDTH + 0.02 - obs.w_b) / 0.25, 0.0, 1.0)
+            v = (0.08 + 0.32 * closeness) * max(0.0, 1.0 - 2.5 * abs(obs.x_b))
+            return _command(v, omega, 1.0, 0.0)
+        if self._phase == "wall_grip":
+            if self._paddles_still(actuators) or self._phase_steps > 40:
+                self._next("wall_pull" if actuators[2] > 0.1 else "wall_release")
+            return _command(0.0, 0.0, 0.0, 0.0)
+        if self._phase == "wall_pull":
+            b = self._ball
+            u = np.asarray(self.platform_center, dtype=float) - b
+            u /= max(float(np.linalg.norm(u)), 1e-6)
+            free = self._excess(b, u, 0.5 * FIELD_SIZE - 0.45) < -self.pull_margin
+            rear = pose[:2] - 0.6 * np.array([math.cos(pose[2]), math.sin(pose[2])])
+            blocked = float(np.max(np.abs(rear))) > 0.5 * FIELD_SIZE - 0.1
+            if free or blocked or self._phase_steps > self.pull_steps:
+                self._next("wall_release")
+                return _command(0.0, 0.0, 0.0, 0.0)
+            return _command(-0.3, 0.0, 0.0, 0.0)
+        # wall_release
+        if (self._paddles_still(actuators) and actuators[2] > 0.9) or self._phase_steps > 40:
+            self._next("retreat")
+        return _command(0.0, 0.0, 1.0, 0.0)
 
     def done(self, obs: Observation) -> bool:
         """At the platform, or timed out."""
