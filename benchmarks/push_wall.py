@@ -174,8 +174,12 @@ def draw_start(kind: str, seed: int, index: int) -> tuple[np.ndarray, np.ndarray
         off = rng.uniform(BALL_RADIUS + 0.02, WALL_BAND)
         along = rng.uniform(-half + BALL_RADIUS + 0.02, half - BALL_RADIUS - 0.02)
         side = int(rng.integers(4))
-        xy = [np.array([along, half - off]), np.array([along, -half + off]),
-              np.array([half - off, along]), np.array([-half + off, along])][side]
+        xy = [
+            np.array([along, half - off]),
+            np.array([along, -half + off]),
+            np.array([half - off, along]),
+            np.array([-half + off, along]),
+        ][side]
         if np.max(np.abs(xy - c)) < 0.5 + 0.35:
             continue
         if np.hypot(*(xy - pose[:2])) < 0.7:
@@ -214,9 +218,16 @@ def run_episode(job: tuple[str, str, int, int, float]) -> dict:
                 skill = approach
             skill.start(obs)
     return {
-        "kind": kind, "variant": variant, "index": index, "success": success,
-        "time": w.time, "end": end, "pushes": pushes, "push_timeouts": push_timeouts,
-        "gap": float(ball_edge_gaps(w)[0]), "start": (pose.tolist(), ball.tolist()),
+        "kind": kind,
+        "variant": variant,
+        "index": index,
+        "success": success,
+        "time": w.time,
+        "end": end,
+        "pushes": pushes,
+        "push_timeouts": push_timeouts,
+        "gap": float(ball_edge_gaps(w)[0]),
+        "start": (pose.tolist(), ball.tolist()),
     }
 
 
@@ -231,8 +242,12 @@ def main() -> None:
     if not 1 <= args.workers <= 2:
         raise SystemExit(f"--workers must be 1 or 2; got {args.workers}")
     kinds = [k for k in args.kinds.split(",") if k]
-    jobs = [(k, v, args.seed, i, args.time_limit)
-            for k in kinds for i in range(args.episodes) for v in VARIANTS]
+    jobs = [
+        (k, v, args.seed, i, args.time_limit)
+        for k in kinds
+        for i in range(args.episodes)
+        for v in VARIANTS
+    ]
     t0 = time.perf_counter()
     if args.workers == 1:
         results = [run_episode(j) for j in jobs]
@@ -240,10 +255,14 @@ def main() -> None:
         with mp.get_context("spawn").Pool(args.workers) as pool:
             results = pool.map(run_episode, jobs, chunksize=1)
     wall = time.perf_counter() - t0
-    print(f"{args.episodes} episodes per start kind, <= {args.time_limit:g} s each, "
-          f"seed {args.seed}, {args.workers} workers, wall {wall:.0f} s")
-    print(f"{'start':>7} {'push':>4} {'success':>8} {'median s':>9} {'pushes':>7} "
-          f"{'push t/o':>8} {'tipped':>6}")
+    print(
+        f"{args.episodes} episodes per start kind, <= {args.time_limit:g} s each, "
+        f"seed {args.seed}, {args.workers} workers, wall {wall:.0f} s"
+    )
+    print(
+        f"{'start':>7} {'push':>4} {'success':>8} {'median s':>9} {'pushes':>7} "
+        f"{'push t/o':>8} {'tipped':>6}"
+    )
     rates = {}
     for k in kinds:
         for v in VARIANTS:
@@ -251,18 +270,28 @@ def main() -> None:
             ok = [r for r in rs if r["success"]]
             rates[(k, v)] = len(ok) / max(len(rs), 1)
             med = np.median([r["time"] for r in ok]) if ok else float("nan")
-            print(f"{k:>7} {v:>4} {rates[(k, v)]:8.2f} {med:9.1f} "
-                  f"{np.mean([r['pushes'] for r in rs]):7.1f} "
-                  f"{sum(r['push_timeouts'] for r in rs):8d} "
-                  f"{sum(r['end'] == 'tipped' for r in rs):6d}")
+            print(
+                f"{k:>7} {v:>4} {rates[(k, v)]:8.2f} {med:9.1f} "
+                f"{np.mean([r['pushes'] for r in rs]):7.1f} "
+                f"{sum(r['push_timeouts'] for r in rs):8d} "
+                f"{sum(r['end'] == 'tipped' for r in rs):6d}"
+            )
         for v in VARIANTS:
-            failed = [r["index"] for r in results
-                      if r["kind"] == k and r["variant"] == v and not r["success"]]
+            failed = [
+                r["index"]
+                for r in results
+                if r["kind"] == k and r["variant"] == v and not r["success"]
+            ]
             print(f"  {k} {v} failed starts: {failed}")
         if rates[(k, "old")] > 0:
             print(f"  {k} new/old success ratio {rates[(k, 'new')] / rates[(k, 'old')]:.2f}")
-    print(" ".join(f"{k}_success_{v}={rates.get((k, v), float('nan')):.2f}"
-                   for k in ("wall", "random") for v in VARIANTS))
+    print(
+        " ".join(
+            f"{k}_success_{v}={rates.get((k, v), float('nan')):.2f}"
+            for k in ("wall", "random")
+            for v in VARIANTS
+        )
+    )
 
 
 if __name__ == "__main__":
