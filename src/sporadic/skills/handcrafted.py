@@ -506,10 +506,12 @@ class PushBall:
     ``wall_pull`` -- back off with the ball gripped at 0.3 m/s, the way the robot came,
     which is open field, until ``b - 0.6 u`` lies :attr:`pull_margin` inside the reachable
     field, or the rear nears a wall, or after :attr:`pull_steps` steps; ``wall_release``
-    -- stand and open the paddles; then ``retreat`` and the normal phases. (Turning on the
-    spot with the gripped ball, to push on at once, was tried: the ball drags on the
-    floor and the robot pivots about it.) Where the stage point is reachable nothing
-    changes: the paddles stay open.
+    -- stand and open the paddles; then ``retreat``, and ``behind`` goes round the ball
+    on a circle of :attr:`orbit_radius` (the way that stays in the field, else the shorter;
+    the normal side pass clipped the ball and pushed it back to the wall) to the stage
+    point, then the normal phases. (Turning on the spot with the gripped ball, to push on
+    at once, was tried: the ball drags on the floor and the robot pivots about it.) Where
+    the stage point is reachable nothing changes: the paddles stay open.
     """
 
     name = "push_ball"
@@ -519,6 +521,8 @@ class PushBall:
     counts as pinned against a wall."""
     pull_margin = 0.15
     """How far (m) inside the reachable field the stage point must be to end a pull."""
+    orbit_radius = 0.8
+    """Radius (m) of the circle about the ball on which the robot goes round it after a pull."""
     pull_steps = 60
     """Longest pull (control steps; 6 s at 0.3 m/s, about 1.8 m)."""
 
@@ -547,6 +551,8 @@ class PushBall:
         self._ball = None
         self._last_paddle = None
         self._still = 0
+        self._pulled = None
+        self._orbit = None
 
     def _next(self, phase: str) -> None:
         self._phase = phase
@@ -596,6 +602,13 @@ class PushBall:
                 self._next("wall_catch")
                 return self._act_wall(obs, np.asarray(actuators, dtype=float), pose)
             stage = b - 0.6 * u
+            if self._orbit is not None:
+                target, there = self._orbit_target(pose, b, stage, lim)
+                v, omega, dist = _steer_to(pose, target, v_max=0.5)
+                if (there and dist < 0.15) or self._phase_steps > 200:
+                    self._orbit = None
+                    self._next("face")
+                return _command(v, omega, 1.0, 0.0)
             to_ball = b - pose[:2]
             # If the ball lies between robot and stage point, pass it on the near side.
             if float(np.dot(to_ball, u)) < 0.0 and float(np.linalg.norm(to_ball)) < 1.2:
@@ -637,6 +650,7 @@ class PushBall:
             return _command(v, omega, 1.0, 0.0)
         if self._phase == "wall_grip":
             if self._paddles_still(actuators) or self._phase_steps > 40:
+                self._pulled = 0.0 if actuators[2] > 0.1 else None
                 self._next("wall_pull" if actuators[2] > 0.1 else "wall_release")
             return _command(0.0, 0.0, 0.0, 0.0)
         if self._phase == "wall_pull":
@@ -652,8 +666,45 @@ class PushBall:
             return _command(-0.3, 0.0, 0.0, 0.0)
         # wall_release
         if (self._paddles_still(actuators) and actuators[2] > 0.9) or self._phase_steps > 40:
+            self._orbit = self._pulled
+            self._pulled = None
             self._next("retreat")
         return _command(0.0, 0.0, 1.0, 0.0)
+
+    def _orbit_target(
+        self, pose: np.ndarray, b: np.ndarray, stage: np.ndarray, lim: float
+    ) -> tuple[np.ndarray, bool]:
+        """(point to steer to, whether it is the stage point) going round the ball ``b``.
+
+        On the circle of radius :attr:`orbit_radius` about the ball, 40 deg ahead of the
+        robot's angle, the way round (chosen once per orbit) that stays inside the reachable
+        field, else the shorter one; the stage point itself once within 40 deg of it.
+        """
+        rel = pose[:2] - b
+        phi = math.atan2(rel[1], rel[0])
+        goal = math.atan2(stage[1] - b[1], stage[0] - b[0])
+        gap = (goal - phi + math.pi) % (2 * math.pi) - math.pi
+        if self._orbit == 0.0:
+            best = None
+            for sense in (1.0, -1.0):
+                sweep = gap if gap * sense > 0 else gap + sense * 2 * math.pi
+                angles = phi + np.linspace(0.0, sweep, 13)
+                pts = b[None, :] + self.orbit_radius * np.column_stack(
+                    [np.cos(angles), np.sin(angles)]
+                )
+                out = float(np.max(np.abs(pts))) - lim
+                key = (out > 0.0, abs(sweep))
+                if best is None or key < best[0]:
+                    best = (key, sense)
+            self._orbit = best[1]
+        ahead = gap * self._orbit
+        if ahead < 0.0:
+            ahead += 2 * math.pi
+        if ahead < 0.7 or ahead > 2 * math.pi - 0.3:
+            return stage, True
+        a = phi + self._orbit * 0.7
+        target = b + self.orbit_radius * np.array([math.cos(a), math.sin(a)])
+        return np.clip(target, -lim, lim), False
 
     def done(self, obs: Observation) -> bool:
         """At the platform, or timed out."""
