@@ -102,14 +102,14 @@ def test_explore_saves_the_seeded_traces_a_figure_and_metrics(runs):
 
 def test_learn_skills_learns_from_the_explore_runs_and_saves_loadable_skills(runs):
     from sporadic.skills import LearnedSkill
-    from sporadic.skills.errors import approach_ball_error, approach_charger_error
+    from sporadic.skills.errors import approach_ball_error, approach_charger_way_error
 
     figures = [f"fig2_{s}_{a}" for s in ("approach_ball", "approach_charger")
                for a in ("v", "omega")] + ["approach_ball_degrees", "approach_charger_degrees"]
     config, m, report = check_run(runs["skills"], figures)
     assert config["traces"] == [str(runs["ball"]), str(runs["charger"])]
     for goal, error, n in (("approach-ball", approach_ball_error, BALL_TRACES),
-                           ("approach-charger", approach_charger_error, CHARGER_TRACES)):
+                           ("approach-charger", approach_charger_way_error, CHARGER_TRACES)):
         name = goal.replace("-", "_")
         skill = LearnedSkill.load(runs["skills"] / "models" / SKILL_FILES[goal], error=error)
         assert skill.name == name

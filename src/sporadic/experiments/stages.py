@@ -99,12 +99,12 @@ class _GoalSpec:
 
 
 def _goal_specs() -> dict[str, _GoalSpec]:
-    from sporadic.skills.errors import approach_ball_error, approach_charger_error
+    from sporadic.skills.errors import approach_ball_error, approach_charger_way_error
     from sporadic.skills.explore import (
         APPROACH_BALL_EXPLORATION,
         APPROACH_BALL_SITUATION,
         APPROACH_CHARGER_EXPLORATION,
-        APPROACH_CHARGER_SITUATION,
+        APPROACH_CHARGER_WAY_SITUATION,
     )
 
     # The settings of ex.learn_approach_ball / ex.learn_approach_charger (tests check that
@@ -115,8 +115,8 @@ def _goal_specs() -> dict[str, _GoalSpec]:
             APPROACH_BALL_SITUATION, {"cluster_threshold": 0.75}, 0.1, 30, 30.0,
         ),
         "approach-charger": _GoalSpec(
-            "approach_charger", 1, APPROACH_CHARGER_EXPLORATION, approach_charger_error,
-            APPROACH_CHARGER_SITUATION, {"cluster_threshold": 0.75, "min_improvement": 0.3},
+            "approach_charger", 1, APPROACH_CHARGER_EXPLORATION, approach_charger_way_error,
+            APPROACH_CHARGER_WAY_SITUATION, {"cluster_threshold": 0.75, "min_improvement": 0.3},
             0.05, 30, 60.0,
         ),
     }
@@ -449,12 +449,14 @@ def learn_goal(traces: Any, goal: str, rng: np.random.Generator) -> tuple[Any, A
     -------
     (LearnedSkill, SkillLearner)
     """
-    from sporadic.skills.explore import learn_skill
+    from sporadic.skills.explore import learn_skill, with_way_columns
     from sporadic.skills.pipeline import SkillLearner
 
     if goal not in GOALS:
         raise ValueError(f"goal must be one of {GOALS}; got {goal!r}")
     spec = _goal_specs()[goal]
+    if goal == "approach-charger":  # situation over the way round the platform
+        traces = with_way_columns(traces)
     learner = SkillLearner(situation=spec.situation, random_state=rng, **spec.learner)
     return learn_skill(traces, spec.error, name=spec.name, learner=learner,
                        goal_error=spec.goal_error, patience=spec.patience,

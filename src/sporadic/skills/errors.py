@@ -17,7 +17,7 @@ import numpy as np
 
 from sporadic.world import OBS_FIELDS, Observation
 from sporadic.world._mjcf import CHASSIS_FRONT, PLATFORM_HEIGHT, PLATFORM_SIZE
-from sporadic.world.perception import OBS_ALL_FIELDS, grip_image_target
+from sporadic.world.perception import OBS_ALL_FIELDS, grip_image_target, wrap_angle
 
 GRIP_TARGET = tuple(float(v) for v in grip_image_target())
 """(x_b, y_b, w_b) of a ball on the floor at the grip point: the goal of approach ball.
@@ -57,10 +57,11 @@ def _fields(obs, names: tuple[str, ...]):
     if isinstance(obs, Observation):
         return tuple(np.float64(getattr(obs, n)) for n in names), True
     a = np.asarray(obs, dtype=float)
-    if a.ndim == 0 or a.shape[-1] not in (6, 10):
+    if a.ndim == 0 or a.shape[-1] not in (6, 10, 10 + len(WAY_FIELDS)):
         raise ValueError(
             "obs must be an Observation or an array of shape (..., 6) in OBS_FIELDS order or"
-            f" (..., 10) in OBS_ALL_FIELDS order; got shape {a.shape}"
+            f" (..., 10) in OBS_ALL_FIELDS order (optionally followed by {WAY_FIELDS}); got"
+            f" shape {a.shape}"
         )
     idx = _IDX6 if a.shape[-1] == 6 else _IDX10
     missing = [n for n in names if n not in idx]
@@ -165,6 +166,103 @@ def approach_charger_error(obs, *, ok_radius: float = CHARGER_OK):
     (dc, tc), scalar = _fields(obs, ("d_c", "theta_c"))
     e = np.maximum(0.0, dc - ok_radius) + CHARGER_BEARING_WEIGHT * np.abs(tc) * np.minimum(1.0, dc)
     return _out(e, scalar)
+
+
+WAY_CLEARANCE = 0.5 * PLATFORM_SIZE * float(np.sqrt(2.0)) + 0.35
+"""Radius (m) of the disc round the platform's centre that the way to the charger keeps
+out of: half the platform's diagonal (0.71 m) plus the reach of the chassis round its axle
+centre (0.36 m at the rear corners), so that a robot on that way passes the platform's
+corners."""
+
+WAY_FIELDS = ("d_w", "theta_w")
+"""Derived columns of the way to the charger round the platform (:func:`way_to_charger`),
+appended to the 10 observation fields where a learned skill's situation uses them."""
+
+
+def way_to_charger(obs, *, clearance: float = WAY_CLEARANCE):
+    """Length and first bearing of the shortest way to the charger round the platform.
+
+    A map feature computed from the two landmarks the robot perceives, in its own frame:
+    the platform's centre ``P = d_z (cos theta_z, sin theta_z)`` is the centre of a disc of
+    radius ``clearance`` the way must not enter, the charger is at ``C = d_c (cos theta_c,
+    sin theta_c)``. If the straight segment to ``C`` keeps out of the disc, the way is that
+    segment: ``d_w = d_c``, ``theta_w = theta_c``. Otherwise it is the shortest path round
+    the disc (tangent, arc, tangent) on the side ``C`` lies on: ``d_w`` its length and
+    ``theta_w`` the bearing of the first tangent, ``theta_z +- asin(clearance / d_z)``. A
+    robot inside the disc heads out of it on that side, ``theta_z +- (pi - asin(d_z /
+    clearance))`` (straight away from the centre at the centre, along the boundary on it),
+    and its way is longer by the depth ``clearance - d_z``.
+
+    Parameters
+    ----------
+    obs : Observation or ndarray of shape (..., 10)
+        The 10-column form (:meth:`Observation.full_vector`).
+    clearance : float
+        Radius (m) of the disc; default :data:`WAY_CLEARANCE`.
+
+    Returns
+    -------
+    (d_w, theta_w) : floats, or arrays of the leading shape
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> o = np.zeros((2, 10))
+    >>> o[:, 4] = 2.0; o[:, 5] = [0.0, np.pi / 2]        # platform ahead / to the left
+    >>> o[:, 7] = 5.0                                     # charger 5 m ahead
+    >>> d, t = way_to_charger(o, clearance=1.0)
+    >>> d.round(3).tolist(), t.round(3).tolist()
+    ([5.424, 5.0], [0.524, 0.0])
+    """
+    (dz, tz, dc, tc), scalar = _fields(obs, ("d_z", "theta_z", "d_c", "theta_c"))
+    r = float(clearance)
+    px, py = dz * np.cos(tz), dz * np.sin(tz)
+    cx, cy = dc * np.cos(tc), dc * np.sin(tc)
+    t = np.clip((px * cx + py * cy) / np.maximum(dc * dc, 1e-12), 0.0, 1.0)
+    blocked = np.hypot(px - t * cx, py - t * cy) < r
+    side = np.where(px * cy - py * cx >= 0.0, 1.0, -1.0)  # C left of the line to P: pass left
+    a = np.maximum(dz, r)  # inside the disc: as if on its boundary
+    pc = np.maximum(np.hypot(cx - px, cy - py), r)
+    # angle at P between the robot and the charger, minus the two tangent angles: the arc
+    cos_p = ((-px) * (cx - px) + (-py) * (cy - py)) / np.maximum(dz * pc, 1e-12)
+    arc = np.maximum(
+        np.arccos(np.clip(cos_p, -1.0, 1.0)) - np.arccos(r / a) - np.arccos(r / pc), 0.0
+    )
+    round_len = np.sqrt(a * a - r * r) + r * arc + np.sqrt(pc * pc - r * r) + (a - dz)
+    offset = np.where(
+        dz >= r, np.arcsin(np.clip(r / a, 0.0, 1.0)), np.pi - np.arcsin(np.clip(dz / r, 0.0, 1.0))
+    )
+    round_bearing = wrap_angle(tz + side * offset)
+    d_w = np.where(blocked, round_len, dc)
+    theta_w = np.where(blocked, round_bearing, tc)
+    return _out(d_w, scalar), _out(theta_w, scalar)
+
+
+def way_columns(rows: np.ndarray) -> np.ndarray:
+    """The :data:`WAY_FIELDS` columns of 10-column observation rows, shape (..., 2)."""
+    d_w, theta_w = way_to_charger(np.asarray(rows, dtype=float))
+    return np.stack([d_w, theta_w], axis=-1)
+
+
+def approach_charger_way_error(obs, *, ok_radius: float = CHARGER_OK):
+    """Approach charger round the platform: :func:`approach_charger_error` over the way.
+
+    ``e = max(0, d_w - ok) + k |theta_w| min(1, d_w)`` with ``d_w, theta_w`` from
+    :func:`way_to_charger`: the same as :func:`approach_charger_error` wherever the
+    platform is not in the way.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> o = np.zeros((2, 10)); o[:, 4] = 9.0; o[:, 7] = [2.2, 0.1]; o[:, 8] = [0.0, 3.0]
+    >>> bool(np.all(approach_charger_way_error(o) == approach_charger_error(o)))
+    True
+    """
+    (d_w, theta_w) = way_to_charger(obs)
+    e = np.maximum(0.0, np.asarray(d_w) - ok_radius) + CHARGER_BEARING_WEIGHT * np.abs(
+        theta_w
+    ) * np.minimum(1.0, d_w)
+    return float(e) if isinstance(obs, Observation) else np.asarray(e, dtype=float)
 
 
 ERROR_FUNCTIONS = {

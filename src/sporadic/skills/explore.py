@@ -24,7 +24,13 @@ from typing import Any
 
 import numpy as np
 
-from sporadic.skills.errors import approach_ball_error, approach_charger_error
+from sporadic.skills.errors import (
+    WAY_FIELDS,
+    approach_ball_error,
+    approach_charger_error,
+    approach_charger_way_error,
+    way_columns,
+)
 from sporadic.skills.learned import LearnedSkill
 from sporadic.skills.pipeline import SkillLearner
 from sporadic.skills.traces import Traces
@@ -34,6 +40,7 @@ from sporadic.world.perception import OBS_ALL_FIELDS
 __all__ = [
     "APPROACH_BALL_EXPLORATION",
     "APPROACH_CHARGER_EXPLORATION",
+    "APPROACH_CHARGER_WAY_SITUATION",
     "REACH_STARTS",
     "Execution",
     "ExplorationConfig",
@@ -49,6 +56,7 @@ __all__ = [
     "place_anywhere",
     "place_ball_in_view",
     "place_near_platform",
+    "with_way_columns",
 ]
 
 GRIP_WIDTH = 0.47
@@ -372,13 +380,32 @@ APPROACH_BALL_SITUATION = ("v", "omega", "x_b", "y_b", "w_b")
 """Situation columns of approach ball: what moves the ball in the image (platform, lift
 and paddles do not -- "actuators that don't influence the effect can be ignored")."""
 APPROACH_CHARGER_SITUATION = ("v", "omega", "d_c", "theta_c")
-"""Situation columns of approach charger."""
+"""Situation columns of approach charger (straight at the charger)."""
+APPROACH_CHARGER_WAY_SITUATION = ("v", "omega", "theta_w")
+"""Situation columns of approach charger round the platform: the first bearing of the way
+(:func:`~sporadic.skills.errors.way_to_charger`). Its length is left out: with it, the
+turn's dependence on the bearing was lost in the PCA on some exploration seeds (learning
+seeds 1-4, 2,000 traces: from behind the platform 0.85, 0.00, 0.95, 0.75 with it, 0.80,
+0.65, 0.85, 0.75 without; from random starts 0.96-1.00 either way)."""
+
+
+def with_way_columns(traces: Traces) -> Traces:
+    """``traces`` (10 observation columns) with the :data:`WAY_FIELDS` columns appended."""
+    if tuple(traces.obs_names) != OBS_ALL_FIELDS:
+        raise ValueError(
+            f"traces need the 10 observation fields {OBS_ALL_FIELDS}; got {traces.obs_names}"
+        )
+    return Traces(
+        traces.A, traces.I, np.hstack([traces.O, way_columns(traces.O)]), traces.lengths,
+        act_names=traces.act_names, obs_names=(*traces.obs_names, *WAY_FIELDS),
+        action_kind=traces.action_kind,
+    )
 
 
 def _learn(
     world: World | None, n_traces: int, config: ExplorationConfig, error, *, name: str,
     situation: Sequence[str], rng, progress: bool, goal_error: float, patience: int,
-    learner_kwargs: dict[str, Any],
+    learner_kwargs: dict[str, Any], way: bool = False,
 ) -> LearnedResult:
     world = World() if world is None else world
     gen = _rng(rng)
@@ -388,8 +415,9 @@ def _learn(
     kwargs = {"situation": situation, "cluster_threshold": 0.75, "random_state": gen}
     kwargs.update(learner_kwargs)
     skill, learner = learn_skill(
-        traces, error, name=name, learner=SkillLearner(**kwargs), goal_error=goal_error,
-        patience=patience, error_name=name,
+        with_way_columns(traces) if way else traces, error, name=name,
+        learner=SkillLearner(**kwargs), goal_error=goal_error, patience=patience,
+        error_name=name,
     )
     t2 = time.perf_counter()
     steps = int((traces.lengths - 1).sum())
@@ -431,19 +459,27 @@ def learn_approach_charger(
     config: ExplorationConfig = APPROACH_CHARGER_EXPLORATION,
     goal_error: float = 0.05,
     patience: int = 30,
+    way_round: bool = True,
     **learner_kwargs: Any,
 ) -> LearnedResult:
-    """Explore and learn the approach-charger skill from the error over ``d_c, theta_c``.
+    """Explore and learn the approach-charger skill from the error over the charger's way.
 
-    As :func:`learn_approach_ball`, with :data:`APPROACH_CHARGER_SITUATION` and
-    ``min_improvement=0.3`` by default: only traces that lowered the error by 0.3 (about
-    0.3 m closer) are kept, since small improvements come from nearly any action here.
+    As :func:`learn_approach_ball`, with ``min_improvement=0.3`` by default: only traces
+    that lowered the error by 0.3 (about 0.3 m closer) are kept, since small improvements
+    come from nearly any action here. With ``way_round`` (default) the error is
+    :func:`~sporadic.skills.errors.approach_charger_way_error` and the situation
+    :data:`APPROACH_CHARGER_WAY_SITUATION`: distance and bearing of the way to the
+    charging spot round the platform (the straight line wherever the platform is not in
+    the way); without it, :func:`~sporadic.skills.errors.approach_charger_error` over
+    ``d_c, theta_c`` and :data:`APPROACH_CHARGER_SITUATION` (straight at the charger).
     """
     learner_kwargs = {"min_improvement": 0.3, **learner_kwargs}
+    error = approach_charger_way_error if way_round else approach_charger_error
+    situation = APPROACH_CHARGER_WAY_SITUATION if way_round else APPROACH_CHARGER_SITUATION
     return _learn(
-        world, n_traces, config, approach_charger_error, name="approach_charger",
-        situation=APPROACH_CHARGER_SITUATION, rng=rng, progress=progress,
-        goal_error=goal_error, patience=patience, learner_kwargs=learner_kwargs,
+        world, n_traces, config, error, name="approach_charger",
+        situation=situation, rng=rng, progress=progress,
+        goal_error=goal_error, patience=patience, learner_kwargs=learner_kwargs, way=way_round,
     )
 
 

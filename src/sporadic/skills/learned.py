@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import WAY_FIELDS, way_columns
 from .pipeline import polynomial_design
 from .traces import ACTION_KINDS
 
@@ -34,19 +35,25 @@ __all__ = ["LearnedSkill"]
 _FORMAT = "sporadic.learned_skill/1"
 
 
-def _obs_vector(obs: Any, n_obs: int) -> np.ndarray:
+def _obs_vector(obs: Any, obs_names: Sequence[str]) -> np.ndarray:
     """An Observation as the vector the skill was trained on.
 
-    The paper's o (6 fields) or all fields (``Observation.full_vector``); arrays pass
-    through.
+    The paper's o (6 fields) or all fields (``Observation.full_vector``), followed by the
+    derived :data:`~sporadic.skills.errors.WAY_FIELDS` if the skill was trained with them;
+    arrays pass through (a 10-column array gets the derived columns appended likewise).
     """
+    n_obs = len(obs_names)
+    derived = tuple(obs_names[-len(WAY_FIELDS):]) == WAY_FIELDS
     if hasattr(obs, "vector"):
         vec = obs.vector()
         if len(vec) != n_obs and hasattr(obs, "full_vector"):
             vec = obs.full_vector()
     else:
         vec = obs
-    return np.asarray(vec, dtype=np.float64).reshape(-1)
+    vec = np.asarray(vec, dtype=np.float64).reshape(-1)
+    if derived and vec.size == n_obs - len(WAY_FIELDS):
+        vec = np.concatenate([vec, way_columns(vec)])
+    return vec
 
 
 class LearnedSkill:
@@ -242,7 +249,7 @@ class LearnedSkill:
     def act(self, obs: Any, actuators: np.ndarray) -> np.ndarray:
         """The command for the current observation and actuator values, shape (n_act,)."""
         I = np.asarray(actuators, dtype=np.float64).reshape(1, -1)  # noqa: E741
-        return self.command(I, _obs_vector(obs, len(self.obs_names)).reshape(1, -1))[0]
+        return self.command(I, _obs_vector(obs, self.obs_names).reshape(1, -1))[0]
 
     def done(self, obs: Any) -> bool:
         """True once the goal is reached or the error stopped improving (patience).
