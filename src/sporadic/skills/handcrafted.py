@@ -17,7 +17,8 @@ Skills (each implements :class:`~sporadic.skills.base.Skill`):
   the bumper stalls against it), open the paddles over it, back off, lower the lift
   (error: :func:`~sporadic.skills.errors.approach_goal_error`).
 * :class:`PushBall` -- with open paddles and the lift down, steer a captured ball towards
-  the platform (the control variant: it can never get the ball up).
+  the platform (the control variant: it can never get the ball up); a ball pinned at a
+  wall is first gripped and pulled off it, the lift still down.
 
 :class:`ScriptedDemonstrator` chains approach ball -> lift ball -> approach goal by simple
 rules and exposes the active skill per step (:attr:`ScriptedDemonstrator.current_skill`);
