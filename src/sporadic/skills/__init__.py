@@ -6,8 +6,10 @@ from sporadic.skills.base import Skill as Skill
 from sporadic.skills.errors import ERROR_FUNCTIONS as ERROR_FUNCTIONS
 from sporadic.skills.errors import approach_ball_error as approach_ball_error
 from sporadic.skills.errors import approach_charger_error as approach_charger_error
+from sporadic.skills.errors import approach_charger_way_error as approach_charger_way_error
 from sporadic.skills.errors import approach_goal_error as approach_goal_error
 from sporadic.skills.errors import lift_error as lift_error
+from sporadic.skills.errors import way_to_charger as way_to_charger
 from sporadic.skills.explore import ExplorationConfig as ExplorationConfig
 from sporadic.skills.explore import execute as execute
 from sporadic.skills.explore import explore as explore
