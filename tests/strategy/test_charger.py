@@ -99,3 +99,8 @@ def test_learned_charger_reaches_the_spot_from_95_percent_of_random_starts():
     skill = learn_approach_charger(w, 2000, rng=1).skill
     r = reach_charger(w, ChargeOnArrival(skill, full=0.0), 200, rng=11)
     assert r.rate >= 0.95, r.rate
+    # and round the platform: from beside it with the platform in the way (0.80 measured
+    # with these seeds; a charger driving straight at the spot managed 0.00-0.20)
+    behind = reach_charger(w, ChargeOnArrival(skill, full=0.0), 20, rng=101,
+                           starts="behind_platform")
+    assert behind.rate >= 0.6, behind.rate
