@@ -7,7 +7,8 @@ perception before the action and after each control step it was held. Several ac
 chained per episode, so that later traces start while the robot is already moving (varied
 ``I_0``). Perception is recorded with all fields (``Observation.full_vector``, columns
 :data:`~sporadic.world.perception.OBS_ALL_FIELDS`) so that any error function -- Eq. 1 over
-the ball, or the charger error over ``d_c, theta_c`` -- can be evaluated on the traces.
+the ball, or the charger error over the way to the charger (from ``d_z, theta_z, d_c,
+theta_c``) -- can be evaluated on the traces.
 
 Then :func:`learn_skill` runs the pipeline (:class:`~sporadic.skills.pipeline.SkillLearner`)
 on the traces with a skill's error function; :func:`learn_approach_ball` and

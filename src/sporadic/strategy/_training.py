@@ -64,7 +64,8 @@ class ApproachCharger:
     """Drive to the charging spot and stay on it until the battery is full (stand-in).
 
     A handcrafted stand-in for the imitator's *learned* approach-charger skill (error
-    :func:`~sporadic.skills.errors.approach_charger_error` over ``d_c, theta_c``): it steers
+    :func:`~sporadic.skills.errors.approach_charger_way_error` over the way round the
+    platform): it steers
     by the charger's bearing (``omega = 2 theta_c``, ``v = 0.5 cos^3(theta_c) min(1, d_c)``
     m/s), going round the platform by its nearest free corner when the platform is in the
     way (the pose comes from the two landmarks), stops within ``dock_radius`` of the
