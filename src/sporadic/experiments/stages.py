@@ -449,14 +449,12 @@ def learn_goal(traces: Any, goal: str, rng: np.random.Generator) -> tuple[Any, A
     -------
     (LearnedSkill, SkillLearner)
     """
-    from sporadic.skills.explore import learn_skill, with_way_columns
+    from sporadic.skills.explore import learn_skill
     from sporadic.skills.pipeline import SkillLearner
 
     if goal not in GOALS:
         raise ValueError(f"goal must be one of {GOALS}; got {goal!r}")
     spec = _goal_specs()[goal]
-    if goal == "approach-charger":  # situation over the way round the platform
-        traces = with_way_columns(traces)
     learner = SkillLearner(situation=spec.situation, random_state=rng, **spec.learner)
     return learn_skill(traces, spec.error, name=spec.name, learner=learner,
                        goal_error=spec.goal_error, patience=spec.patience,

@@ -164,8 +164,14 @@ def approach_charger_error(obs, *, ok_radius: float = CHARGER_OK):
     [2.0, 0.06]
     """
     (dc, tc), scalar = _fields(obs, ("d_c", "theta_c"))
-    e = np.maximum(0.0, dc - ok_radius) + CHARGER_BEARING_WEIGHT * np.abs(tc) * np.minimum(1.0, dc)
-    return _out(e, scalar)
+    return _out(_charger_error(dc, tc, ok_radius), scalar)
+
+
+def _charger_error(d, theta, ok_radius: float):
+    """``max(0, d - ok) + k |theta| min(1, d)`` over a distance and a bearing."""
+    return np.maximum(0.0, d - ok_radius) + CHARGER_BEARING_WEIGHT * np.abs(theta) * np.minimum(
+        1.0, d
+    )
 
 
 WAY_CLEARANCE = 0.5 * PLATFORM_SIZE * float(np.sqrt(2.0)) + 0.35
@@ -258,11 +264,8 @@ def approach_charger_way_error(obs, *, ok_radius: float = CHARGER_OK):
     >>> bool(np.all(approach_charger_way_error(o) == approach_charger_error(o)))
     True
     """
-    (d_w, theta_w) = way_to_charger(obs)
-    e = np.maximum(0.0, np.asarray(d_w) - ok_radius) + CHARGER_BEARING_WEIGHT * np.abs(
-        theta_w
-    ) * np.minimum(1.0, d_w)
-    return float(e) if isinstance(obs, Observation) else np.asarray(e, dtype=float)
+    d_w, theta_w = way_to_charger(obs)
+    return _out(_charger_error(d_w, theta_w, ok_radius), isinstance(obs, Observation))
 
 
 ERROR_FUNCTIONS = {

@@ -368,7 +368,13 @@ def learn_skill(
     patience: int,
     error_name: str | None = None,
 ) -> tuple[LearnedSkill, SkillLearner]:
-    """Fit ``learner`` on ``traces`` with the vectorised ``error`` and wrap the skill."""
+    """Fit ``learner`` on ``traces`` with the vectorised ``error`` and wrap the skill.
+
+    A learner whose situation names :data:`WAY_FIELDS` gets them appended to the traces
+    (:func:`with_way_columns`) if the traces do not have them.
+    """
+    if set(WAY_FIELDS) & set(learner.situation or ()) - set(traces.obs_names):
+        traces = with_way_columns(traces)
     learner.fit(traces, _error_over_rows(error))
     skill = learner.to_skill(
         name, error, goal_error=goal_error, patience=patience,
@@ -406,7 +412,7 @@ def with_way_columns(traces: Traces) -> Traces:
 def _learn(
     world: World | None, n_traces: int, config: ExplorationConfig, error, *, name: str,
     situation: Sequence[str], rng, progress: bool, goal_error: float, patience: int,
-    learner_kwargs: dict[str, Any], way: bool = False,
+    learner_kwargs: dict[str, Any],
 ) -> LearnedResult:
     world = World() if world is None else world
     gen = _rng(rng)
@@ -416,7 +422,7 @@ def _learn(
     kwargs = {"situation": situation, "cluster_threshold": 0.75, "random_state": gen}
     kwargs.update(learner_kwargs)
     skill, learner = learn_skill(
-        with_way_columns(traces) if way else traces, error, name=name,
+        traces, error, name=name,
         learner=SkillLearner(**kwargs), goal_error=goal_error, patience=patience,
         error_name=name,
     )
@@ -480,7 +486,7 @@ def learn_approach_charger(
     return _learn(
         world, n_traces, config, error, name="approach_charger",
         situation=situation, rng=rng, progress=progress,
-        goal_error=goal_error, patience=patience, learner_kwargs=learner_kwargs, way=way_round,
+        goal_error=goal_error, patience=patience, learner_kwargs=learner_kwargs,
     )
 
 
