@@ -1,9 +1,10 @@
 """The optimised max-plus kernels and joint Viterbi against straightforward dense references.
 
 The decoders' results must not depend on how the hot loop is written: the stored-score and the
-back-pointer implementations of ``_joint_viterbi`` and a plain dense implementation of the
-same recursion (same floating-point operations in the same order) must give the same path and
-the same score *bit for bit*, also on models full of exact ties and dead ends.
+back-pointer implementations of ``_joint_viterbi`` in numpy, the compiled one (numba, ``_jit``)
+and a plain dense implementation of the same recursion (same floating-point operations in the
+same order) must give the same path and the same score *bit for bit*, also on models full of
+exact ties and dead ends.
 """
 
 import importlib
@@ -186,8 +187,10 @@ def _reference_joint_viterbi(model, u, v, ties=None):
 
 
 def _all_kernels(monkeypatch, model, u, v):
-    """Stored scores, back-pointers on one padded table, back-pointers on degree blocks."""
+    """Stored scores, back-pointers on one padded table, back-pointers on degree blocks, and
+    the compiled loop."""
     out = [R._joint_viterbi(R._Prepared(model), u, v, check_dead=False)]
+    out.append(R._joint_viterbi(R._Prepared(model, "numba"), u, v, check_dead=False))
     for call_cost in (DegreeBlocks.CALL_COST, 0.0):  # 0: as many blocks as the model allows
         with monkeypatch.context() as mp:
             mp.setattr(R, "_STORED_BYTES", 0)
@@ -230,6 +233,20 @@ def test_every_joint_viterbi_kernel_equals_the_dense_reference_bit_for_bit(
             np.testing.assert_array_equal(got.skills, ref[2])
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_compiled_kernel_finds_the_first_dead_step_like_the_numpy_kernels(seed, model_factory):
+    for model in model_factory(seed):
+        u, v = 0, model.n_steps - 1
+        numpy = R._joint_viterbi(R._Prepared(model), u, v, check_dead=True)
+        fused = R._joint_viterbi(R._Prepared(model, "numba"), u, v, check_dead=True)
+        if isinstance(numpy, int):
+            assert fused == numpy
+        else:
+            assert fused.score == numpy.score
+            np.testing.assert_array_equal(fused.regions, numpy.regions)
+            np.testing.assert_array_equal(fused.skills, numpy.skills)
+
+
 def test_the_models_do_contain_ties_and_dead_ends(model_factory):
     # otherwise the bit-for-bit test above would prove little about the tie-breaking rules
     dead, ties = 0, []
@@ -248,15 +265,17 @@ def test_stored_and_pointer_paths_give_identical_recognitions(seed, helpers, mon
     model = helpers.random_model(
         seed, 400, n_regions, n_skills, theta=0.3, density=0.15, zero_rows=0.1, unit_duration=0.1
     )
-    stored = recognize(model)
+    stored = recognize(model, kernel="numpy")
     with monkeypatch.context() as mp:
         mp.setattr(R, "_STORED_BYTES", 0)
-        pointers = recognize(model)
-    assert stored.transitions == pointers.transitions
-    assert stored.missing_links == pointers.missing_links
-    np.testing.assert_array_equal(stored.labels, pointers.labels)
-    np.testing.assert_array_equal(stored.regions, pointers.regions)
-    assert stored.log_likelihood == pointers.log_likelihood
+        pointers = recognize(model, kernel="numpy")
+    fused = recognize(model, kernel="numba")
+    for other in (pointers, fused):
+        assert stored.transitions == other.transitions
+        assert stored.missing_links == other.missing_links
+        np.testing.assert_array_equal(stored.labels, other.labels)
+        np.testing.assert_array_equal(stored.regions, other.regions)
+        assert stored.log_likelihood == other.log_likelihood
 
 
 def test_long_segment_uses_back_pointers_and_agrees(helpers, monkeypatch):
@@ -320,3 +339,38 @@ def test_gains_equal_the_formula():
     out = np.empty((n_obs - 1, n_skills, n_regions))
     prep.gains(0, n_obs - 1, out=out)
     np.testing.assert_allclose(out, expect, rtol=1e-12, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- kernel choice
+
+
+def test_kernel_choice_auto_env_and_clear_errors(helpers, monkeypatch):
+    monkeypatch.delenv("SPORADIC_KERNEL", raising=False)
+    assert R.resolve_kernel() == "numba"  # the test environment installs numba
+    assert R.resolve_kernel("numpy") == "numpy"
+    monkeypatch.setenv("SPORADIC_KERNEL", "numpy")
+    assert R.resolve_kernel() == "numpy"
+    assert R.resolve_kernel("numba") == "numba"  # an explicit choice wins over the variable
+    monkeypatch.setenv("SPORADIC_KERNEL", "cuda")
+    with pytest.raises(ValueError, match="SPORADIC_KERNEL must be one of"):
+        R.resolve_kernel()
+    monkeypatch.delenv("SPORADIC_KERNEL")
+    model = helpers.random_model(0, 20, 4, 2, theta=0.0)
+    with pytest.raises(ValueError, match="kernel must be one of"):
+        recognize(model, kernel="fortran")
+    monkeypatch.setattr(R._jit, "AVAILABLE", False)  # as without numba installed
+    assert R.resolve_kernel() == "numpy"
+    with pytest.raises(ValueError, match="needs numba, which is not installed"):
+        recognize(model, kernel="numba")
+
+
+def test_compiled_kernel_on_long_segments_and_many_regions(helpers):
+    # beyond the bit-for-bit models above: segment lengths and sizes where the numpy path
+    # switches to back-pointers on degree blocks
+    for seed, (n_obs, n_regions, n_skills) in enumerate([(600, 60, 4), (300, 150, 2)]):
+        model = helpers.random_model(
+            seed, n_obs, n_regions, n_skills, theta=0.0, density=0.1, zero_rows=0.05
+        )
+        a = recognize(model, kernel="numpy")
+        b = recognize(model, kernel="numba")
+        assert a.transitions == b.transitions and a.log_likelihood == b.log_likelihood

@@ -61,15 +61,16 @@ def _check_tiling(rec, model):
 # --------------------------------------------------------------------------- exactness
 
 
+@pytest.mark.parametrize("kernel", ["numba", "numpy"])
 @pytest.mark.parametrize("seed", range(12))
-def test_viterbi_decoder_equals_brute_force_without_gaps(seed, helpers):
+def test_viterbi_decoder_equals_brute_force_without_gaps(seed, kernel, helpers):
     rng = np.random.default_rng(seed)
     n_regions, n_skills = int(rng.integers(1, 4)), int(rng.integers(1, 3))
     n_obs = int(rng.integers(2, 5 if n_regions * n_skills > 3 else 6))
     model = helpers.random_model(
         seed, n_obs, n_regions, n_skills, theta=0.0, zero_rows=0.0, unit_duration=0.0
     )
-    rec = recognize(model, decoding="viterbi")
+    rec = recognize(model, decoding="viterbi", kernel=kernel)
     assert rec.missing_links == ()
     best = helpers.brute_force(model, 0, n_obs - 1)
     assert rec.log_likelihood == pytest.approx(best, rel=1e-10, abs=1e-10)
@@ -78,12 +79,13 @@ def test_viterbi_decoder_equals_brute_force_without_gaps(seed, helpers):
     _check_tiling(rec, model)
 
 
+@pytest.mark.parametrize("kernel", ["numba", "numpy"])
 @pytest.mark.parametrize("seed", range(8))
-def test_viterbi_decoder_equals_brute_force_within_each_segment(seed, helpers):
+def test_viterbi_decoder_equals_brute_force_within_each_segment(seed, kernel, helpers):
     model = helpers.random_model(
         1000 + seed, 7, 2, 2, theta=0.35, zero_rows=0.0, unit_duration=0.0, exact_votes=0.0
     )
-    rec = recognize(model, decoding="viterbi", min_gap=1, min_explained=1)
+    rec = recognize(model, decoding="viterbi", min_gap=1, min_explained=1, kernel=kernel)
     segments, gaps = explained_segments(model.step_votes, 0.35, min_gap=1, min_explained=1)
     assert rec.segments == segments
     assert [(g.t_start, g.t_end) for g in rec.missing_links] == list(gaps)

@@ -14,6 +14,7 @@ Public API::
 from sporadic.imitation.baselines import recognize_argmax, recognize_greedy
 from sporadic.imitation.recognize import (
     DECODER_ALGORITHMS,
+    KERNELS,
     MIN_EXPLAINED,
     MIN_GAP,
     VOTE_FLOOR,
@@ -25,12 +26,14 @@ from sporadic.imitation.recognize import (
     explained_segments,
     homogeneous_subgaps,
     recognize,
+    resolve_kernel,
     worth_imitating,
 )
 from sporadic.imitation.viterbi import viterbi
 
 __all__ = [
     "DECODER_ALGORITHMS",
+    "KERNELS",
     "MIN_EXPLAINED",
     "MIN_GAP",
     "VOTE_FLOOR",
@@ -44,6 +47,7 @@ __all__ = [
     "recognize",
     "recognize_argmax",
     "recognize_greedy",
+    "resolve_kernel",
     "viterbi",
     "worth_imitating",
 ]

@@ -66,6 +66,7 @@ Decoders (``decoding=``, checked against :data:`DECODER_ALGORITHMS`):
 from __future__ import annotations
 
 import numbers
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -74,10 +75,12 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.special import logsumexp
 
+from sporadic.imitation import _jit
 from sporadic.imitation._kernels import DegreeBlocks, MaxPlusOperator
 
 __all__ = [
     "DECODER_ALGORITHMS",
+    "KERNELS",
     "MIN_EXPLAINED",
     "MIN_GAP",
     "VOTE_FLOOR",
@@ -89,10 +92,40 @@ __all__ = [
     "explained_segments",
     "homogeneous_subgaps",
     "recognize",
+    "resolve_kernel",
     "worth_imitating",
 ]
 
 DECODER_ALGORITHMS: tuple[str, ...] = ("online", "viterbi")
+
+KERNELS: tuple[str, ...] = ("auto", "numba", "numpy")
+"""Implementations of the exact decoder's hot loop (``recognize(..., kernel=...)``): one
+compiled loop per step (numba, the ``fast`` extra) or numpy calls; both give the same result bit
+for bit. ``"auto"`` is numba when it is installed, unless the environment variable
+``SPORADIC_KERNEL=numpy`` says otherwise."""
+
+
+def resolve_kernel(kernel: str = "auto") -> str:
+    """The kernel ``recognize(..., kernel=kernel)`` uses: ``"numba"`` or ``"numpy"``.
+
+    >>> resolve_kernel("numpy")
+    'numpy'
+    """
+    if not isinstance(kernel, str) or kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {KERNELS}; got {kernel!r}")
+    if kernel == "auto":
+        env = os.environ.get("SPORADIC_KERNEL", "auto")
+        if env not in KERNELS:
+            raise ValueError(f"SPORADIC_KERNEL must be one of {KERNELS}; got {env!r}")
+        kernel = env
+    if kernel == "auto":
+        return "numba" if _jit.AVAILABLE else "numpy"
+    if kernel == "numba" and not _jit.AVAILABLE:
+        raise ValueError(
+            "kernel='numba' needs numba, which is not installed "
+            "(pip install 'sporadic[fast]'; or use kernel='numpy')"
+        )
+    return kernel
 """The decoders :func:`recognize` offers (``decoding=``)."""
 
 VOTE_FLOOR: float = 1e-12
@@ -672,10 +705,11 @@ class _Prepared:
     per-step operation broadcasts along contiguous rows of length S.
     """
 
-    def __init__(self, model: RecognitionModel) -> None:
+    def __init__(self, model: RecognitionModel, kernel: str = "numpy") -> None:
         n_regions, n_skills = model.n_regions, model.n_skills
         self.S, self.B = n_regions, n_skills
         self.model = model
+        self.kernel = kernel
         self.log_e = model.log_emission
         self.log_prior = model.log_prior
         with np.errstate(divide="ignore"):
@@ -707,6 +741,26 @@ class _Prepared:
         self._gain_buf = np.empty((self.chunk, n_skills, n_regions))
         self.map_regions = self._map_regions()
         self._blocks: DegreeBlocks | None = None
+        self._fused: tuple[np.ndarray, ...] | None = None
+
+    def fused_arrays(self) -> tuple[np.ndarray, ...]:
+        """Contiguous flat arrays for the numba kernel (built once).
+
+        Log votes, log applicability (B * S,), log emissions, a_cont (B * S,), edge sources,
+        edge weights and row starts (S + 1,).
+        """
+        if self._fused is None:
+            op = self.op
+            self._fused = (
+                np.ascontiguousarray(self.log_votes),
+                np.ascontiguousarray(self.log_app).reshape(-1),
+                np.ascontiguousarray(self.log_e),
+                np.ascontiguousarray(self.a_cont).reshape(-1),
+                np.ascontiguousarray(op.flat_src),
+                np.ascontiguousarray(op.flat_w),
+                np.append(op.row_starts, op.flat_src.size).astype(np.intp),
+            )
+        return self._fused
 
     def degree_blocks(self) -> DegreeBlocks:
         """The leave operator's padded table in blocks of similar in-degree (built once)."""
@@ -780,9 +834,39 @@ def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _Segmen
       nine numpy calls a step.
     """
     n = v - u
+    if prep.kernel == "numba":
+        return _joint_viterbi_fused(prep, u, v, check_dead)
     if n * prep.S * (prep.B + 1) * 8 <= _STORED_BYTES:
         return _joint_viterbi_stored(prep, u, v, check_dead)
     return _joint_viterbi_pointers(prep, u, v, check_dead)
+
+
+def _joint_viterbi_fused(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
+    """The back-pointer recursion as one compiled loop per step (:mod:`._jit`).
+
+    Stores per step the best leave edge into every region (int32) and the keep-running
+    flags (B * S bytes), 4 S + B S bytes a step, for any segment length.
+    """
+    n_regions, n_skills = prep.S, prep.B
+    n = v - u
+    log_votes, log_app, log_e, a_cont, src, w, starts = prep.fused_arrays()
+    delta = np.empty((n_skills, n_regions))
+    _start_scores(prep, u, delta)
+    pos = np.empty((max(n - 1, 0), n_regions), dtype=np.int32)
+    keep = np.empty((max(n - 1, 0), n_skills * n_regions), dtype=np.bool_)
+    dead = _jit.joint_forward(
+        delta.reshape(-1), log_votes, log_app, log_e, _LOG_FLOOR, a_cont, src, w, starts,
+        u, v, check_dead, pos, keep,
+    )  # fmt: skip
+    if check_dead and dead >= 0:
+        return int(dead)
+    score, s_last, (b, s) = _last_step(prep, delta, v)
+    if score == -np.inf:  # the numpy kernels' _dead_end: the first dead step, else v - 1
+        return int(dead) if dead >= 0 else v - 1
+    regions = np.empty(n + 1, dtype=np.int64)
+    skills = np.empty(n, dtype=np.int64)
+    _jit.joint_backtrack(pos, keep, src, n_regions, b, s, s_last, regions, skills)
+    return _SegmentPath(u, score, regions, skills)
 
 
 def _start_scores(prep: _Prepared, u: int, out: np.ndarray) -> None:
@@ -1166,6 +1250,7 @@ def recognize(
     min_explained: int = MIN_EXPLAINED,
     evidence_reach: int = 0,
     online_evidence: bool = False,
+    kernel: str = "auto",
 ) -> Recognition:
     r"""RECOGNIZE (Alg. 1): decode an observed episode into :math:`\Gamma` and :math:`\Psi`.
 
@@ -1189,6 +1274,9 @@ def recognize(
         is a missing link only with an evidence step within ``evidence_reach`` steps of it
         (the viterbi decoder's condition); otherwise Alg. 1 goes on with the current skill.
         False (default): Alg. 1 as printed.
+    kernel : {"auto", "numba", "numpy"}
+        Implementation of ``"viterbi"``'s hot loop (:data:`KERNELS`, :func:`resolve_kernel`);
+        the result is the same bit for bit, only the time differs.
 
     Returns
     -------
@@ -1298,7 +1386,7 @@ def recognize(
     min_gap = _check_count("min_gap", min_gap)
     min_explained = _check_count("min_explained", min_explained)
     evidence_reach = _check_reach("evidence_reach", evidence_reach)
-    prep = _Prepared(model)
+    prep = _Prepared(model, resolve_kernel(kernel))
     if decoding == "online":
         return _decode_online(prep, theta, evidence_reach if online_evidence else None)
     return _decode_viterbi(prep, theta, min_gap, min_explained, evidence_reach)
