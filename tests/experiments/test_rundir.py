@@ -45,6 +45,12 @@ def test_layout_is_created(tmp_path):
             assert (run.path / sub).is_dir()
         meta = json.loads((run.path / "meta.json").read_text())
         assert meta["pid"] == os.getpid()
+        # the versions a run's numbers depend on, as installed
+        import importlib.metadata
+
+        assert meta["packages"]["numpy"] == importlib.metadata.version("numpy")
+        assert meta["packages"]["numba"] == importlib.metadata.version("numba")
+        assert set(meta["packages"]) >= {"scipy", "mujoco", "ray"}
         assert run.path.is_absolute()
     assert run.is_complete
 

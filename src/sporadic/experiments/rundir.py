@@ -29,6 +29,7 @@ True
 
 import contextlib
 import datetime as _dt
+import importlib.metadata
 import json
 import logging
 import math
@@ -264,6 +265,9 @@ class RunDir:
             "argv": list(sys.argv),
             "python": platform.python_version(),
             "sporadic": _version(),
+            "packages": _package_versions(),
+            # recognize(kernel="auto") reads it; numba (in "packages") decides otherwise
+            "SPORADIC_KERNEL": os.environ.get("SPORADIC_KERNEL"),
         }
         self.write_json(self.META, meta)
 
@@ -533,6 +537,20 @@ class RunDir:
         except (OSError, ValueError):
             return False
         return True
+
+
+_PACKAGES = ("numpy", "scipy", "scikit-learn", "mujoco", "gymnasium", "numba", "ray")
+
+
+def _package_versions() -> dict[str, str | None]:
+    """Installed versions of the packages a run's numbers depend on (None: not installed)."""
+    out: dict[str, str | None] = {}
+    for name in _PACKAGES:
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = None
+    return out
 
 
 def _version() -> str:
