@@ -21,8 +21,12 @@
    at the edge are replaced; an empty battery is counted and recharged), and the same
    by the scripted rule, which never charges, to show what the energy strategy prevents.
 
+Skills have the reflexes of a robot living on its own by default (the learned approach ball
+searches while no ball is in view; every skill backs off when it drives but does not move:
+``sporadic.skills.wrappers``); ``--no-reflexes`` runs the bare skills.
+
 Ends with ``edge_success=... battery_empty=... regions=... charger_reach=...
-charger_reach_behind=...``.
+charger_reach_behind=... living_edges=...``.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/strategy.py --episodes 50
 """
@@ -72,6 +76,9 @@ def main() -> None:
     ap.add_argument("--reach", type=int, default=50, help="random starts of the charger test")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--save", default=None, help="save the trained strategy to this directory")
+    ap.add_argument("--no-reflexes", action="store_true",
+                    help="bare skills: no search before the learned approach ball, no stall "
+                         "reflex (imitator_skills(reflexes=False), the behaviour before session 4)")
     args = ap.parse_args()
     t_all = time.perf_counter()
 
@@ -93,7 +100,8 @@ def main() -> None:
         else:
             charger_skill = res.skill
     skills = imitator_skills(
-        ball_skill, charger_skill, handcrafted_charger=args.handcrafted_charger
+        ball_skill, charger_skill, handcrafted_charger=args.handcrafted_charger,
+        reflexes=not args.no_reflexes,
     )
     print(
         "skill set:",
@@ -177,21 +185,31 @@ def main() -> None:
     fails = [" > ".join(s[:6]) for s, ok in zip(ev.skills, ev.success, strict=True) if not ok]
     print("skills run in the failed episodes:", "; ".join(fails) or "-")
 
+    def backoffs():
+        return sum(getattr(s, "total_backoffs", 0) for s in skills)
+
+    b0 = backoffs()
     lv = live(agent, args.living, seed=args.seed + 2000, battery=args.battery)
+    b1 = backoffs()
     lv_off = live(scripted, args.living, seed=args.seed + 2000, battery=args.battery)
+    b2 = backoffs()
     print(f"\nliving {args.living:.0f} s from a battery at {args.battery:.2f}")
-    print("| policy | battery empty | lowest battery | edges | charging s |")
-    print("|---|---:|---:|---:|---:|")
-    for name, r in (("learned, task + energy", lv), ("scripted rule, never charges", lv_off)):
+    print("| policy | battery empty | lowest battery | edges | charging s | approach ball s "
+          "| push s | stall back-offs |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for name, r, nb in (("learned, task + energy", lv, b1 - b0),
+                        ("scripted rule, never charges", lv_off, b2 - b1)):
+        sec = r.skill_seconds
         print(
             f"| {name} | {r.battery_empty} | {r.battery.min():.2f} | {r.edges} | "
-            f"{r.skill_seconds.get('approach_charger', 0.0):.0f} |"
+            f"{sec.get('approach_charger', 0.0):.0f} | {sec.get('approach_ball', 0.0):.0f} | "
+            f"{sec.get('push_ball', 0.0):.0f} | {nb} |"
         )
     print(f"\ntotal wall time {time.perf_counter() - t_all:.0f} s")
     print(
         f"edge_success={ev.rate:.2f} battery_empty={lv.battery_empty} regions={ab.n_regions_} "
         f"charger_reach={reach['random'].rate:.2f} "
-        f"charger_reach_behind={reach['behind_platform'].rate:.2f}"
+        f"charger_reach_behind={reach['behind_platform'].rate:.2f} living_edges={lv.edges}"
     )
 
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sporadic.skills import LearnedSkill
+from sporadic.skills import LearnedSkill, SearchFirst, Unstick
 from sporadic.skills.explore import learn_approach_charger, reach_charger
 from sporadic.strategy import Agent, ApproachCharger, imitator_skills
 from sporadic.strategy._training import ChargeOnArrival, learned_charger
@@ -66,7 +66,7 @@ def test_charge_on_arrival_restarts_a_skill_that_ended_off_the_spot():
 
 
 def test_imitator_skills_default_to_the_learned_charger_and_keep_the_stand_in():
-    learned = imitator_skills(charger_traces=150, charger_seed=3)
+    learned = imitator_skills(charger_traces=150, charger_seed=3, reflexes=False)
     assert [s.name for s in learned] == ["approach_ball", "push_ball", "approach_charger"]
     assert isinstance(learned[2], ChargeOnArrival) and isinstance(learned[2].skill, LearnedSkill)
     ref = learn_approach_charger(None, 150, rng=3).skill
@@ -74,7 +74,18 @@ def test_imitator_skills_default_to_the_learned_charger_and_keep_the_stand_in():
         np.testing.assert_array_equal(c, c_ref)
     again = learned_charger(150, 3)  # learned once per process, a fresh copy each call
     assert again is not learned[2].skill and again.degrees == ref.degrees
-    assert isinstance(imitator_skills(handcrafted_charger=True)[2], ApproachCharger)
+    assert isinstance(
+        imitator_skills(handcrafted_charger=True, reflexes=False)[2], ApproachCharger
+    )
+    # by default each skill has the stall reflex, a given approach ball searches first
+    ball = ref  # any learned skill will do here
+    wrapped = imitator_skills(ball, charger_traces=150, charger_seed=3)
+    assert [s.name for s in wrapped] == [ball.name, "push_ball", "approach_charger"]
+    assert all(isinstance(s, Unstick) for s in wrapped)
+    assert isinstance(wrapped[0].skill, SearchFirst) and wrapped[0].skill.skill is ball
+    assert isinstance(wrapped[2].skill, ChargeOnArrival)
+    hand = imitator_skills(handcrafted_charger=True)
+    assert type(hand[0].skill).__name__ == "ApproachBall"  # searches by itself
     with pytest.raises(ValueError, match="handcrafted_charger"):
         imitator_skills(approach_charger=ref, handcrafted_charger=True)
 

@@ -37,3 +37,5 @@ from sporadic.skills.votes import VoteModel as VoteModel
 from sporadic.skills.votes import delta_errors as delta_errors
 from sporadic.skills.votes import fit_skill_votes as fit_skill_votes
 from sporadic.skills.votes import step_votes as step_votes
+from sporadic.skills.wrappers import SearchFirst as SearchFirst
+from sporadic.skills.wrappers import Unstick as Unstick

@@ -29,6 +29,7 @@ import numpy as np
 from sporadic.skills.base import Skill
 from sporadic.skills.errors import approach_charger_error
 from sporadic.skills.handcrafted import ApproachBall, PushBall, pose_from_landmarks
+from sporadic.skills.wrappers import SearchFirst, Unstick
 from sporadic.strategy.agent import END_REASONS, Agent, SkillRun
 from sporadic.strategy.strategies import StrategyLayer
 from sporadic.world import CONTROL_DT, DRIVE_NAMES, Observation, World, WorldConfig
@@ -283,6 +284,7 @@ def imitator_skills(
     handcrafted_charger: bool = False,
     charger_traces: int = CHARGER_TRACES,
     charger_seed: int = CHARGER_SEED,
+    reflexes: bool = True,
 ) -> list[Skill]:
     """The imitator's skill set: approach ball, approach goal (no lift), approach charger.
 
@@ -300,6 +302,12 @@ def imitator_skills(
         fast tests: it needs no exploration).
     charger_traces, charger_seed : int
         Exploration of the default learned charger.
+    reflexes : bool, default True
+        What a robot that lives on its own needs besides its laws
+        (:mod:`sporadic.skills.wrappers`): a given (learned) approach ball searches while no
+        ball is in view (:class:`~sporadic.skills.wrappers.SearchFirst`), and every skill
+        backs off when it drives but the robot does not move
+        (:class:`~sporadic.skills.wrappers.Unstick`). False: the bare skills.
 
     Returns
     -------
@@ -320,7 +328,13 @@ def imitator_skills(
             approach_charger
         )
         charger = ChargeOnArrival(inner)
-    return [ApproachBall() if approach_ball is None else approach_ball, PushBall(), charger]
+    ball: Skill = ApproachBall() if approach_ball is None else approach_ball
+    skills = [ball, PushBall(), charger]
+    if reflexes:
+        if approach_ball is not None:  # the handcrafted ApproachBall searches already
+            skills[0] = SearchFirst(ball)
+        skills = [Unstick(s) for s in skills]
+    return skills
 
 
 # ---------------------------------------------------------------------- episodes

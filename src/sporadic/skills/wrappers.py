@@ -1,0 +1,230 @@
+"""Skill wrappers for a robot that lives on its own: search first, and back off when stuck.
+
+A learned skill is a law over the situation it was explored in. Two situations of a long
+life lie outside every such law, and a robot that meets them stands still for the rest of
+its life (measured: the living robots of ``benchmarks/strategy.py`` on seeds 0 and 4 spent
+1,100-1,650 of 1,800 s pressed against the platform, running 3-s skills that never moved):
+
+* *no ball in view*: the learned approach ball's law is over the ball's image (Eq. 1 is
+  undefined without a ball); :class:`SearchFirst` looks for one first -- the search of the
+  handcrafted :class:`~sporadic.skills.handcrafted.ApproachBall` (drive to where the ball was
+  last seen, turn once on the spot, drive round the platform, turn again) -- and hands over
+  to the learned law as soon as a ball is in view;
+* *pressed against an obstacle*: a forward-only law that drives into the platform's side
+  cannot back off it. :class:`Unstick` is a stall reflex under any skill, like the bumper
+  reflex of a Pioneer's firmware: when the skill has commanded motion for ``window`` s and
+  the robot has neither moved nor turned (its pose from the two landmarks, which the robot
+  perceives), it reverses and turns for ``back_time`` s, then gives the skill back.
+
+Both keep the wrapped skill's name and error, and only add steps the wrapped skill could not
+take; while a ball is in view and the robot moves, every command is the wrapped skill's.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from sporadic.skills.base import Skill
+from sporadic.skills.handcrafted import ApproachBall, pose_from_landmarks
+from sporadic.world import CONTROL_DT, Observation
+
+__all__ = ["SearchFirst", "Unstick"]
+
+
+def _seconds(name: str, value: float, least: float = 0.0) -> float:
+    value = float(value)
+    if not np.isfinite(value) or value <= least:
+        raise ValueError(f"{name} must be a finite number of seconds > {least}; got {value!r}")
+    return value
+
+
+class SearchFirst:
+    """Search for a ball while none is in view, run the wrapped skill while one is.
+
+    Parameters
+    ----------
+    skill : Skill
+        A skill whose law needs the ball in view (the learned approach ball).
+    search : Skill, optional
+        Whose commands are used while no ball is in view; default the handcrafted
+        :class:`~sporadic.skills.handcrafted.ApproachBall` (its search: memory of the last
+        sighting, a turn on the spot, a drive round the platform). It is stepped every
+        control step, so that it remembers where the ball was last seen.
+    max_search : float, default 60.0
+        Seconds without a ball in view after which the run ends (done).
+
+    Attributes
+    ----------
+    searched : float
+        Seconds of search in the current run.
+
+    Examples
+    --------
+    >>> from sporadic.skills import ApproachBall
+    >>> SearchFirst(ApproachBall()).name
+    'approach_ball'
+    """
+
+    def __init__(self, skill: Skill, search: Skill | None = None, max_search: float = 60.0):
+        self.skill = skill
+        self.search = ApproachBall() if search is None else search
+        self.name = skill.name
+        self.max_search = _seconds("max_search", max_search)
+        self.start(None)
+
+    def error(self, obs: Observation) -> float:
+        """The wrapped skill's error."""
+        return float(self.skill.error(obs))
+
+    def start(self, obs: Observation | None) -> None:
+        """Start the search; the wrapped skill starts when a ball is first in view."""
+        self._active = False
+        self._unseen = 0
+        self.searched = 0.0
+        if obs is not None:
+            self.search.start(obs)
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """The wrapped skill's command with a ball in view, else the search's."""
+        search_cmd = np.asarray(self.search.act(obs, actuators), dtype=float)
+        if obs.ball_in_view:
+            if not self._active:
+                self.skill.start(obs)
+                self._active = True
+            self._unseen = 0
+            return np.asarray(self.skill.act(obs, actuators), dtype=float)
+        self._active = False
+        self._unseen += 1
+        self.searched += CONTROL_DT
+        return search_cmd
+
+    def done(self, obs: Observation) -> bool:
+        """The wrapped skill is done (ball in view), or ``max_search`` s without a ball."""
+        if obs.ball_in_view and self._active:
+            return bool(self.skill.done(obs))
+        return self._unseen * CONTROL_DT >= self.max_search - 1e-9
+
+
+class Unstick:
+    """Stall reflex: back off when the wrapped skill drives but the robot does not move.
+
+    The robot's pose comes from its perception (:func:`pose_from_landmarks`, the platform and
+    the charger); stalled means: over the last ``window`` s the commanded speed averaged at
+    least ``min_speed`` m/s (or the turn rate ``min_turn`` rad/s) while the robot moved less
+    than ``min_motion`` m and turned less than ``min_rotation`` rad. Then for ``back_time`` s
+    it reverses at ``back_speed`` m/s and turns at ``back_turn`` rad/s (alternating sides
+    from one back-off to the next), paddles and lift as the skill last commanded; then the
+    wrapped skill goes on. ``done`` is False while backing off.
+
+    Parameters
+    ----------
+    skill : Skill
+    window : float, default 2.0
+    min_speed : float, default 0.1
+    min_turn : float, default 0.3
+    min_motion : float, default 0.03
+    min_rotation : float, default 0.05
+    back_time : float, default 1.5
+    back_speed : float, default 0.2
+    back_turn : float, default 0.8
+
+    Attributes
+    ----------
+    backoffs : int
+        Back-offs in the current run.
+    total_backoffs : int
+        Back-offs since the wrapper was made.
+
+    Examples
+    --------
+    >>> from sporadic.skills import PushBall
+    >>> Unstick(PushBall()).name
+    'push_ball'
+    """
+
+    def __init__(
+        self,
+        skill: Skill,
+        window: float = 2.0,
+        min_speed: float = 0.1,
+        min_turn: float = 0.3,
+        min_motion: float = 0.03,
+        min_rotation: float = 0.05,
+        back_time: float = 1.5,
+        back_speed: float = 0.2,
+        back_turn: float = 0.8,
+    ) -> None:
+        self.skill = skill
+        self.name = skill.name
+        self.window = _seconds("window", window, least=CONTROL_DT)
+        self.back_time = _seconds("back_time", back_time)
+        for key, val in (("min_speed", min_speed), ("min_turn", min_turn),
+                         ("min_motion", min_motion), ("min_rotation", min_rotation),
+                         ("back_speed", back_speed), ("back_turn", back_turn)):  # fmt: skip
+            if not np.isfinite(val) or val < 0.0:
+                raise ValueError(f"{key} must be finite and >= 0; got {val!r}")
+        self.min_speed, self.min_turn = float(min_speed), float(min_turn)
+        self.min_motion, self.min_rotation = float(min_motion), float(min_rotation)
+        self.back_speed, self.back_turn = float(back_speed), float(back_turn)
+        self.total_backoffs = 0
+        self._side = 1.0
+        self.start(None)
+
+    def error(self, obs: Observation) -> float:
+        """The wrapped skill's error."""
+        return float(self.skill.error(obs))
+
+    def start(self, obs: Observation | None) -> None:
+        """Start the wrapped skill with an empty stall window."""
+        self.backoffs = 0
+        self._back = 0
+        self._last = np.array([0.0, 0.0, 1.0, 0.0])
+        n = max(1, int(round(self.window / CONTROL_DT)))
+        self._poses: deque[np.ndarray] = deque(maxlen=n + 1)
+        self._cmds: deque[tuple[float, float]] = deque(maxlen=n)
+        if obs is not None:
+            self.skill.start(obs)
+
+    def _stalled(self) -> bool:
+        if len(self._cmds) < self._cmds.maxlen:
+            return False
+        speed = np.mean([abs(v) for v, _ in self._cmds])
+        turn = np.mean([abs(w) for _, w in self._cmds])
+        if speed < self.min_speed and turn < self.min_turn:
+            return False  # not trying to move
+        a, b = self._poses[0], self._poses[-1]
+        moved = float(np.hypot(*(b[:2] - a[:2])))
+        turned = abs(float(np.angle(np.exp(1j * (b[2] - a[2])))))
+        return moved < self.min_motion and turned < self.min_rotation
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """The wrapped skill's command, or the back-off while stalled."""
+        self._poses.append(pose_from_landmarks(obs))
+        if self._back > 0:
+            self._back -= 1
+            if self._back == 0:
+                self._poses.clear()
+                self._cmds.clear()
+            return np.array([-self.back_speed, self._side * self.back_turn,
+                             self._last[2], self._last[3]])  # fmt: skip
+        if self._stalled():
+            self.backoffs += 1
+            self.total_backoffs += 1
+            self._side = -self._side
+            self._back = max(1, int(round(self.back_time / CONTROL_DT))) - 1
+            self._poses.clear()
+            self._cmds.clear()
+            return np.array([-self.back_speed, self._side * self.back_turn,
+                             self._last[2], self._last[3]])  # fmt: skip
+        cmd = np.asarray(self.skill.act(obs, actuators), dtype=float)
+        self._last = cmd
+        self._cmds.append((float(cmd[0]), float(cmd[1])))
+        return cmd
+
+    def done(self, obs: Observation) -> bool:
+        """The wrapped skill's ``done``; never while backing off."""
+        if self._back > 0:
+            return False
+        return bool(self.skill.done(obs))
