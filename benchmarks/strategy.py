@@ -58,6 +58,13 @@ class ScriptedAgent(Agent):
         return b, "given"
 
 
+def describe(skill) -> str:
+    """Type of a skill with the wrappers it is in, e.g. ``Unstick(SearchFirst(LearnedSkill))``."""
+    inner = getattr(skill, "skill", None)
+    name = type(skill).__name__
+    return f"{name}({describe(inner)})" if inner is not None else name
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--episodes", type=int, default=50)
@@ -107,7 +114,7 @@ def main() -> None:
         "skill set:",
         [s.name for s in skills],
         "(",
-        ", ".join(type(s).__name__ for s in skills),
+        ", ".join(describe(s) for s in skills),
         ")",
     )
 
@@ -117,7 +124,7 @@ def main() -> None:
         st: reach_charger(world, skills[2], n, rng=args.seed + 3000, starts=st)
         for st, n in (("random", args.reach), ("behind_platform", 20))
     }
-    print(f"\ncharger test ({type(skills[2]).__name__}, {time.perf_counter() - t0:.0f} s wall)")
+    print(f"\ncharger test ({describe(skills[2])}, {time.perf_counter() - t0:.0f} s wall)")
     print("| starts | reached the spot | median time |")
     print("|---|---:|---:|")
     for st, r in reach.items():

@@ -79,6 +79,30 @@ def test_a_forward_law_stays_pressed_against_the_platform_and_unstick_backs_it_o
     assert np.sign(cmds2[cmds2[:, 0] < 0, 1]).tolist() == [1.0] * 15
 
 
+def test_unstick_ends_the_run_after_max_backoffs():
+    # backing off straight, the forward law drives into the platform again and again
+    w = World()
+    _facing_the_platform(w)
+    skill = Unstick(Forward(), back_turn=0.0, max_backoffs=2)
+    obs = w.perceive(0)
+    skill.start(obs)
+    steps = 0
+    while not skill.done(obs):
+        w.step(skill.act(obs, w.actuator_values(0))[None])
+        obs = w.perceive(0)
+        steps += 1
+        assert steps < 300
+    assert skill.backoffs == 2
+    # done when the second back-off is over: the robot is off the platform, not pressed
+    assert w.robot_pose(0)[0] < 2.0
+    unlimited = Unstick(Forward(), back_turn=0.0, max_backoffs=0)
+    _facing_the_platform(w)
+    _drive(w, unlimited, 20.0)
+    assert unlimited.backoffs >= 3 and not unlimited.done(w.perceive(0))
+    with pytest.raises(ValueError, match="max_backoffs"):
+        Unstick(Forward(), max_backoffs=-1)
+
+
 def test_unstick_changes_nothing_while_the_robot_moves():
     w = World()
     w.reset(seed=3, robot_poses=[[-2.0, 0.0, 0.0]], ball_positions=[[-3.0, 3.0]])

@@ -14,7 +14,9 @@ its life (measured: the living robots of ``benchmarks/strategy.py`` on seeds 0 a
   cannot back off it. :class:`Unstick` is a stall reflex under any skill, like the bumper
   reflex of a Pioneer's firmware: when the skill has commanded motion for ``window`` s and
   the robot has neither moved nor turned (its pose from the two landmarks, which the robot
-  perceives), it reverses and turns for ``back_time`` s, then gives the skill back.
+  perceives), it reverses and turns for ``back_time`` s, then gives the skill back; after
+  ``max_backoffs`` back-offs in one run the run ends, so that the strategy chooses again
+  (a skill that stalls again and again cannot do it from here).
 
 Both keep the wrapped skill's name and error, and only add steps the wrapped skill could not
 take; while a ball is in view and the robot moves, every command is the wrapped skill's.
@@ -116,7 +118,10 @@ class Unstick:
     than ``min_motion`` m and turned less than ``min_rotation`` rad. Then for ``back_time`` s
     it reverses at ``back_speed`` m/s and turns at ``back_turn`` rad/s (alternating sides
     from one back-off to the next), paddles and lift as the skill last commanded; then the
-    wrapped skill goes on. ``done`` is False while backing off.
+    wrapped skill goes on, or, after the ``max_backoffs``-th back-off of the run, the run
+    ends (``done``: freed, but the skill stalls here; without the limit, a push against a
+    stuck ball went on for 30 minutes between back-offs and the battery ran empty). ``done``
+    is False while backing off.
 
     Parameters
     ----------
@@ -129,6 +134,8 @@ class Unstick:
     back_time : float, default 1.5
     back_speed : float, default 0.2
     back_turn : float, default 0.8
+    max_backoffs : int, default 2
+        Back-offs after which the run ends (0: no limit).
 
     Attributes
     ----------
@@ -155,6 +162,7 @@ class Unstick:
         back_time: float = 1.5,
         back_speed: float = 0.2,
         back_turn: float = 0.8,
+        max_backoffs: int = 2,
     ) -> None:
         self.skill = skill
         self.name = skill.name
@@ -168,6 +176,11 @@ class Unstick:
         self.min_speed, self.min_turn = float(min_speed), float(min_turn)
         self.min_motion, self.min_rotation = float(min_motion), float(min_rotation)
         self.back_speed, self.back_turn = float(back_speed), float(back_turn)
+        if isinstance(max_backoffs, bool) or not isinstance(max_backoffs, int | np.integer) or (
+            max_backoffs < 0
+        ):
+            raise ValueError(f"max_backoffs must be an int >= 0; got {max_backoffs!r}")
+        self.max_backoffs = int(max_backoffs)
         self.total_backoffs = 0
         self._side = 1.0
         self.start(None)
@@ -224,7 +237,12 @@ class Unstick:
         return cmd
 
     def done(self, obs: Observation) -> bool:
-        """The wrapped skill's ``done``; never while backing off."""
+        """The wrapped skill's ``done``, or ``max_backoffs`` back-offs made.
+
+        Never while backing off.
+        """
         if self._back > 0:
             return False
+        if self.max_backoffs and self.backoffs >= self.max_backoffs:
+            return True
         return bool(self.skill.done(obs))
