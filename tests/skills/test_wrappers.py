@@ -91,8 +91,9 @@ def test_unstick_ends_the_run_after_max_backoffs():
         w.step(skill.act(obs, w.actuator_values(0))[None])
         obs = w.perceive(0)
         steps += 1
-        assert steps < 300
-    assert skill.backoffs == 2
+        assert steps < 400
+    # the error (constant) never falls: the 2nd and 3rd back-offs are futile, then done
+    assert skill.backoffs == 3 and skill.futile == 2
     # done when the second back-off is over: the robot is off the platform, not pressed
     assert w.robot_pose(0)[0] < 2.0
     unlimited = Unstick(Forward(), back_turn=0.0, max_backoffs=0)
@@ -101,6 +102,25 @@ def test_unstick_ends_the_run_after_max_backoffs():
     assert unlimited.backoffs >= 3 and not unlimited.done(w.perceive(0))
     with pytest.raises(ValueError, match="max_backoffs"):
         Unstick(Forward(), max_backoffs=-1)
+    with pytest.raises(ValueError, match="progress"):
+        Unstick(Forward(), progress=1.0)
+
+
+def test_back_offs_that_get_nearer_the_goal_do_not_end_the_run():
+    class Closer(Forward):  # its error falls by a tenth between back-offs
+        def __init__(self):
+            super().__init__()
+            self.e = 1.0
+
+        def error(self, obs):
+            self.e *= 0.9
+            return self.e
+
+    w = World()
+    _facing_the_platform(w)
+    skill = Unstick(Closer(), back_turn=0.0, max_backoffs=2)
+    _drive(w, skill, 20.0)
+    assert skill.backoffs >= 3 and skill.futile == 0 and not skill.done(w.perceive(0))
 
 
 def test_unstick_changes_nothing_while_the_robot_moves():

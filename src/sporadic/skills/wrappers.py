@@ -15,8 +15,9 @@ its life (measured: the living robots of ``benchmarks/strategy.py`` on seeds 0 a
   reflex of a Pioneer's firmware: when the skill has commanded motion for ``window`` s and
   the robot has neither moved nor turned (its pose from the two landmarks, which the robot
   perceives), it reverses and turns for ``back_time`` s, then gives the skill back; after
-  ``max_backoffs`` back-offs in one run the run ends, so that the strategy chooses again
-  (a skill that stalls again and again cannot do it from here).
+  ``max_backoffs`` back-offs in one run with no progress of the skill's error between them
+  the run ends, so that the strategy chooses again (a skill that stalls again and again
+  without getting nearer its goal cannot do it from here).
 
 Both keep the wrapped skill's name and error, and only add steps the wrapped skill could not
 take; while a ball is in view and the robot moves, every command is the wrapped skill's.
@@ -118,10 +119,14 @@ class Unstick:
     than ``min_motion`` m and turned less than ``min_rotation`` rad. Then for ``back_time`` s
     it reverses at ``back_speed`` m/s and turns at ``back_turn`` rad/s (alternating sides
     from one back-off to the next), paddles and lift as the skill last commanded; then the
-    wrapped skill goes on, or, after the ``max_backoffs``-th back-off of the run, the run
-    ends (``done``: freed, but the skill stalls here; without the limit, a push against a
-    stuck ball went on for 30 minutes between back-offs and the battery ran empty). ``done``
-    is False while backing off.
+    wrapped skill goes on. A back-off at which the skill's error is not lower by ``progress``
+    (relative) than at every earlier back-off of the run counts as *futile* (the first never
+    does); after ``max_backoffs``
+    futile back-offs in a row the run ends once the robot is free (``done``). Without the
+    limit a push against a stuck ball went on between back-offs for 30 minutes and the
+    battery ran empty; ending every run at its second back-off instead cut pushes that were
+    getting somewhere (edge success of the scripted rule 0.86 -> 0.66 on one seed).
+    ``done`` is False while backing off.
 
     Parameters
     ----------
@@ -134,13 +139,17 @@ class Unstick:
     back_time : float, default 1.5
     back_speed : float, default 0.2
     back_turn : float, default 0.8
-    max_backoffs : int, default 2
-        Back-offs after which the run ends (0: no limit).
+    max_backoffs : int, default 3
+        Futile back-offs in a row after which the run ends (0: no limit).
+    progress : float, default 0.05
+        Relative fall of the error between two back-offs that makes the second not futile.
 
     Attributes
     ----------
     backoffs : int
         Back-offs in the current run.
+    futile : int
+        Futile back-offs in a row (see above).
     total_backoffs : int
         Back-offs since the wrapper was made.
 
@@ -162,7 +171,8 @@ class Unstick:
         back_time: float = 1.5,
         back_speed: float = 0.2,
         back_turn: float = 0.8,
-        max_backoffs: int = 2,
+        max_backoffs: int = 3,
+        progress: float = 0.05,
     ) -> None:
         self.skill = skill
         self.name = skill.name
@@ -181,6 +191,9 @@ class Unstick:
         ):
             raise ValueError(f"max_backoffs must be an int >= 0; got {max_backoffs!r}")
         self.max_backoffs = int(max_backoffs)
+        if not np.isfinite(progress) or not 0.0 <= progress < 1.0:
+            raise ValueError(f"progress must be in [0, 1); got {progress!r}")
+        self.progress = float(progress)
         self.total_backoffs = 0
         self._side = 1.0
         self.start(None)
@@ -192,6 +205,8 @@ class Unstick:
     def start(self, obs: Observation | None) -> None:
         """Start the wrapped skill with an empty stall window."""
         self.backoffs = 0
+        self.futile = 0
+        self._err_at_backoff = np.inf
         self._back = 0
         self._last = np.array([0.0, 0.0, 1.0, 0.0])
         n = max(1, int(round(self.window / CONTROL_DT)))
@@ -225,6 +240,12 @@ class Unstick:
         if self._stalled():
             self.backoffs += 1
             self.total_backoffs += 1
+            err = float(self.skill.error(obs))
+            if err < self._err_at_backoff * (1.0 - self.progress):
+                self.futile = 0  # nearer the goal than at the last back-off
+            else:
+                self.futile += 1
+            self._err_at_backoff = min(self._err_at_backoff, err)
             self._side = -self._side
             self._back = max(1, int(round(self.back_time / CONTROL_DT))) - 1
             self._poses.clear()
@@ -237,12 +258,12 @@ class Unstick:
         return cmd
 
     def done(self, obs: Observation) -> bool:
-        """The wrapped skill's ``done``, or ``max_backoffs`` back-offs made.
+        """The wrapped skill's ``done``, or ``max_backoffs`` futile back-offs in a row.
 
         Never while backing off.
         """
         if self._back > 0:
             return False
-        if self.max_backoffs and self.backoffs >= self.max_backoffs:
+        if self.max_backoffs and self.futile >= self.max_backoffs:
             return True
         return bool(self.skill.done(obs))
