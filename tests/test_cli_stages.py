@@ -150,6 +150,7 @@ def test_learn_strategy_saves_a_strategy_that_a_new_agent_can_continue(runs):
     total = sum(v for k, v in m.items() if k.startswith("drive_trace_seconds_"))
     assert total >= 30.0
     assert m["skills_source"] == str(runs["skills"])
+    assert m["reflexes"] is True and config["reflexes"] is True  # the default
     assert "The trained imitator living with both drives" in report  # the caption
 
 
@@ -300,10 +301,12 @@ def test_other_registered_stage_runs_on_a_tiny_budget(tmp_path, registered, name
 def test_learn_strategy_learns_its_skills_on_the_spot(tmp_path):
     out = tmp_path / "strategy"
     run_stage("learn-strategy", out, "approach_ball_traces=300", "approach_charger_traces=300",
-              "life_seconds=300", "eval_episodes=3", "drive_trace_seconds=120")
+              "life_seconds=300", "eval_episodes=3", "drive_trace_seconds=120",
+              "reflexes=false")
     config, m, report = check_run(out, ["strategy_regions", "strategy_rewards", "drive_trace",
                                         "fig2_approach_ball_omega"])
     assert m["skills_source"] == "learned here"
+    assert m["reflexes"] is False  # the bare skills, as asked
     assert m["approach_ball_traces_kept"] >= 2 and len(m["approach_charger_degrees"]) == 4
     for goal in GOALS:
         assert (out / "models" / SKILL_FILES[goal]).is_file()

@@ -670,6 +670,10 @@ class LearnStrategyConfig:
     """Exploration traces for approach ball when it is learned on the spot."""
     approach_charger_traces: int = 1000
     """Exploration traces for approach charger when it is learned on the spot."""
+    reflexes: bool = True
+    """A robot living on its own: the learned approach ball searches while no ball is in
+    view, every skill backs off when it drives but does not move (sporadic.skills.wrappers);
+    false: the bare skills."""
     life_seconds: float = 1500.0
     """Simulated seconds the imitator lives with its skills to learn its strategy."""
     episode_seconds: float = 180.0
@@ -851,7 +855,7 @@ def learn_strategy_stage(config: LearnStrategyConfig, run: RunDir) -> dict[str, 
     rows: list[dict[str, str]] = []
     metrics: dict[str, Any] = {}
     if config.handcrafted_skills:
-        skillset = imitator_skills(handcrafted_charger=True)
+        skillset = imitator_skills(handcrafted_charger=True, reflexes=config.reflexes)
         metrics["skills_source"] = "handcrafted"
     else:
         if config.skills is not None:
@@ -870,7 +874,9 @@ def learn_strategy_stage(config: LearnStrategyConfig, run: RunDir) -> dict[str, 
             metrics.update({k: v for k, v in skill_metrics.items()
                             if k.endswith(("_traces_kept", "_degrees", "_pca_dims"))})
         rows += _skill_rows()
-        skillset = imitator_skills(learned["approach-ball"], learned["approach-charger"])
+        skillset = imitator_skills(learned["approach-ball"], learned["approach-charger"],
+                                   reflexes=config.reflexes)
+    metrics["reflexes"] = bool(config.reflexes)
     names = [s.name for s in skillset]
     agent = Agent(World(), skillset, novelty_radius=config.region_radius,
                   skill_timeout=config.skill_timeout, adapt_every=config.adapt_every,
