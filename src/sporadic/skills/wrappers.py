@@ -26,12 +26,14 @@ take; while a ball is in view and the robot moves, every command is the wrapped 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 
 import numpy as np
 
 from sporadic.skills.base import Skill
 from sporadic.skills.handcrafted import ApproachBall, pose_from_landmarks
 from sporadic.world import CONTROL_DT, Observation
+from sporadic.world._mjcf import CHARGER_CENTER, PLATFORM_CENTER
 
 __all__ = ["SearchFirst", "Unstick"]
 
@@ -143,6 +145,8 @@ class Unstick:
         Futile back-offs in a row after which the run ends (0: no limit).
     progress : float, default 0.05
         Relative fall of the error between two back-offs that makes the second not futile.
+    platform_center, charger_center : (x, y), optional
+        The landmarks the pose is triangulated from (default: the arena's).
 
     Attributes
     ----------
@@ -173,6 +177,8 @@ class Unstick:
         back_turn: float = 0.8,
         max_backoffs: int = 3,
         progress: float = 0.05,
+        platform_center: Sequence[float] = PLATFORM_CENTER,
+        charger_center: Sequence[float] = CHARGER_CENTER,
     ) -> None:
         self.skill = skill
         self.name = skill.name
@@ -194,6 +200,8 @@ class Unstick:
         if not np.isfinite(progress) or not 0.0 <= progress < 1.0:
             raise ValueError(f"progress must be in [0, 1); got {progress!r}")
         self.progress = float(progress)
+        self.platform_center = tuple(platform_center)
+        self.charger_center = tuple(charger_center)
         self.total_backoffs = 0
         self._side = 1.0
         self.start(None)
@@ -229,7 +237,7 @@ class Unstick:
 
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
         """The wrapped skill's command, or the back-off while stalled."""
-        self._poses.append(pose_from_landmarks(obs))
+        self._poses.append(pose_from_landmarks(obs, self.platform_center, self.charger_center))
         if self._back > 0:
             self._back -= 1
             if self._back == 0:
