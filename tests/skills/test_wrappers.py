@@ -47,6 +47,19 @@ def _drive(world, skill, seconds):
     return np.array(poses), np.array(cmds), np.array(seen)
 
 
+def _run_until_done(world, skill, limit):
+    """Run ``skill`` from its start until ``done``; returns the number of steps (< limit)."""
+    obs = world.perceive(0)
+    skill.start(obs)
+    steps = 0
+    while not skill.done(obs):
+        world.step(skill.act(obs, world.actuator_values(0))[None])
+        obs = world.perceive(0)
+        steps += 1
+        assert steps < limit
+    return steps
+
+
 def _facing_the_platform(world, gap=0.9):
     cx, cy = PLATFORM_CENTER
     x = cx - 0.5 * PLATFORM_SIZE - gap
@@ -84,14 +97,7 @@ def test_unstick_ends_the_run_after_max_backoffs():
     w = World()
     _facing_the_platform(w)
     skill = Unstick(Forward(), back_turn=0.0, max_backoffs=2)
-    obs = w.perceive(0)
-    skill.start(obs)
-    steps = 0
-    while not skill.done(obs):
-        w.step(skill.act(obs, w.actuator_values(0))[None])
-        obs = w.perceive(0)
-        steps += 1
-        assert steps < 400
+    _run_until_done(w, skill, 400)
     # the error (constant) never falls: the 2nd and 3rd back-offs are futile, then done
     assert skill.backoffs == 3 and skill.futile == 2
     # done when the second back-off is over: the robot is off the platform, not pressed
@@ -170,14 +176,7 @@ def test_search_first_gives_up_after_max_search():
             return np.zeros(4)
 
     skill = SearchFirst(Forward(), search=Blind(), max_search=2.0)
-    obs = w.perceive(0)
-    skill.start(obs)
-    steps = 0
-    while not skill.done(obs):
-        w.step(skill.act(obs, w.actuator_values(0))[None])
-        obs = w.perceive(0)
-        steps += 1
-        assert steps < 100
+    steps = _run_until_done(w, skill, 100)
     assert steps == int(round(2.0 / CONTROL_DT)) and skill.searched == pytest.approx(2.0)
 
 

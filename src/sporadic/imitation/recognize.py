@@ -97,6 +97,7 @@ __all__ = [
 ]
 
 DECODER_ALGORITHMS: tuple[str, ...] = ("online", "viterbi")
+"""The decoders :func:`recognize` offers (``decoding=``)."""
 
 KERNELS: tuple[str, ...] = ("auto", "numba", "numpy")
 """Implementations of the exact decoder's hot loop (``recognize(..., kernel=...)``): one
@@ -126,7 +127,6 @@ def resolve_kernel(kernel: str = "auto") -> str:
             "(pip install 'sporadic[fast]'; or use kernel='numpy')"
         )
     return kernel
-"""The decoders :func:`recognize` offers (``decoding=``)."""
 
 VOTE_FLOOR: float = 1e-12
 """Smallest full vote the decoders use: ``log(max(vote, VOTE_FLOOR))``.

@@ -238,14 +238,7 @@ class Unstick:
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
         """The wrapped skill's command, or the back-off while stalled."""
         self._poses.append(pose_from_landmarks(obs, self.platform_center, self.charger_center))
-        if self._back > 0:
-            self._back -= 1
-            if self._back == 0:
-                self._poses.clear()
-                self._cmds.clear()
-            return np.array([-self.back_speed, self._side * self.back_turn,
-                             self._last[2], self._last[3]])  # fmt: skip
-        if self._stalled():
+        if self._back == 0 and self._stalled():
             self.backoffs += 1
             self.total_backoffs += 1
             err = float(self.skill.error(obs))
@@ -255,9 +248,12 @@ class Unstick:
                 self.futile += 1
             self._err_at_backoff = min(self._err_at_backoff, err)
             self._side = -self._side
-            self._back = max(1, int(round(self.back_time / CONTROL_DT))) - 1
-            self._poses.clear()
-            self._cmds.clear()
+            self._back = max(1, int(round(self.back_time / CONTROL_DT)))
+        if self._back > 0:
+            self._back -= 1
+            if self._back == 0:  # a fresh stall window for the skill
+                self._poses.clear()
+                self._cmds.clear()
             return np.array([-self.back_speed, self._side * self.back_turn,
                              self._last[2], self._last[3]])  # fmt: skip
         cmd = np.asarray(self.skill.act(obs, actuators), dtype=float)
