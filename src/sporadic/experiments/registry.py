@@ -87,6 +87,7 @@ EXPERIMENT_MODULES: tuple[str, ...] = (
     "sporadic.experiments.stages",
     "sporadic.experiments.paper",
     "sporadic.experiments.guided",
+    "sporadic.experiments.society",
 )
 """Modules of the package that register experiments; the CLI imports them at start."""
 

@@ -1,0 +1,140 @@
+"""The society's arena: the paper's field with N robots and M balls, kept going.
+
+Two things keep a long life in one arena going that the staged experiments reset away:
+
+* **Ball return** (a departure from the paper, where the experimenter put the ball back):
+  a ball that has rested on the platform (:meth:`~sporadic.world.World.ball_resting_on_platform`)
+  for ``return_delay`` s is taken off and put on the floor at a random free spot -- at
+  least ``clearance`` from every robot and three ball radii from every other ball, clear of
+  the walls and the platform -- at rest.
+* **Righting a tipped robot** (never carrying on silently, DESIGN.md Sec. 2a): a robot whose
+  roll or pitch passed :data:`~sporadic.world.world.TIP_ANGLE` is set back upright where
+  it is, standing; every righting is counted.
+
+A robot that *leaves* (the ``teacher_leaves`` arm) is parked outside the walls, where no
+one can see it (the walls are higher than its camera) and its commands are ignored.
+
+Chargers: one charging spot charges a full battery in a minute (1/60 per s) while a
+robot's drain is 0.0002-0.001 per s; ten robots need about 0.005 per s, a third of what one
+spot delivers, so one spot serves N = 10 when they queue; N = 20 needs about 60 % of it
+(see docs/results.md for what was measured). The world has one spot; this module adds none.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sporadic.world import World
+from sporadic.world._mjcf import BALL_RADIUS
+
+__all__ = ["ArenaConfig", "BallReturn", "free_floor_spot", "park_robot", "right_robot"]
+
+
+@dataclass(frozen=True)
+class ArenaConfig:
+    """The ball return and the righting of tipped robots."""
+
+    return_delay: float = 5.0
+    """Seconds a ball rests on the platform before it is put back on the floor."""
+    clearance: float = 1.0
+    """Least distance (m) of a returned ball from every robot."""
+
+    def __post_init__(self) -> None:
+        if not (self.return_delay >= 0 and self.clearance >= 0):
+            raise ValueError(f"return_delay and clearance must be >= 0; got "
+                             f"{self.return_delay}, {self.clearance}")
+
+
+def _platform_gap(world: World, xy: np.ndarray) -> float:
+    h = 0.5 * world.config.platform_size
+    q = np.abs(np.asarray(xy) - world.platform_center) - h
+    return float(np.hypot(max(q[0], 0.0), max(q[1], 0.0)))
+
+
+def free_floor_spot(world: World, rng: np.random.Generator, *, ball: int | None = None,
+                    clearance: float = 1.0, max_tries: int = 10000) -> np.ndarray:
+    """A random (x, y) on the floor clear of robots, balls (but ``ball``), walls, platform."""
+    half = 0.5 * world.config.field_size - 0.3
+    robots = world.robot_poses()[:, :2]
+    balls = world.ball_positions()[:, :2]
+    others = np.delete(balls, ball, axis=0) if ball is not None else balls
+    for _ in range(max_tries):
+        xy = rng.uniform(-half, half, size=2)
+        if _platform_gap(world, xy) < 0.35:
+            continue
+        if robots.size and np.min(np.hypot(*(robots - xy).T)) < clearance:
+            continue
+        if others.size and np.min(np.hypot(*(others - xy).T)) < 3 * BALL_RADIUS:
+            continue
+        return xy
+    raise RuntimeError(f"no free floor spot found in {max_tries} tries; the arena is full")
+
+
+def _set_free_body(world: World, joint: str, pos, quat) -> None:
+    j = world.model.joint(joint)
+    qadr, vadr = int(j.qposadr[0]), int(j.dofadr[0])
+    d = world.data
+    d.qpos[qadr : qadr + 3] = pos
+    d.qpos[qadr + 3 : qadr + 7] = quat
+    d.qvel[vadr : vadr + 6] = 0.0
+
+
+def _refresh(world: World) -> None:
+    mujoco.mj_kinematics(world.model, world.data)
+    mujoco.mj_camlight(world.model, world.data)
+
+
+class BallReturn:
+    """Put balls that rest on the platform back on the floor after a delay.
+
+    Parameters
+    ----------
+    config : ArenaConfig
+    n_balls : int
+    """
+
+    def __init__(self, config: ArenaConfig, n_balls: int) -> None:
+        self.config = config
+        self.rest_since = np.full(n_balls, np.nan)
+        self.n_returned = 0
+
+    def update(self, world: World, rng: np.random.Generator) -> list[int]:
+        """Call after every control step; returns the balls put back in this step."""
+        t = world.time
+        out = []
+        for j in range(world.n_balls):
+            if world.ball_resting_on_platform(j):
+                if np.isnan(self.rest_since[j]):
+                    self.rest_since[j] = t
+                elif t - self.rest_since[j] >= self.config.return_delay - 1e-9:
+                    xy = free_floor_spot(world, rng, ball=j, clearance=self.config.clearance)
+                    _set_free_body(world, f"ball{j}_root", (xy[0], xy[1], BALL_RADIUS),
+                                   (1.0, 0.0, 0.0, 0.0))
+                    self.rest_since[j] = np.nan
+                    out.append(j)
+            else:
+                self.rest_since[j] = np.nan
+        if out:
+            self.n_returned += len(out)
+            _refresh(world)
+        return out
+
+
+def right_robot(world: World, i: int) -> None:
+    """Set robot ``i`` upright where it stands (same x, y, heading), at rest."""
+    x, y, yaw = world.robot_pose(i)
+    _set_free_body(world, f"robot{i}_root", (x, y, 0.0),
+                   (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)))
+    _refresh(world)
+
+
+def park_robot(world: World, i: int) -> None:
+    """Take robot ``i`` out of the arena: outside the walls, beyond anyone's sight."""
+    half = 0.5 * world.config.field_size
+    x = -half + 1.0 + 1.2 * i
+    _set_free_body(world, f"robot{i}_root", (x, half + 3.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+    _refresh(world)

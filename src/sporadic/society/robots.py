@@ -1,0 +1,487 @@
+"""The society's robots, one control step at a time: teachers and learners.
+
+Every robot answers :meth:`command` (its command for this control step, from its own
+perception and measured actuators) and :meth:`after_step` (the world's step report and its
+new perception); :class:`~sporadic.society.life.Society` steps all of them with one
+``World.step(commands)``.
+
+Teacher (:class:`Teacher`)
+    The scripted demonstrator's rule (:class:`~sporadic.skills.ScriptedDemonstrator`:
+    approach ball -> lift -> approach goal, again after each delivery) with the energy drive
+    added as a rule: below ``low_battery`` it drives to the charger and stays until full
+    (:class:`~sporadic.strategy.ApproachCharger`). Not learned: the guided experiment's
+    ablation shows that a strategy rarely finds lift -> approach goal -> delivery by itself.
+
+Learner (:class:`Learner`)
+    The paper's imitator (its trained :class:`~sporadic.strategy.Agent`: learned approach
+    ball, approach goal to the platform's edge, its strategy; a copy per robot) living on.
+    Its skill runs are the guided experiment's runs (``sporadic.imitation.run_skill``: the
+    agent's rewards, the run logged as one SMDP experience and the strategy re-solved when
+    it ends, a ball at the edge not ending it) cut into control steps: :class:`_SkillRun`
+    is that adapter (the step-wise agent of issue 13 was not on main when this was written).
+    The approach ball searches while no ball is in view (:class:`~sporadic.skills.SearchFirst`).
+    The energy drive is served by the same charger rule as the teacher's, outside the
+    strategy (a reflex, not an SMDP action: the imitator's trained knowledge has two skills,
+    and its votes and SMDP must stay those of the skills it recognises with).
+
+    With a hint queued it spends *bouts* of guided exploration in the shared world
+    (:class:`_Bout`, the step-wise form of :class:`~sporadic.imitation.GapExplorer`): reach
+    the gap's start condition with its own skills (the one whose error is lowest at o_a
+    first, then the hint's path), rest with the gripper open, then one random held action
+    over all actuators recorded as a trace; ``tries_per_bout`` tries. After each bout it
+    fits :func:`~sporadic.imitation.learn_gap_skill` on all its traces of that gap; the
+    first fit joins its skills and strategy with Gamma credited
+    (:func:`~sporadic.imitation.integrate_skill`), later fits with more improving traces
+    replace it. Others keep living around it; nothing is reset.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sporadic.imitation import GapExplorationConfig, integrate_skill, learn_gap_skill
+from sporadic.imitation.guided import gripper_at_rest
+from sporadic.skills import ScriptedDemonstrator, Traces
+from sporadic.strategy import ApproachCharger
+from sporadic.strategy.agent import ball_edge_gaps
+from sporadic.world import ACTUATOR_NAMES, Observation
+from sporadic.world.perception import OBS_ALL_FIELDS
+
+__all__ = ["LearnerSettings", "Learner", "Teacher", "REPERTOIRE"]
+
+REST = np.array([0.0, 0.0, 1.0, 0.0])
+"""Standing, paddles open, lift down."""
+
+REPERTOIRE = frozenset({"approach_ball", "approach_goal", "charge", "idle", "rest"})
+"""What every naive robot can do: a window whose true labels are all in it has nothing to
+learn (its missing links are false links)."""
+
+
+class Teacher:
+    """A robot with a lift, living by the scripted demonstrator's rule plus the energy drive.
+
+    Parameters
+    ----------
+    world : World
+    robot : int
+    low_battery : float
+        Battery level below which it goes to charge.
+    """
+
+    kind = "teacher"
+
+    def __init__(self, world: Any, robot: int, low_battery: float = 0.3) -> None:
+        self.robot = int(robot)
+        self.low_battery = float(low_battery)
+        self.demo = ScriptedDemonstrator.from_world(world)
+        self.charger = ApproachCharger()
+        self.mode = "task"
+        self.depth = 0
+        self.can_lift = True
+        self.demo.reset(None)
+
+    @property
+    def label(self) -> str:
+        """What it is doing (ground truth, for scoring)."""
+        if self.mode == "charge":
+            return "charge"
+        return "idle" if self.demo.current_skill == "idle" else self.demo.current_skill
+
+    def command(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """The command (4,) for this control step."""
+        if self.mode == "task" and obs.battery < self.low_battery and obs.h_b < 0.05:
+            self.mode = "charge"
+            self.charger.start(obs)
+        if self.mode == "charge":
+            if not self.charger.done(obs):
+                return self.charger.act(obs, actuators)
+            self.mode = "task"
+            self.demo.reset(obs)
+        if self.demo.finished:
+            self.demo.reset(obs)
+        return self.demo.act(obs, actuators)
+
+    def after_step(self, report: Any, obs: Observation, world: Any) -> None:
+        """Nothing to learn: the teacher's rule is fixed."""
+
+
+@dataclass(frozen=True)
+class LearnerSettings:
+    """How a learner lives and explores."""
+
+    low_battery: float = 0.3
+    """Battery level below which it goes to charge (at the end of a skill run)."""
+    critical_battery: float = 0.1
+    """Battery level at which it breaks off whatever it does to charge."""
+    edge_reach: float = 1.0
+    """A ball at the platform's edge earns the edge reward only within this distance (m)
+    of the robot (so that one robot's push is not everyone's reward)."""
+    tries_per_bout: int = 8
+    """Tries (reach the start, rest, one random action) per bout of guided exploration."""
+    bout_every: float = 20.0
+    """Simulated seconds of ordinary living between two bouts."""
+    reach_time: float = 20.0
+    """Seconds one skill may run to reach the start condition."""
+    explore_budget: float = 3600.0
+    """Simulated seconds of exploration after which it stops exploring a gap."""
+    stop_after_deliveries: int = 3
+    """Own deliveries with the learned skill after which it stops exploring."""
+    credit_weight: float = 0.5
+    """Weight of a credited transition relative to one own run."""
+    min_improvement: float = 0.5
+    """Goal-error decrease a trace must reach to be kept."""
+    goal_error: float = 0.1
+    """Goal error at which a learned skill is done."""
+    exploration: GapExplorationConfig = GapExplorationConfig()
+    """Action ranges and hold times of the random actions."""
+
+
+class _SkillRun:
+    """One skill run of an agent, one control step at a time (see the module docstring)."""
+
+    def __init__(self, agent: Any, skill: int, obs: Observation, *, learn: bool = True,
+                 max_time: float | None = None) -> None:
+        self.agent, self.b, self.learn = agent, int(skill), learn
+        self.sk = agent.skills[self.b]
+        self.vec0 = agent.vector(obs)
+        agent._ensure_prototype(self.vec0)
+        self.region0 = int(agent.layer.region_of(self.vec0))
+        self.sk.start(obs)
+        limit = agent.skill_timeout if max_time is None else min(agent.skill_timeout, max_time)
+        self.n_max = max(1, int(math.ceil(limit / agent.dt - 1e-9)))
+        self.n = 0
+        self.rewards = np.zeros(2)
+        self.end: str | None = None
+        self.at_edge = ball_edge_gaps(agent.world) <= agent.rewards.edge_gap
+
+    def command(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        return self.sk.act(obs, actuators)
+
+    def after_step(self, report: Any, obs: Observation, battery0: float,
+                   edge_reach: float) -> str | None:
+        a, w, i = self.agent, self.agent.world, self.agent.robot
+        self.n += 1
+        b1 = w.energy_drives[i].battery
+        empty = b1 <= 0.0 < battery0
+        self.rewards[1] += a.rewards.energy(battery0, b1, a.dt, empty)
+        delivered = sum(1 for _, r in report.deliveries if r == i)
+        self.rewards[0] += a.rewards.delivery * delivered
+        gaps = ball_edge_gaps(w)
+        at_edge = gaps <= a.rewards.edge_gap
+        near = np.hypot(*(w.ball_positions()[:, :2] - w.robot_pose(i)[:2]).T) <= edge_reach
+        self.rewards[0] += a.rewards.edge * int((at_edge & ~self.at_edge & near).sum())
+        self.at_edge = at_edge
+        if report.tipped[i]:
+            self.end = "tipped"
+        elif empty:
+            self.end = "empty"
+        elif delivered:
+            self.end = "delivered"
+        elif self.sk.done(obs):
+            self.end = "done"
+        elif self.n >= self.n_max:
+            self.end = "timeout"
+        if self.end is not None:
+            self._finish(obs)
+        return self.end
+
+    def abort(self, obs: Observation) -> None:
+        """End the run now (a reflex took over); it is logged as a timeout."""
+        if self.end is None and self.n > 0:
+            self.end = "timeout"
+            self._finish(obs)
+
+    def _finish(self, obs: Observation) -> None:
+        a = self.agent
+        duration = max(self.n, 1) * a.dt
+        a.age += duration
+        vec1 = a.vector(obs)
+        if self.learn:
+            a.layer.record(self.vec0, self.b, vec1, self.rewards, duration)
+            if not a.layer.extend_on_record:
+                a.layer.abstraction.extend(np.stack([self.vec0, vec1]),
+                                           new_region=bool(a.novel_regions))
+            a.layer.replan()
+        region1 = int(a.region(obs))
+        idle = (self.end in ("done", "timeout") and region1 == self.region0
+                and bool(np.all(self.rewards <= 0)))
+        a._noop = self.b if idle else None
+
+
+def _closest_skill(skills: list, start: Any, now: Observation) -> int:
+    """Index of the skill with the lowest error at the start's o_a (ties: the first)."""
+    o = start.obs
+    o_a = Observation(
+        x_b=float(o[0]), y_b=float(o[1]), w_b=float(o[2]), h_b=float(o[3]), d_z=float(o[4]),
+        theta_z=float(o[5]), ball_in_view=bool(o[2] > 0), d_c=float(now.d_c),
+        theta_c=float(now.theta_c), battery=float(now.battery),
+    )
+    return int(np.argmin([float(sk.error(o_a)) for sk in skills]))
+
+
+class _Bout:
+    """One bout of guided exploration, step-wise (see the module docstring)."""
+
+    def __init__(self, learner: Learner, hint: Any, obs: Observation) -> None:
+        self.l, self.hint = learner, hint
+        own = learner.own_skills
+        first = _closest_skill([learner.agent.skills[b] for b in own], hint.start, obs)
+        path = [b for b in hint.path if b in own] or [own[0]]
+        self.reach_order = [own[first], *path]
+        self.tries = 0
+        self.phase = ""
+        self.steps = 0
+        self.seconds = 0.0
+        self.n_reached = 0
+        self.traces: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._begin_try(obs)
+
+    # -- phases
+    def _begin_try(self, obs: Observation) -> None:
+        self.reach_k = 0
+        if self.hint.start.matches(obs):
+            self._begin_rest()
+        else:
+            self._begin_reach(obs)
+
+    def _begin_reach(self, obs: Observation) -> None:
+        self.phase = "reach"
+        self.skill = self.l.agent.skills[self.reach_order[self.reach_k]]
+        self.skill.start(obs)
+        self.steps = 0
+
+    def _begin_rest(self) -> None:
+        self.phase, self.steps = "rest", 0
+
+    def _begin_act(self, obs: Observation, actuators: np.ndarray) -> None:
+        cfg, rng = self.l.settings.exploration, self.l.rng
+        self.phase, self.steps = "act", 0
+        self.A = rng.uniform(np.asarray(cfg.delta_low), np.asarray(cfg.delta_high))
+        self.n_act = max(1, int(round(rng.uniform(*cfg.hold) / self.l.agent.dt)))
+        self.I = [np.asarray(actuators, dtype=float).copy()]
+        self.O = [obs.full_vector()]
+
+    def command(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        if self.phase == "reach":
+            return self.skill.act(obs, actuators)
+        if self.phase == "rest":
+            return REST.copy()
+        if self.phase == "":  # rest done, start the action from this step's state
+            self._begin_act(obs, actuators)
+        return np.asarray(actuators, dtype=float) + self.A
+
+    def after_step(self, report: Any, obs: Observation, actuators: np.ndarray) -> bool:
+        """Advance; returns True when the bout is over."""
+        dt = self.l.agent.dt
+        self.seconds += dt
+        self.steps += 1
+        i = self.l.robot
+        if report.tipped[i]:
+            return True
+        if self.phase == "reach":
+            if self.skill.done(obs) or self.steps * dt >= self.l.settings.reach_time:
+                if self.hint.start.matches(obs):
+                    self.n_reached += 1
+                    self._begin_rest()
+                elif self.reach_k + 1 < min(3, len(self.reach_order)):
+                    self.reach_k += 1
+                    self._begin_reach(obs)
+                else:
+                    return self._try_done(obs)
+            return False
+        if self.phase == "rest":
+            cfg = self.l.settings.exploration
+            n_min = int(round(cfg.rest_time / dt))
+            rested = gripper_at_rest(actuators) and abs(actuators[0]) < 0.05
+            if self.steps >= n_min and (rested or self.steps * dt >= 3.0):
+                self.phase = ""
+            return False
+        # acting: record the step
+        self.I.append(np.asarray(actuators, dtype=float).copy())
+        self.O.append(obs.full_vector())
+        if len(self.I) - 1 >= self.n_act:
+            self.traces.append((self.A.copy(), np.array(self.I), np.array(self.O)))
+            return self._try_done(obs)
+        return False
+
+    def _try_done(self, obs: Observation) -> bool:
+        self.tries += 1
+        if self.tries >= self.l.settings.tries_per_bout:
+            return True
+        self._begin_try(obs)
+        return False
+
+    def take(self) -> Traces | None:
+        if not self.traces:
+            return None
+        return Traces.from_list(self.traces, act_names=ACTUATOR_NAMES, obs_names=OBS_ALL_FIELDS,
+                                action_kind="delta")
+
+
+class Learner:
+    """A naive robot: the trained imitator's agent living on, observing, exploring gaps.
+
+    Parameters
+    ----------
+    agent : Agent
+        Its own agent in the shared world (a copy of its kind's trained one).
+    knowledge : ImitatorKnowledge
+        What it recognises with (its layer is the agent's, as it lives).
+    settings : LearnerSettings
+    rng : numpy Generator
+        Its exploration's randomness.
+    seed : int
+        Seed of its skill fits' held-out splits.
+    """
+
+    kind = "learner"
+
+    def __init__(self, agent: Any, knowledge: Any, settings: LearnerSettings,
+                 rng: np.random.Generator, seed: int = 0) -> None:
+        self.agent = agent
+        self.robot = int(agent.robot)
+        self.knowledge = knowledge
+        self.settings = settings
+        self.rng = rng
+        self.seed = int(seed)
+        self.own_skills = list(range(agent.n_skills))
+        self.charger = ApproachCharger()
+        self.mode = "live"
+        self.run: _SkillRun | None = None
+        self.bout: _Bout | None = None
+        self.hints: Any = None  # a HintPool, set by the society
+        self.kind_explored: tuple | None = None
+        self.parts: list[Traces] = []
+        self.fit: Any = None
+        self.skill_id: int | None = None
+        self.explore_seconds = 0.0
+        self.last_bout_end = -math.inf
+        self.deliveries_with_skill = 0
+        self.depth = -1
+        self.can_lift = False
+        self.last_obs: Observation | None = None
+        self.n_runs = 0
+        self.n_bouts = 0
+        self.acquired_at: float | None = None
+        self.on_acquire = None  # callable(learner, hint_kind) set by the society
+
+    @property
+    def label(self) -> str:
+        """What it is doing (ground truth, for scoring)."""
+        if self.mode == "charge":
+            return "charge"
+        if self.mode == "bout":
+            return "explore"
+        if self.run is None:
+            return "idle"
+        return self.agent.skill_names[self.run.b]
+
+    def wants_to_explore(self, now: float) -> bool:
+        """Whether its next choice is a bout: a hint queued, budget left, rested long enough."""
+        s = self.settings
+        if self.hints is None or self.hints.best_kind() is None:
+            return False
+        if self.explore_seconds >= s.explore_budget:
+            return False
+        if self.deliveries_with_skill >= s.stop_after_deliveries:
+            return False
+        return now - self.last_bout_end >= s.bout_every
+
+    def command(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """The command (4,) for this control step."""
+        self.last_obs = obs
+        if self.mode != "charge" and obs.battery <= self.settings.critical_battery \
+                and obs.h_b < 0.05:
+            self._to_charge(obs)
+        if self.mode == "charge":
+            if not self.charger.done(obs):
+                return self.charger.act(obs, actuators)
+            self.mode = "live"
+        if self.mode == "bout":
+            return self.bout.command(obs, actuators)
+        if self.run is None:
+            self._next(obs)
+            if self.mode != "live":
+                return self.command(obs, actuators)
+        return self.run.command(obs, actuators)
+
+    def _to_charge(self, obs: Observation) -> None:
+        if self.run is not None:
+            self.run.abort(obs)
+            self.run = None
+        if self.bout is not None:
+            self._end_bout()
+        self.mode = "charge"
+        self.charger.start(obs)
+
+    def _next(self, obs: Observation) -> None:
+        now = self.agent.world.time
+        if obs.battery < self.settings.low_battery and obs.h_b < 0.05:
+            self.mode = "charge"
+            self.charger.start(obs)
+            return
+        if self.wants_to_explore(now):
+            kind = self.hints.best_kind()
+            hint, _ = self.hints.combined(kind)
+            if self.kind_explored != kind:
+                self.kind_explored, self.parts = kind, []
+            self.mode = "bout"
+            self.bout = _Bout(self, hint, obs)
+            self.n_bouts += 1
+            return
+        b, _ = self.agent.choose(obs, explore=True)
+        self.run = _SkillRun(self.agent, b, obs)
+        self.n_runs += 1
+
+    def after_step(self, report: Any, obs: Observation, world: Any, battery0: float) -> None:
+        """Take the world's step report and the new perception."""
+        self.last_obs = obs
+        if self.mode == "bout":
+            if self.bout.after_step(report, obs, world.actuator_values(self.robot)):
+                self._end_bout()
+            return
+        if self.mode == "live" and self.run is not None:
+            end = self.run.after_step(report, obs, battery0, self.settings.edge_reach)
+            if end is not None:
+                if end == "delivered" and self.skill_id is not None:
+                    self.deliveries_with_skill += 1
+                self.run = None
+
+    def _end_bout(self) -> None:
+        bout, self.bout = self.bout, None
+        self.mode = "live"
+        self.explore_seconds += bout.seconds
+        self.agent.age += bout.seconds
+        self.last_bout_end = self.agent.world.time
+        tr = bout.take()
+        if tr is not None:
+            self.parts.append(tr)
+        self._learn(bout.hint)
+
+    def _learn(self, hint: Any) -> None:
+        s = self.settings
+        if not self.parts:
+            return
+        fit = learn_gap_skill(Traces.concatenate(self.parts), hint.goal, config=s.exploration,
+                              min_improvement=s.min_improvement, goal_error=s.goal_error,
+                              random_state=self.seed)
+        if fit is None or (self.fit is not None and fit.n_improving <= self.fit.n_improving):
+            return
+        self.fit = fit
+        if self.skill_id is None:
+            kind = self.kind_explored
+            _, entry = self.hints.combined(kind)
+            self.skill_id = integrate_skill(
+                self.agent, fit.skill, hint, entry.recognition, credit=True,
+                wellbeing=entry.wellbeing, region_vectors=entry.region_vectors,
+                weight=s.credit_weight)
+            self.can_lift = True
+            self.acquired_at = self.agent.world.time
+            if self.on_acquire is not None:
+                self.on_acquire(self, kind)
+        else:
+            self.agent.skills[self.skill_id] = fit.skill

@@ -1,0 +1,264 @@
+"""Who sees whom, and what each robot keeps of what it saw (DESIGN.md Sec. 6a).
+
+Sight
+-----
+Robot ``i`` sees robot ``j`` exactly as :func:`sporadic.world.target_visible` decides
+(the centre of ``j``'s body within ``max_range`` of ``i``'s camera, within +-fov/2 of
+``i``'s heading, the straight line from the camera to it crossing no other body).
+:func:`sight_matrix` evaluates it for every ordered pair at once: distances and bearings
+for all pairs in one vectorised pass, and the ``mj_ray`` occlusion check only for the
+pairs inside range and cone (a few in a hundred, since sight is sporadic).
+
+Rolling buffers
+---------------
+Every observer keeps, per other robot, a *sighting window* (:class:`SightWindow`): what
+it saw of that robot since it first caught sight of it -- pose, the balls' positions and
+the robot's visible well-being, with the observer's noise
+(:class:`~sporadic.world.ObserverConfig`, drawn as :class:`~sporadic.world.Observer` does)
+and the unseen steps as gaps (``visible`` False, values 0.0). A window ends when the
+robot has been out of sight for ``forget`` seconds, and it never grows beyond ``length``
+seconds (the oldest steps are dropped). When the seen well-being has risen over the
+window -- Alg. 1's e_1 < e_T, with e_1 and e_T the medians of the first and the last
+``ends`` seen values and a rise of at least ``min_rise`` above the noise -- the window is
+*worth imitating*: :meth:`SightBuffers.push` returns it (as an
+:class:`~sporadic.world.ObservedEpisode`) and starts a new one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sporadic.world import ObservedEpisode, ObserverConfig, target_visible
+
+__all__ = ["SightConfig", "SightBuffers", "SightWindow", "sight_matrix"]
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def sight_matrix(world, config: ObserverConfig | None = None,
+                 active: np.ndarray | None = None) -> np.ndarray:
+    """Which robot sees which, in the world's current state: bool array (N, N).
+
+    ``out[i, j]`` is :func:`sporadic.world.target_visible` ``(world, i, j, config)``;
+    the diagonal is False. ``active`` (bool (N,)) leaves robots out as observers and as
+    targets (e.g. one that left the arena).
+    """
+    cfg = config or ObserverConfig()
+    n = world.n_robots
+    out = np.zeros((n, n), dtype=bool)
+    if n < 2:
+        return out
+    d = world.data
+    cams = _ids(world, "cam")
+    bodies = _ids(world, "body")
+    cam_xy = d.cam_xpos[cams, :2]
+    tgt_xy = d.xipos[bodies, :2]
+    # heading of each robot from its body frame's x axis
+    xm = d.xmat[bodies]
+    yaw = np.arctan2(xm[:, 3], xm[:, 0])
+    delta = tgt_xy[None, :, :] - cam_xy[:, None, :]
+    dist = np.hypot(delta[..., 0], delta[..., 1])
+    bearing = _wrap(np.arctan2(delta[..., 1], delta[..., 0]) - yaw[:, None])
+    cand = (dist <= cfg.max_range) & (np.abs(bearing) <= cfg.fov / 2.0)
+    np.fill_diagonal(cand, False)
+    if active is not None:
+        a = np.asarray(active, dtype=bool)
+        cand &= a[:, None] & a[None, :]
+    for i, j in np.argwhere(cand):
+        out[i, j] = target_visible(world, int(i), int(j), cfg)
+    return out
+
+
+def _ids(world, kind: str) -> np.ndarray:
+    cache = getattr(world, "_society_ids", None)
+    if cache is None:
+        m = world.model
+        cache = {
+            "cam": np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, f"robot{i}_cam")
+                             for i in range(world.n_robots)]),
+            "body": np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"robot{i}")
+                              for i in range(world.n_robots)]),
+        }
+        world._society_ids = cache
+    return cache[kind]
+
+
+@dataclass(frozen=True)
+class SightConfig:
+    """How a robot keeps and judges what it saw of another."""
+
+    observer: ObserverConfig = ObserverConfig()
+    """Sight limits and noise (the observer's own, as in the staged experiment)."""
+    length: float = 90.0
+    """Longest window (s); older steps are dropped."""
+    forget: float = 5.0
+    """Seconds out of sight after which a window ends."""
+    min_rise: float = 0.1
+    """Rise of the seen well-being (e_T - e_1) that makes a window worth imitating: above
+    the observation noise (0.01) and above a few seconds of charging (about 0.008 per s);
+    one delivery raises the well-being by 0.4."""
+    ends: int = 3
+    """Seen values whose median is e_1 (first) and e_T (last)."""
+    min_seen: int = 20
+    """Least seen steps in a window before it is judged."""
+
+    def __post_init__(self) -> None:
+        if not (self.length > 0 and self.forget > 0 and self.min_rise >= 0):
+            raise ValueError(
+                f"length and forget must be > 0 s and min_rise >= 0; got {self.length}, "
+                f"{self.forget}, {self.min_rise}"
+            )
+        if self.ends < 1 or self.min_seen < 2 * self.ends:
+            raise ValueError(f"ends must be >= 1 and min_seen >= 2*ends; got {self.ends}, "
+                             f"{self.min_seen}")
+
+
+class SightWindow:
+    """What one observer saw of one robot since it first caught sight of it.
+
+    Rows are control steps; ``visible[k]`` False marks a gap (values 0.0).
+    """
+
+    def __init__(self, n_balls: int, max_steps: int) -> None:
+        self.times: deque = deque(maxlen=max_steps)
+        self.visible: deque = deque(maxlen=max_steps)
+        self.pose: deque = deque(maxlen=max_steps)
+        self.balls: deque = deque(maxlen=max_steps)
+        self.wellbeing: deque = deque(maxlen=max_steps)
+        self.truth: deque = deque(maxlen=max_steps)
+        self.n_balls = n_balls
+        self.unseen = 0
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    def add(self, time: float, visible: bool, pose: np.ndarray, balls: np.ndarray,
+            wellbeing: float, truth: str) -> None:
+        """Append one step (values already noisy, or 0.0 for a gap)."""
+        self.times.append(time)
+        self.visible.append(visible)
+        self.pose.append(pose)
+        self.balls.append(balls)
+        self.wellbeing.append(wellbeing)
+        self.truth.append(truth)
+        self.unseen = 0 if visible else self.unseen + 1
+
+    def n_seen(self) -> int:
+        """Steps in which the robot was seen."""
+        return int(sum(self.visible))
+
+    def seen_wellbeing(self) -> np.ndarray:
+        """The well-being at the seen steps."""
+        return np.array([w for w, v in zip(self.wellbeing, self.visible, strict=True) if v])
+
+    def episode(self, target: int, observer: int, config: ObserverConfig) -> ObservedEpisode:
+        """The window from its first seen step to its last, as an ObservedEpisode."""
+        vis = np.array(self.visible, dtype=bool)
+        idx = np.flatnonzero(vis)
+        a, b = int(idx[0]), int(idx[-1]) + 1
+        return ObservedEpisode(
+            times=np.array(self.times, dtype=float)[a:b],
+            visible=vis[a:b],
+            pose=np.array(self.pose, dtype=float)[a:b],
+            balls=np.array(self.balls, dtype=float).reshape(-1, self.n_balls, 3)[a:b],
+            wellbeing=np.array(self.wellbeing, dtype=float)[a:b],
+            target=target, observer=observer, config=config,
+        )
+
+    def truth_labels(self) -> list[str]:
+        """What the seen robot really did, first to last seen step (scoring only).
+
+        Never given to recognition.
+        """
+        vis = np.array(self.visible, dtype=bool)
+        idx = np.flatnonzero(vis)
+        return list(self.truth)[int(idx[0]) : int(idx[-1]) + 1]
+
+
+class SightBuffers:
+    """The rolling sighting windows of one observer, one per other robot.
+
+    Parameters
+    ----------
+    observer : int
+        The observing robot.
+    n_robots, n_balls : int
+    config : SightConfig
+    dt : float
+        Control step (s).
+    rng : numpy Generator
+        Source of the observation noise.
+    """
+
+    def __init__(self, observer: int, n_robots: int, n_balls: int, config: SightConfig,
+                 dt: float, rng: np.random.Generator) -> None:
+        self.observer = int(observer)
+        self.config = config
+        self.dt = float(dt)
+        self.rng = rng
+        self.n_balls = int(n_balls)
+        self._max = max(2, int(math.ceil(config.length / dt)))
+        self._forget = max(1, int(math.ceil(config.forget / dt)))
+        self.windows: dict[int, SightWindow] = {}
+        self.steps_seen = np.zeros(n_robots, dtype=np.int64)
+
+    def push(self, time: float, seen: np.ndarray, poses: np.ndarray, balls: np.ndarray,
+             wellbeing: np.ndarray, truth: list[str]) -> list[tuple[int, ObservedEpisode,
+                                                                    list[str]]]:
+        """Add one control step; return the windows that became worth imitating.
+
+        Parameters
+        ----------
+        time : float
+            Simulated time (s).
+        seen : bool array (N,)
+            Which robots this observer sees now (its row of :func:`sight_matrix`).
+        poses : ndarray of shape (N, 3)
+            The robots' true poses; the observer's noise is added here.
+        balls : ndarray of shape (M, 3)
+            The balls' true positions.
+        wellbeing : ndarray of shape (N,)
+            The robots' true well-being.
+        truth : list of str
+            What each robot is doing (scoring only).
+
+        Returns
+        -------
+        list of (target, ObservedEpisode, truth labels)
+        """
+        cfg, oc = self.config, self.config.observer
+        out = []
+        for j in np.flatnonzero(seen):
+            j = int(j)
+            if j not in self.windows:
+                self.windows[j] = SightWindow(self.n_balls, self._max)
+        for j in list(self.windows):
+            w = self.windows[j]
+            if seen[j]:
+                self.steps_seen[j] += 1
+                pose = poses[j] + self.rng.normal(
+                    0.0, [oc.pose_noise_xy, oc.pose_noise_xy, oc.pose_noise_yaw])
+                pose[2] = float(_wrap(np.asarray(pose[2])))
+                nb = balls + self.rng.normal(0.0, oc.ball_noise, size=balls.shape)
+                wb = float(np.clip(wellbeing[j] + self.rng.normal(0.0, oc.wellbeing_noise),
+                                   0.0, 1.0))
+                w.add(time, True, pose, nb, wb, truth[j])
+            else:
+                w.add(time, False, np.zeros(3), np.zeros_like(balls), 0.0, truth[j])
+                if w.unseen >= self._forget:
+                    del self.windows[j]
+                    continue
+            if seen[j] and w.n_seen() >= cfg.min_seen:
+                e = w.seen_wellbeing()
+                k = cfg.ends
+                if float(np.median(e[-k:]) - np.median(e[:k])) >= cfg.min_rise:
+                    out.append((j, w.episode(j, self.observer, oc), w.truth_labels()))
+                    del self.windows[j]
+        return out

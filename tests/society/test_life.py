@@ -1,0 +1,96 @@
+"""A society on a tiny budget: 3 robots (one teacher), a minute of simulated life.
+
+Same seed, same society bit for bit; sightings happen and are partial; a society resumed
+from a checkpoint ends exactly as the unbroken one; the run directory resumes.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from sporadic.experiments.registry import get, run_experiment
+from sporadic.experiments.society import SocietyConfig, _kind, build_society
+from sporadic.society import Learner, Teacher, dump_checkpoint, load_checkpoint
+
+TINY = dict(n_robots=3, n_balls=2, approach_ball_traces=100, life_seconds=60.0, own_time=30.0,
+            seed=3)
+T = 60.0
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("imitators")
+
+
+@pytest.fixture(scope="module")
+def kind(cache):
+    return _kind(SocietyConfig(**TINY), cache)
+
+
+def _state(soc):
+    w = soc.world
+    return (w.data.qpos.copy(), w.data.qvel.copy(), soc.c.steps_seen.copy(),
+            [r.label for r in soc.robots], json.dumps(soc.sighting_rows(), default=str),
+            json.dumps(soc.provenance(), default=str),
+            [e.battery for e in w.energy_drives])
+
+
+def _equal(a, b):
+    for x, y in zip(a, b, strict=True):
+        if isinstance(x, np.ndarray):
+            np.testing.assert_array_equal(x, y)
+        else:
+            assert x == y
+
+
+def test_same_seed_same_society_and_a_resumed_society_ends_as_the_unbroken_one(kind):
+    cfg = SocietyConfig(**TINY)
+    a = build_society(cfg, kind)
+    assert isinstance(a.robots[0], Teacher) and all(isinstance(r, Learner) for r in a.robots[1:])
+    a.run_until(T / 2)
+    blob = dump_checkpoint(a)
+    half = _state(a)
+    a.run_until(T)
+    b = build_society(cfg, kind)  # same seed, built afresh
+    b.run_until(T / 2)
+    _equal(_state(b), half)
+    c = load_checkpoint(blob)  # resumed from the checkpoint
+    c.run_until(T)
+    _equal(_state(c), _state(a))
+    # a different seed is a different society
+    d = build_society(SocietyConfig(**{**TINY, "seed": 4}), kind)
+    assert not np.array_equal(d.world.robot_poses(), build_society(cfg, kind).world.robot_poses())
+    # sightings happen, and they are partial
+    seen = a.c.steps_seen
+    steps = T / a.world.config.control_dt
+    assert seen.sum() > 0
+    assert (seen / steps).max() < 1.0
+    assert a.time == pytest.approx(T)
+
+
+def test_a_checkpoint_of_another_version_is_refused(kind):
+    import pickle
+
+    with pytest.raises(ValueError, match="version"):
+        load_checkpoint(pickle.dumps({"version": -1, "payload": None}))
+
+
+def test_the_run_directory_resumes_from_its_checkpoint_and_ends_the_same(tmp_path, cache):
+    exp = get("society")
+    assert set(exp.conditions) == {"society", "alone", "teacher_leaves"}
+    base = dict(TINY, cache_dir=str(cache), checkpoint_every=10.0, test_every=10.0)
+    full = run_experiment(exp, SocietyConfig(**base, horizon=20.0), tmp_path / "full",
+                          console=False)
+    # a run stopped at its checkpoint (10 s) and started again with the full horizon
+    run_experiment(exp, SocietyConfig(**base, horizon=10.0), tmp_path / "cut", console=False)
+    again = run_experiment(exp, SocietyConfig(**base, horizon=20.0), tmp_path / "cut",
+                           console=False)
+    assert again["resumed"] == 1 and full["resumed"] == 0
+    for key in ("f_t", "deliveries", "per_learner_hour", "recognized_windows", "bouts"):
+        assert again[key] == full[key]
+    for name in ("provenance.json", "sightings.json"):
+        assert (tmp_path / "cut" / name).read_text() == (tmp_path / "full" / name).read_text()
+    assert [p[0] for p in full["f_t"]] == [10.0, 20.0]
