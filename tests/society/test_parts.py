@@ -124,12 +124,12 @@ def test_no_window_without_a_rise_and_a_window_is_forgotten_out_of_sight():
     assert buf.steps_seen[1] == 100
 
 
-def _hint(o_a_h, o_b_h, start_xb):
+def _hint(o_a_h, o_b_h, start_xb, moved=("x_b",)):
     change = np.zeros(6)
     change[3] = 20.0
     goal = ExplorationGoal(dims=("h_b",), target=np.array([o_b_h]), origin=np.array([o_a_h]),
                            span=np.array([abs(o_b_h - o_a_h)]), change=change,
-                           scale=np.full(6, 0.01), moved=("x_b",))
+                           scale=np.full(6, 0.01), moved=moved)
     start = StartCondition(region=0, obs=np.array([start_xb, -0.4, 0.45, o_a_h, 1.0, 0.2]))
     return GapHint(link=MissingLink(5, 20, 0, 1, "votes"), goal=goal, start=start, path=(0,))
 
@@ -146,3 +146,11 @@ def test_hints_of_one_gap_combine_to_their_medians():
     assert hint.goal.span[0] == pytest.approx(0.32)
     assert hint.start.obs[0] == 0.0 and entry.recognition == 2  # nearest to the median
     assert hint.goal.error(np.array([0.0, 0.0, 0.0, 0.33, 0.0, 0.0])) == pytest.approx(0.0)
+
+
+def test_only_novel_gaps_are_explored():
+    pool = HintPool()
+    for k in range(3):  # seen three times, but over a field the robot moves itself
+        pool.add(_hint(0.0, 0.3, 0.0, moved=("h_b",)), k, np.zeros(3), np.zeros((3, 2)), k)
+    assert pool.best_kind() is None
+    assert pool.best_kind(novel_only=False) == (("h_b",), (1,))

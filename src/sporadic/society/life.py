@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -137,11 +138,19 @@ class Society:
         self.left_at: float | None = None
         self.steps = 0
         self.recognize_wall = 0.0
+        self.wall = dict.fromkeys(
+            ("robots", "physics", "perception", "sight", "recognition", "arena"), 0.0)
         for r in robots:
             if isinstance(r, Learner):
                 r.hints = HintPool()
                 r.on_acquire = self._acquired
         self._obs = [world.perceive(i) for i in range(n)]
+
+    def __setstate__(self, state: dict) -> None:
+        # checkpoints written before the wall-time accounting existed
+        state.setdefault("wall", dict.fromkeys(
+            ("robots", "physics", "perception", "sight", "recognition", "arena"), 0.0))
+        self.__dict__.update(state)
 
     # ---------------------------------------------------------------- stepping
     @property
@@ -150,18 +159,29 @@ class Society:
         return self.world.time
 
     def step(self) -> None:
-        """One control step of everything (see the module docstring)."""
+        """One control step of everything (see the module docstring).
+
+        Wall time per part accumulates in :attr:`wall` (``robots``: commands and the robots'
+        own step handling, skill runs and learning included; ``physics``: ``World.step``;
+        ``perception``; ``sight``: sight and the windows; ``recognition``; ``arena``: the ball
+        return).
+        """
         w, n = self.world, self.world.n_robots
+        clock, wall = time.perf_counter, self.wall
+        t0 = clock()
         cmds = np.zeros((n, 4))
         cmds[:, 2] = 1.0
         for i in np.flatnonzero(self.active):
             cmds[i] = self.robots[i].command(self._obs[i], w.actuator_values(int(i)))
         battery0 = np.array([e.battery for e in w.energy_drives])
+        t1 = clock()
         rep = w.step(cmds)
         for i in np.flatnonzero(rep.tipped & self.active):
             right_robot(w, int(i))
             self.c.tipped[i] += 1
+        t2 = clock()
         self._obs = [w.perceive(i) for i in range(n)]
+        t3 = clock()
         for i in np.flatnonzero(self.active):
             r = self.robots[i]
             if isinstance(r, Learner):
@@ -171,8 +191,19 @@ class Society:
         for _, r in rep.deliveries:
             if r >= 0:
                 self.c.deliveries[r] += 1
+        t4 = clock()
+        rec0 = self.recognize_wall
         self._sight(rep)
+        t5 = clock()
         self.ball_return.update(w, self.rng_ball)
+        t6 = clock()
+        rec = self.recognize_wall - rec0
+        wall["robots"] += (t1 - t0) + (t4 - t3)
+        wall["physics"] += t2 - t1
+        wall["perception"] += t3 - t2
+        wall["sight"] += (t5 - t4) - rec
+        wall["recognition"] += rec
+        wall["arena"] += t6 - t5
         self.steps += 1
 
     def run_until(self, t_end: float, *, callback: Any = None, every: float = 0.0) -> None:
@@ -220,13 +251,11 @@ class Society:
                 self._recognize(i, j, ep, truth)
 
     def _recognize(self, i: int, j: int, ep: Any, truth: list[str]) -> None:
-        import time as _time
-
         learner: Learner = self.robots[i]
         k = learner.knowledge
         if learner.agent.n_skills != len(k.skill_names):
             return
-        t0 = _time.perf_counter()
+        t0 = time.perf_counter()
         target = self.robots[j]
         s = Sighting(observer=i, target=j, time=self.time, seen_fraction=ep.visible_fraction,
                      n_steps=len(ep), target_depth=int(target.depth),
@@ -251,7 +280,7 @@ class Society:
             self.c.missing_links[i] += s.n_links
             self.c.false_links[i] += s.false_links
         self.sightings.append(s)
-        self.recognize_wall += _time.perf_counter() - t0
+        self.recognize_wall += time.perf_counter() - t0
 
     def _acquired(self, learner: Learner, kind: tuple) -> None:
         idx = learner.hints.sightings(kind)

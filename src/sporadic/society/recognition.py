@@ -164,12 +164,20 @@ class HintPool:
             _Entry(hint, recognition, wellbeing, region_vectors, sighting))
         return k
 
-    def best_kind(self) -> tuple | None:
-        """The gap to explore: novel goals first, then the one seen most often."""
-        if not self.entries:
+    def best_kind(self, novel_only: bool = True) -> tuple | None:
+        """The gap to explore: the novel one seen most often (None: nothing to explore).
+
+        A goal is novel when none of its fields is one the robot's own skills move (for the
+        lift: ``h_b``). A gap over fields it moves itself is a new way to a known kind of
+        change -- the charger rule seen from outside, say, which is not among the skills
+        it recognises with -- and is not explored unless ``novel_only`` is False.
+        """
+        kinds = [k for k in self.entries
+                 if self.entries[k][0].hint.goal.novel or not novel_only]
+        if not kinds:
             return None
-        return min(self.entries, key=lambda k: (not self.entries[k][0].hint.goal.novel,
-                                                -len(self.entries[k]), k))
+        return min(kinds, key=lambda k: (not self.entries[k][0].hint.goal.novel,
+                                         -len(self.entries[k]), k))
 
     def sightings(self, kind: tuple) -> list[int]:
         """The sightings whose hints went into ``kind``'s combined hint."""

@@ -28,9 +28,10 @@ Learner (:class:`Learner`)
     (:class:`_Bout`, the step-wise form of :class:`~sporadic.imitation.GapExplorer`): reach
     the gap's start condition with its own skills (the one whose error is lowest at o_a
     first, then the hint's path), rest with the gripper open, then one random held action
-    over all actuators recorded as a trace; ``tries_per_bout`` tries. After each bout it
-    fits :func:`~sporadic.imitation.learn_gap_skill` on all its traces of that gap; the
-    first fit joins its skills and strategy with Gamma credited
+    over all actuators recorded as a trace; ``tries_per_bout`` tries, or until the start
+    was missed twice in a row (it is out of reach from where the robot is: no ball near).
+    After each bout it fits :func:`~sporadic.imitation.learn_gap_skill` on all its traces
+    of that gap; the first fit joins its skills and strategy with Gamma credited
     (:func:`~sporadic.imitation.integrate_skill`), later fits with more improving traces
     replace it. Others keep living around it; nothing is reset.
 """
@@ -233,6 +234,7 @@ class _Bout:
         path = [b for b in hint.path if b in own] or [own[0]]
         self.reach_order = [own[first], *path]
         self.tries = 0
+        self.failed_reaches = 0
         self.phase = ""
         self.steps = 0
         self.seconds = 0.0
@@ -286,11 +288,15 @@ class _Bout:
             if self.skill.done(obs) or self.steps * dt >= self.l.settings.reach_time:
                 if self.hint.start.matches(obs):
                     self.n_reached += 1
+                    self.failed_reaches = 0
                     self._begin_rest()
                 elif self.reach_k + 1 < min(3, len(self.reach_order)):
                     self.reach_k += 1
                     self._begin_reach(obs)
                 else:
+                    self.failed_reaches += 1
+                    if self.failed_reaches >= 2:  # the start is out of reach from here
+                        return True
                     return self._try_done(obs)
             return False
         if self.phase == "rest":

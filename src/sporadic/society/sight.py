@@ -98,7 +98,7 @@ class SightConfig:
     """Sight limits and noise (the observer's own, as in the staged experiment)."""
     length: float = 90.0
     """Longest window (s); older steps are dropped."""
-    forget: float = 5.0
+    forget: float = 10.0
     """Seconds out of sight after which a window ends."""
     min_rise: float = 0.1
     """Rise of the seen well-being (e_T - e_1) that makes a window worth imitating: above
@@ -126,7 +126,7 @@ class SightWindow:
     Rows are control steps; ``visible[k]`` False marks a gap (values 0.0).
     """
 
-    def __init__(self, n_balls: int, max_steps: int) -> None:
+    def __init__(self, n_balls: int, max_steps: int, ends: int = 3) -> None:
         self.times: deque = deque(maxlen=max_steps)
         self.visible: deque = deque(maxlen=max_steps)
         self.pose: deque = deque(maxlen=max_steps)
@@ -135,6 +135,10 @@ class SightWindow:
         self.truth: deque = deque(maxlen=max_steps)
         self.n_balls = n_balls
         self.unseen = 0
+        self.seen = 0
+        self.first_seen: list[float] = []  # the first ``ends`` seen well-beings
+        self.last_seen: deque = deque(maxlen=ends)  # the last ``ends``
+        self._ends = ends
 
     def __len__(self) -> int:
         return len(self.times)
@@ -149,14 +153,20 @@ class SightWindow:
         self.wellbeing.append(wellbeing)
         self.truth.append(truth)
         self.unseen = 0 if visible else self.unseen + 1
+        if visible:
+            self.seen += 1
+            if len(self.first_seen) < self._ends:
+                self.first_seen.append(wellbeing)
+            self.last_seen.append(wellbeing)
 
-    def n_seen(self) -> int:
-        """Steps in which the robot was seen."""
-        return int(sum(self.visible))
+    def rise(self) -> float:
+        """Median of the last ``ends`` seen well-beings minus that of the first ``ends``.
 
-    def seen_wellbeing(self) -> np.ndarray:
-        """The well-being at the seen steps."""
-        return np.array([w for w, v in zip(self.wellbeing, self.visible, strict=True) if v])
+        The first ones are those since the window began (they stay when the oldest steps
+        are dropped: e_1 is where the episode began).
+        """
+        return float(sorted(self.last_seen)[len(self.last_seen) // 2]
+                     - sorted(self.first_seen)[len(self.first_seen) // 2])
 
     def episode(self, target: int, observer: int, config: ObserverConfig) -> ObservedEpisode:
         """The window from its first seen step to its last, as an ObservedEpisode."""
@@ -238,7 +248,7 @@ class SightBuffers:
         for j in np.flatnonzero(seen):
             j = int(j)
             if j not in self.windows:
-                self.windows[j] = SightWindow(self.n_balls, self._max)
+                self.windows[j] = SightWindow(self.n_balls, self._max, cfg.ends)
         for j in list(self.windows):
             w = self.windows[j]
             if seen[j]:
@@ -255,10 +265,8 @@ class SightBuffers:
                 if w.unseen >= self._forget:
                     del self.windows[j]
                     continue
-            if seen[j] and w.n_seen() >= cfg.min_seen:
-                e = w.seen_wellbeing()
-                k = cfg.ends
-                if float(np.median(e[-k:]) - np.median(e[:k])) >= cfg.min_rise:
+            if seen[j] and w.seen >= cfg.min_seen:
+                if w.rise() >= cfg.min_rise:
                     out.append((j, w.episode(j, self.observer, oc), w.truth_labels()))
                     del self.windows[j]
         return out

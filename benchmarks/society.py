@@ -1,0 +1,140 @@
+"""Society benchmark: diffusion over seeds and arms, and the society's speed (issue 14).
+
+Diffusion: one ``sporadic society`` run per (arm, seed) into ``OUT/<arm>-s<seed>/`` (each
+resumable from its checkpoint: run the same command again after a kill and it goes on);
+f(t), t50, t8of9, attribution and the depth ratio from their metrics, means over seeds.
+
+Speed, in one process: a society of N robots (default 10 and 20, arm ``society``) lives
+``--warmup`` simulated s, then ``--speed-seconds`` more are timed, recording the actuator
+controls of every control step; raw ``mujoco.mj_step(model, data, nstep=50)`` then replays
+those controls from the same state on the same model. ``overhead_ratio`` = society wall /
+raw wall at N = 10; ``rtf_N`` = simulated s per wall s of the whole society; where the time
+goes per part (:attr:`sporadic.society.Society.wall`).
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/society.py --seeds 0 --arms society \\
+        --n 10 --horizon 3600 --out runs/bench-society
+
+Ends with ``t50=... t8of9=... f_end=... f_end_alone=... f_end_teacher_leaves=...
+attribution=... depth2_success_ratio=... overhead_ratio=... rtf_10=... rtf_20=...``
+(``nan`` for what was not run or not reached).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from sporadic.experiments.registry import get, run_experiment
+from sporadic.experiments.society import ARMS, SocietyConfig, _kind, build_society
+
+
+def _fmt(v) -> str:
+    return "nan" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.3g}"
+
+
+def diffusion(args) -> dict[str, list[dict]]:
+    out: dict[str, list[dict]] = {a: [] for a in args.arms}
+    exp = get("society")
+    for arm in args.arms:
+        for seed in args.seeds:
+            cfg = SocietyConfig(seed=seed, arm=arm, n_robots=args.n, horizon=args.horizon,
+                                cache_dir=str(args.cache_dir),
+                                approach_ball_traces=args.traces, life_seconds=args.life)
+            d = Path(args.out) / f"{arm}-s{seed}"
+            if (d / "COMPLETE").is_file() and (d / "metrics.json").is_file():
+                m = json.loads((d / "metrics.json").read_text())
+                if m.get("sim_seconds", 0) >= args.horizon - 1e-6:
+                    out[arm].append(m)
+                    continue
+            t = time.perf_counter()
+            m = run_experiment(exp, cfg, d, console=False)
+            print(f"{arm} seed {seed}: f_end={m['f_end']:.2f} acquisitions={m['acquisitions']} "
+                  f"windows={m['recognized_windows']} with links={m['windows_with_links']} "
+                  f"wall={time.perf_counter() - t:.0f} s", flush=True)
+            out[arm].append(m)
+    return out
+
+
+def speed(n: int, args) -> dict:
+    cfg = SocietyConfig(seed=0, n_robots=n, cache_dir=str(args.cache_dir),
+                        approach_ball_traces=args.traces, life_seconds=args.life)
+    soc = build_society(cfg, _kind(cfg, Path(args.cache_dir)))
+    soc.run_until(args.warmup)
+    m, w = soc.world.model, soc.world
+    kind = mujoco.mjtState.mjSTATE_INTEGRATION
+    state0 = np.empty(mujoco.mj_stateSize(m, kind))
+    mujoco.mj_getState(m, w.data, state0, kind)
+    steps = int(round(args.speed_seconds / w.config.control_dt))
+    ctrls = np.empty((steps, m.nu))
+    wall0 = dict(soc.wall)
+    t = time.perf_counter()
+    for k in range(steps):
+        soc.step()
+        ctrls[k] = w.data.ctrl
+    t_soc = time.perf_counter() - t
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, state0, kind)
+    mujoco.mj_forward(m, d)
+    t = time.perf_counter()
+    for k in range(steps):
+        d.ctrl[:] = ctrls[k]
+        mujoco.mj_step(m, d, nstep=w.n_substeps)
+    t_raw = time.perf_counter() - t
+    parts = {k: soc.wall[k] - wall0[k] for k in soc.wall}
+    return {"n": n, "steps": steps, "society_s": t_soc, "raw_s": t_raw,
+            "overhead_ratio": t_soc / t_raw, "rtf": steps * w.config.control_dt / t_soc,
+            "raw_rtf": steps * w.config.control_dt / t_raw,
+            "parts_ms_per_step": {k: 1e3 * v / steps for k, v in parts.items()}}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, nargs="*", default=[0])
+    p.add_argument("--arms", nargs="*", default=list(ARMS), choices=ARMS)
+    p.add_argument("--n", type=int, default=10, help="robots of the diffusion runs")
+    p.add_argument("--horizon", type=float, default=4 * 3600.0, help="simulated s")
+    p.add_argument("--out", default="runs/bench-society")
+    p.add_argument("--cache-dir", default="runs/cache", help="trained imitators")
+    p.add_argument("--traces", type=int, default=1000, help="approach-ball traces (training)")
+    p.add_argument("--life", type=float, default=1500.0, help="training life (simulated s)")
+    p.add_argument("--speed-n", type=int, nargs="*", default=[10, 20])
+    p.add_argument("--warmup", type=float, default=60.0)
+    p.add_argument("--speed-seconds", type=float, default=60.0)
+    p.add_argument("--no-diffusion", action="store_true", help="only the speed")
+    args = p.parse_args()
+
+    res = {} if args.no_diffusion else diffusion(args)
+    sp = {n: speed(n, args) for n in args.speed_n}
+    for n, r in sp.items():
+        parts = " ".join(f"{k}={v:.2f}" for k, v in r["parts_ms_per_step"].items())
+        print(f"N={n}: society {r['society_s']:.1f} s, raw mj_step {r['raw_s']:.1f} s for "
+              f"{r['steps']} control steps: overhead {r['overhead_ratio']:.2f}x, RTF "
+              f"{r['rtf']:.2f} (raw {r['raw_rtf']:.2f}); ms per step: {parts}")
+
+    def mean(arm, key):
+        vals = [m.get(key) for m in res.get(arm, [])]
+        vals = [v for v in vals if v is not None]
+        return float(np.mean(vals)) if vals else None
+
+    for arm, ms in res.items():
+        print(f"{arm}: f_end per seed {[m['f_end'] for m in ms]}, t50 {[m['t50'] for m in ms]}, "
+              f"t8of9 {[m['t8of9'] for m in ms]}, acquisitions {[m['acquisitions'] for m in ms]}"
+              f", depth {[m['depth_histogram'] for m in ms]}")
+    print(f"t50={_fmt(mean('society', 't50'))} t8of9={_fmt(mean('society', 't8of9'))} "
+          f"f_end={_fmt(mean('society', 'f_end'))} f_end_alone={_fmt(mean('alone', 'f_end'))} "
+          f"f_end_teacher_leaves={_fmt(mean('teacher_leaves', 'f_end'))} "
+          f"attribution={_fmt(mean('society', 'attribution'))} "
+          f"depth2_success_ratio={_fmt(mean('society', 'depth2_success_ratio'))} "
+          f"overhead_ratio={_fmt(sp[10]['overhead_ratio'] if 10 in sp else None)} "
+          f"rtf_10={_fmt(sp[10]['rtf'] if 10 in sp else None)} "
+          f"rtf_20={_fmt(sp[20]['rtf'] if 20 in sp else None)}")
+
+
+if __name__ == "__main__":
+    main()
