@@ -259,10 +259,13 @@ OTHER_STAGES = {
     "guided": (["approach_ball_traces=150", "life_seconds=150", "budget=60",
                 "tries_per_batch=3", "practice_time=10", "n_test=1", "test_time=20",
                 "skill_checks=1"], []),
+    "society": (["n_robots=3", "n_balls=2", "approach_ball_traces=100", "life_seconds=60",
+                 "own_time=20", "horizon=20", "test_every=10", "checkpoint_every=10"],
+                ["diffusion"]),
 }
-HEAVY = {"guided"}
+HEAVY = {"guided", "society"}
 ISSUE_STAGES = {"explore", "learn-skills", "learn-strategy", "observe", "recognize", "guided",
-                "demo"}
+                "demo", "society"}
 
 
 @pytest.fixture(scope="module")

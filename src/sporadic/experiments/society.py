@@ -367,6 +367,7 @@ def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
         video = VideoRecorder(soc.world, run.video_path("overview"))
     dt = soc.world.config.control_dt
     k_ck, k_test = round(config.checkpoint_every / dt), round(config.test_every / dt)
+    k_log = round(300.0 / dt)
     t_wall = time.perf_counter()
     while soc.time < config.horizon - 1e-9:
         soc.step()
@@ -384,6 +385,13 @@ def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
                 p = state["curve"][-1]
                 log.info("t=%.0f s: f=%.2f (%d acquisitions, %d windows recognised)",
                          soc.time, p["f"], len(soc.acquisitions), len(soc.sightings))
+        if k % k_log == 0:
+            log.info("t=%.0f s: %d windows recognised (%d with missing links), %d bouts, "
+                     "%d acquisitions, %d deliveries; wall %s", soc.time, len(soc.sightings),
+                     sum(1 for s in soc.sightings if s.n_links),
+                     sum(getattr(r, "n_bouts", 0) for r in soc.robots), len(soc.acquisitions),
+                     int(soc.c.deliveries.sum()),
+                     " ".join(f"{n}={v:.0f}s" for n, v in soc.wall.items()))
         if k % k_ck == 0:
             state["wall"] += time.perf_counter() - t_wall
             t_wall = time.perf_counter()
