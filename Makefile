@@ -3,6 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+CHROMIUM := /usr/bin/chromium
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
@@ -20,11 +21,18 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/sporadic demo --out runs/demo
 
-test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 -m "not slow" tests src/sporadic
+# The report tests render run reports in Debian's headless Chromium (CI runs as root).
+$(CHROMIUM):
+	@command -v apt-get >/dev/null 2>&1 || { echo "error: the tests need $(CHROMIUM); install Chromium"; exit 1; }
+	DEBIAN_FRONTEND=noninteractive apt-get update -qq
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+	@test -x $(CHROMIUM) || { echo "error: apt-get installed no $(CHROMIUM)"; exit 1; }
 
-test-slow: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 -m slow tests
+test: $(STAMP) $(CHROMIUM)
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m "not slow" tests src/sporadic
+
+test-slow: $(STAMP) $(CHROMIUM)
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m slow tests
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

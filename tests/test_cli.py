@@ -130,11 +130,20 @@ def test_experiment_command_writes_a_complete_run_with_report(tmp_path):
     assert "samples = 500" in (out / "config.toml").read_text()
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["pi_hat"] == pi_estimate(4, 500)[0]
-    assert json.loads(proc.stdout.splitlines()[0]) == metrics
+    # the terminal gets a short summary with the key numbers and where the report is
+    lines = proc.stdout.splitlines()
+    assert len(lines) <= 25 and lines[0].startswith("sporadic pi-estimate: done in")
+    assert f"report:  {out / 'report.html'}" in lines
+    assert any("pi_hat" in ln and f"{metrics['pi_hat']:.4g}" in ln for ln in lines)
     assert (out / "COMPLETE").exists()
     assert "pi estimate" in (out / "run.log").read_text()
     report = (out / "report.html").read_text()
     assert 'src="figures/samples.png"' in report and "500 points" in report
+
+    scripted = run_cli("pi-estimate", "--out", tmp_path / "pi2", "--set", "samples=500",
+                       "--set", "seed=4", "--json", "--no-report")
+    assert scripted.returncode == 0, scripted.stderr
+    assert json.loads(scripted.stdout) == metrics  # --json: the metrics, nothing else
 
     again = run_cli("report", out, "--title", "Pi by darts")
     assert again.returncode == 0, again.stderr

@@ -39,7 +39,9 @@ def run_stage(name, out, *sets):
         args += ["--set", s]
     proc = run_cli(*args)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert json.loads(proc.stdout.splitlines()[0]) is not None
+    lines = proc.stdout.splitlines()  # a short summary ending with where things are
+    assert len(lines) <= 25 and lines[0].startswith(f"sporadic {name}: done"), proc.stdout
+    assert f"metrics: {Path(out) / 'metrics.json'}  (--json prints them)" in lines
     return proc
 
 

@@ -15,6 +15,7 @@ The entry point ``sporadic = "sporadic.cli:app"`` calls :func:`main`.
 import json
 import re
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
@@ -58,14 +59,38 @@ _SEEDS_HELP = (
     "Seeds: N for 0..N-1, A-B for A..B inclusive, or a list A,B,C (a single seed S: 'S,')."
 )
 _SET_HELP = (
-    "Override one config field, e.g. --set train.lr=0.1 (repeatable; later wins). "
-    "List the fields with --show-config."
+    "Override one config field of NAME, e.g. --set n_traces=200 for explore (repeatable; "
+    "later wins). 'sporadic experiments NAME' lists the fields."
 )
+
+
+def _set_example(config_cls: type) -> str:
+    """``KEY=VALUE`` of a real field of ``config_cls``: a budget (traces, seconds...) doubled."""
+    fields = [f for f in describe(config_cls) if f.has_default]
+    numbers = [f for f in fields if isinstance(f.default, int | float)
+               and not isinstance(f.default, bool) and "seed" not in f.key]
+    budgets = [f for f in numbers if re.search(r"traces|seconds|budget|steps|episodes", f.key)]
+    pick = (budgets or numbers or fields)[0]
+    value = pick.default * 2 if pick in numbers else pick.default
+    return f"{pick.key}={value if not isinstance(value, list) else ','.join(map(str, value))}"
+
+
+def _set_opt(config_cls: type) -> Any:
+    """The ``--set`` option of an experiment's command, its example a field of its config."""
+    return typer.Option(
+        "--set", "-s", metavar="KEY=VALUE", show_default=False,
+        help=f"Override one config field, e.g. --set {_set_example(config_cls)} (repeatable; "
+        "later wins). List the fields with --show-config.",
+    )
 _CONFIG_HELP = "TOML file of config values ([section] tables); --set wins over it."
 
 ConfigOpt = Annotated[
     Path | None,
     typer.Option("--config", "-c", help=_CONFIG_HELP, dir_okay=False, show_default=False),
+]
+JsonOpt = Annotated[
+    bool,
+    typer.Option("--json", help="Print metrics.json instead of the summary (for scripts)."),
 ]
 SetOpt = Annotated[
     list[str] | None,
@@ -130,10 +155,14 @@ def _show_config(exp: registry.Experiment) -> None:
             typer.echo(f"      {info.help}")
 
 
-def _report(out: Path, title: str | None) -> Path:
+def _report(out: Path, title: str | None, exp: registry.Experiment | None = None) -> Path:
     from sporadic.report.html import build_report
+    from sporadic.report.terminal import KEY_METRICS
 
-    return build_report(out, title=title)
+    if exp is None:
+        return build_report(out, title=title)
+    return build_report(out, title=title, what=exp.help,
+                        key_metrics=KEY_METRICS.get(exp.name, ()))
 
 
 @app.command("report")
@@ -279,20 +308,29 @@ def _add_experiment_command(exp: registry.Experiment) -> None:
         out: Annotated[Path, typer.Option(help="Run directory to write.")] = Path("runs")
         / exp.name,
         config: ConfigOpt = None,
-        overrides: SetOpt = None,
+        overrides: Annotated[list[str] | None, _set_opt(exp.config_cls)] = None,
         show_config: Annotated[
             bool, typer.Option(help="Print the config fields and defaults, then exit.")
         ] = False,
         report: Annotated[bool, typer.Option(help="Write OUT/report.html at the end.")] = True,
+        json_out: JsonOpt = False,
     ) -> None:
         if show_config:
             _show_config(exp)
             return
         cfg = resolve_config(exp.config_cls, config, overrides or ())
+        t0 = time.perf_counter()
         metrics = registry.run_experiment(exp, cfg, out)
-        typer.echo(json.dumps(metrics, default=str, sort_keys=True))
-        if report:
-            typer.echo(f"report: {_report(out, f'{exp.name}')}")
+        wall = time.perf_counter() - t0
+        page = _report(out, f"sporadic {exp.name}", exp) if report else None
+        if json_out:
+            # the file itself, so that a script reads exactly what the run recorded
+            typer.echo((out / "metrics.json").read_text(encoding="utf-8").rstrip("\n"))
+            return
+        from sporadic.report.terminal import terminal_summary
+
+        typer.echo(terminal_summary(exp.name, metrics, out, report=page, what=exp.help,
+                                    wall_s=wall), nl=False)
 
     command.__doc__ = (
         f"{exp.help or 'Run experiment ' + exp.name + '.'}\n\n"

@@ -1,11 +1,7 @@
-import fcntl
 import json
-import os
 import shutil
-import subprocess
 from dataclasses import dataclass, field
 from html.parser import HTMLParser
-from pathlib import Path
 from urllib.parse import unquote
 
 import numpy as np
@@ -13,59 +9,6 @@ import pytest
 
 from sporadic.experiments.rundir import RunDir
 from sporadic.report.html import build_report, render_markdown
-
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--hide-scrollbars",
-]
-
-
-@pytest.fixture(scope="session")
-def chromium():
-    """Debian's headless chromium, installed with apt-get when it is missing (never skipped)."""
-    if not CHROMIUM.exists():
-        # Serialise installs between pytest-xdist workers (apt holds a lock of its own too).
-        with open("/tmp/sporadic-chromium-install.lock", "w") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)
-            if not CHROMIUM.exists():
-                cmd = "apt-get update && apt-get -o DPkg::Lock::Timeout=600 install -y chromium"
-                env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
-                try:
-                    proc = subprocess.run(
-                        cmd, shell=True, capture_output=True, text=True, timeout=1500, env=env
-                    )
-                    tail = (proc.stdout + proc.stderr).strip().splitlines()[-5:]
-                    ok = proc.returncode == 0
-                except subprocess.TimeoutExpired:
-                    ok, tail = False, ["timed out after 1500 s"]
-                if not ok or not CHROMIUM.exists():
-                    pytest.fail(
-                        f"the HTML report test needs {CHROMIUM}; installing it with "
-                        f"'{cmd}' failed (needs root and network to the Debian mirror): "
-                        + " | ".join(tail)
-                    )
-    return CHROMIUM
-
-
-def _chromium(binary, tmp_path, *args):
-    profile = tmp_path / "chromium-profile"
-    profile.mkdir(exist_ok=True)
-    proc = subprocess.run(
-        [str(binary), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args],
-        capture_output=True,
-        text=True,
-        timeout=180,
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    return proc.stdout
 
 
 @dataclass(frozen=True)
@@ -163,7 +106,8 @@ def test_report_discovers_config_metrics_tables_figures_and_videos(run_dir):
         assert (run_dir / unquote(src)).is_file()
     assert "Fig. 5: a red rectangle." in text
     assert "The observed episode." in text
-    assert "recognition.accuracy" in text and "0.875" in text
+    # nested metrics: a table of their own, rows named without the group's prefix
+    assert "<h3>recognition</h3>" in text and "<th>accuracy</th><td class=num>0.875</td>" in text
     assert "<th>skill</th>" in text and "grip" in text  # list of records as a table
     assert "summary.csv" in text and "guided" in text
     assert "budget.horizon_s" in text and "12.5" in text
@@ -196,14 +140,14 @@ def test_markdown_escapes_html_and_unsafe_links():
     )
 
 
-def test_report_renders_in_headless_chromium_after_the_directory_moves(run_dir, tmp_path, chromium):
+def test_report_renders_in_headless_chromium_after_the_directory_moves(run_dir, tmp_path, browse):
     build_report(run_dir, title="Moved run")
     moved = tmp_path / "elsewhere" / "archive"
     moved.parent.mkdir()
     shutil.move(run_dir, moved)
     url = (moved / "report.html").as_uri()
 
-    dom = _chromium(chromium, tmp_path, "--dump-dom", url)
+    dom = browse("--dump-dom", url)
     tags = _parse(dom)
     assert ("h1", {}) in tags and "Moved run" in dom
     assert [a["src"] for t, a in tags if t == "img"] == ["figures/red%20square.png"]
@@ -211,7 +155,7 @@ def test_report_renders_in_headless_chromium_after_the_directory_moves(run_dir, 
     assert "Fig. 5: a red rectangle." in dom
 
     shot = tmp_path / "shot.png"
-    _chromium(chromium, tmp_path, f"--screenshot={shot}", "--window-size=1280,2400", url)
+    browse(f"--screenshot={shot}", "--window-size=1280,2400", url)
     import matplotlib.image as mpimg
 
     pixels = mpimg.imread(shot)[..., :3]

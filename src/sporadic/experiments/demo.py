@@ -47,6 +47,12 @@ class DemoConfig:
     """Simulated seconds of guided exploration (and practice) before the demo stops."""
     guided_tests: int = 10
     """Test episodes per success measurement of the guided imitator."""
+    final_tests: int = 20
+    """Test episodes, from fresh starts, of the guided imitator's final task success."""
+    observe_steps: int = 1200
+    """Longest observed demonstration (lift, push and control episodes), in 0.1 s steps."""
+    noise_draws: int = 8
+    """Draws of the bootstrap of the observation noise per observed episode."""
 
 
 @register("demo", config=DemoConfig)
@@ -85,7 +91,9 @@ def demo(config: DemoConfig, run: RunDir) -> dict[str, Any]:
         "approach_ball_traces": config.approach_ball_traces,
         "life_seconds": config.life_seconds,
     }
-    paper = run_paper_demo(run.path / "paper", PaperConfig(seed=config.seed, **imitator), log=log)
+    paper_cfg = PaperConfig(seed=config.seed, max_steps=config.observe_steps,
+                            noise_draws=config.noise_draws, **imitator)
+    paper = run_paper_demo(run.path / "paper", paper_cfg, log=log)
     shutil.copyfile(run.path / "paper" / "fig5.png", run.figure_path("fig5_recognition"))
     run.write_text(
         "figures/fig5_recognition.txt",
@@ -107,8 +115,10 @@ def demo(config: DemoConfig, run: RunDir) -> dict[str, Any]:
             cache_dir=str(run.path / "paper"),
             budget=config.guided_budget,
             n_test=config.guided_tests,
+            n_final=config.final_tests,
             video=True,
         ),
         run,
     )
+    metrics["guided"]["n_final"] = config.final_tests
     return metrics

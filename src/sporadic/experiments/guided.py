@@ -873,7 +873,7 @@ def _two_gaps_arm(config: GuidedConfig, imitator: Any, agent: Any, moved: tuple,
 @register("guided", config=GuidedConfig,
           conditions={c: {"condition": c} for c in CONDITIONS})
 def guided_trial(config: GuidedConfig, run: Any) -> dict[str, Any]:
-    """Guided exploration of RECOGNIZE's missing links against unguided exploration (issue 6).
+    """Guided exploration of RECOGNIZE's missing links against unguided exploration.
 
     One condition for one seed: the imitator explores (guided by the hints of one observed
     demonstration, or not), learns the missing skill, practises and is tested until its

@@ -1,29 +1,40 @@
-"""HTML report of a run directory: config, metrics, tables, figures and videos.
+"""HTML report of a run directory: the story first, then figures, tables, config, provenance.
 
 :func:`build_report` discovers what a run wrote (see
 :class:`~sporadic.experiments.rundir.RunDir`): ``config.json`` / ``config.toml``,
 ``metrics.json``, CSV tables at the top level (a sweep's ``summary.csv``...), images in
-``figures/`` and videos in ``video/`` with their caption sidecars (``NAME.txt``). The
-caller may add sections of markdown-ish text. The report is written atomically as
-``RUN/report.html`` and refers to every file by a relative path, so the directory can be
-moved or archived as a whole. It has no scripts and no external resources.
+``figures/`` and videos in ``video/`` with their caption sidecars (``NAME.txt``). The page
+reads from the top down as a researcher wants it:
 
-Markdown-ish text (:func:`render_markdown`): ``#``/``##``/``###`` headings, paragraphs
-separated by blank lines, ``-``/``*`` and ``1.`` lists, fenced code blocks, and inline
-``**bold**``, ``*italic*``, ```code``` and ``[text](url)``. Everything else is escaped.
+1. a *summary* block: what was done and the headline numbers in words
+   (:mod:`sporadic.report.story`; for ``sporadic demo`` the experiment's story); every
+   number carries ``data-key`` (its dotted key in ``metrics.json``) and ``data-value``;
+2. Fig. 5 (figures named ``fig5*``), then the learning curve (``learning_curve*``) and the
+   videos, then the other figures;
+3. the caller's sections of markdown-ish text (:func:`render_markdown`);
+4. the detailed numbers as tables with rows and columns (:mod:`sporadic.report.tables`),
+   each metric explained in one line, and the run's CSV tables;
+5. the config, and the provenance last: status, command, versions, commit, host.
+
+The report is written atomically as ``RUN/report.html`` and refers to every file by a
+relative path, so the directory can be moved or archived as a whole. It has no scripts and
+no external resources.
 """
 
 import csv
 import datetime as _dt
 import html
 import json
-import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
 from sporadic.experiments.rundir import RunDir, atomic_write_text
+from sporadic.report.markdown import render_markdown
+from sporadic.report.story import Line, Number, is_demo
+from sporadic.report.story import story as _story
+from sporadic.report.tables import Table, metric_tables
 
 __all__ = ["IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "build_report", "render_markdown"]
 
@@ -33,23 +44,51 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".svg", ".gif", ".webp")
 VIDEO_SUFFIXES = (".mp4", ".webm")
 """Files in ``video/`` shown as videos."""
 
+LEAD_FIGURES = ("fig5", "learning_curve")
+"""Name prefixes of the figures shown right after the summary, in this order."""
+
+LEAD_VIDEOS = ("delivery", "recognition")
+"""Name prefixes of the videos shown with the learning curve, in this order."""
+
 _VIDEO_TYPES = {".mp4": "video/mp4", ".webm": "video/webm"}
 MAX_TABLE_ROWS = 200
 
 _CSS = """
-body { font-family: system-ui, sans-serif; margin: 2rem auto; max-width: 72rem;
-       padding: 0 1rem; color: #1d2430; background: #ffffff; line-height: 1.45; }
-h1 { border-bottom: 3px solid #3b6ea8; padding-bottom: .3rem; }
-h2 { margin-top: 2.2rem; color: #2c5282; }
-table { border-collapse: collapse; margin: .8rem 0; font-size: .92rem; }
-th, td { border: 1px solid #cbd5e0; padding: .25rem .6rem; text-align: left;
+body { font-family: system-ui, sans-serif; margin: 1rem auto; max-width: 74rem;
+       padding: 0 1rem; color: #1d2430; background: #ffffff; line-height: 1.4; }
+h1 { border-bottom: 3px solid #3b6ea8; padding-bottom: .2rem; margin: .4rem 0 .6rem;
+     font-size: 1.6rem; }
+h2 { margin-top: 2rem; color: #2c5282; }
+h3 { margin: 1rem 0 .2rem; font-size: 1rem; }
+#summary { background: #f4f8fc; border: 1px solid #bcd0e6; border-radius: .4rem;
+           padding: .5rem 1rem .6rem; }
+#summary h2 { margin: .2rem 0 .4rem; font-size: 1.15rem; }
+#summary .what { margin: 0 0 .4rem; }
+#summary ol { margin: 0; padding-left: 0; list-style: none; }
+#summary li { margin: .15rem 0; display: grid; grid-template-columns: 7.5rem 1fr; }
+#summary .label { font-weight: 600; color: #2c5282; }
+#summary .num { font-weight: 700; }
+.cards { display: flex; gap: .6rem; flex-wrap: wrap; margin: .3rem 0 .5rem; }
+.card { background: #fff; border: 1px solid #bcd0e6; border-radius: .3rem;
+        padding: .2rem .7rem; }
+.card b { font-size: 1.25rem; color: #1a365d; display: block; }
+.card .cap { font-size: .8rem; color: #4a5568; }
+table { border-collapse: collapse; margin: .4rem 0; font-size: .9rem; }
+th, td { border: 1px solid #cbd5e0; padding: .2rem .55rem; text-align: left;
          vertical-align: top; }
 th { background: #edf2f7; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
-figure { margin: 1.2rem 0; }
+.tables { display: flex; flex-wrap: wrap; gap: 0 2rem; }
+.tables > div { max-width: 34rem; }
+p.help { margin: 0; font-size: .88rem; color: #4a5568; }
+ul.notes { font-size: .85rem; color: #4a5568; margin: .2rem 0; }
+figure { margin: 1rem 0; }
 figure img, figure video { max-width: 100%; border: 1px solid #cbd5e0; }
-figcaption { font-size: .92rem; color: #4a5568; margin-top: .3rem; }
-.status { padding: .5rem .8rem; border-radius: .3rem; display: inline-block; }
+#fig5 { margin: .7rem 0 0; }
+figcaption { font-size: .9rem; color: #4a5568; margin-top: .2rem; }
+.row { display: flex; flex-wrap: wrap; gap: 1rem; align-items: flex-start; }
+.row figure { flex: 1 1 30rem; margin: .5rem 0; }
+.status { padding: .3rem .7rem; border-radius: .3rem; display: inline-block; }
 .complete { background: #c6f6d5; }
 .incomplete { background: #fed7d7; font-weight: bold; }
 pre { background: #f7fafc; border: 1px solid #e2e8f0; padding: .6rem; overflow-x: auto; }
@@ -58,119 +97,16 @@ code { background: #f7fafc; padding: 0 .2rem; }
 """
 
 
-# ----------------------------------------------------------------------------- markdown
-
-_INLINE_RE = re.compile(
-    r"`(?P<code>[^`]+)`"
-    r"|\*\*(?P<bold>.+?)\*\*"
-    r"|\*(?P<em>[^*\s][^*]*?)\*"
-    r"|\[(?P<text>[^\]]+)\]\((?P<url>[^)\s]+)\)"
-)
-_SAFE_URL_RE = re.compile(r"^(?:https?://|mailto:|#|[^:]*$)", re.IGNORECASE)
-
-
-def _inline(text: str) -> str:
-    out = []
-    pos = 0
-    for m in _INLINE_RE.finditer(text):
-        out.append(html.escape(text[pos : m.start()]))
-        if m.group("code") is not None:
-            out.append(f"<code>{html.escape(m.group('code'))}</code>")
-        elif m.group("bold") is not None:
-            out.append(f"<strong>{_inline(m.group('bold'))}</strong>")
-        elif m.group("em") is not None:
-            out.append(f"<em>{_inline(m.group('em'))}</em>")
-        else:
-            url = m.group("url")
-            if _SAFE_URL_RE.match(url):
-                out.append(f'<a href="{html.escape(url)}">{_inline(m.group("text"))}</a>')
-            else:
-                out.append(html.escape(m.group(0)))
-        pos = m.end()
-    out.append(html.escape(text[pos:]))
-    return "".join(out)
-
-
-def render_markdown(text: str, heading_level: int = 3) -> str:
-    r"""HTML of markdown-ish ``text`` (see the module docstring); all else is escaped.
-
-    Parameters
-    ----------
-    text : str
-        The text.
-    heading_level : int
-        HTML level of a ``#`` heading (``##`` is one deeper, and so on).
-
-    Examples
-    --------
-    >>> render_markdown("Saved **3** of `n` <runs>.")
-    '<p>Saved <strong>3</strong> of <code>n</code> &lt;runs&gt;.</p>'
-    >>> render_markdown("- one\n- two")
-    '<ul><li>one</li><li>two</li></ul>'
-    """
-    if not isinstance(text, str):
-        raise TypeError(f"text must be str, got {type(text).__name__}")
-    blocks: list[str] = []
-    para: list[str] = []
-    items: list[str] = []
-    list_tag = ""
-    lines = text.replace("\r\n", "\n").split("\n")
-
-    def flush() -> None:
-        nonlocal list_tag
-        if para:
-            blocks.append(f"<p>{_inline(' '.join(s.strip() for s in para))}</p>")
-            para.clear()
-        if items:
-            blocks.append(f"<{list_tag}>" + "".join(items) + f"</{list_tag}>")
-            items.clear()
-            list_tag = ""
-
-    i = 0
-    while i < len(lines):
-        line = lines[i]
-        stripped = line.strip()
-        if stripped.startswith("```"):
-            flush()
-            code = []
-            i += 1
-            while i < len(lines) and not lines[i].strip().startswith("```"):
-                code.append(lines[i])
-                i += 1
-            blocks.append(f"<pre><code>{html.escape(chr(10).join(code))}</code></pre>")
-        elif not stripped:
-            flush()
-        elif m := re.match(r"(#{1,3})\s+(.*)", stripped):
-            flush()
-            level = min(6, heading_level + len(m.group(1)) - 1)
-            blocks.append(f"<h{level}>{_inline(m.group(2))}</h{level}>")
-        elif m := re.match(r"(?:[-*]|(\d+)[.)])\s+(.*)", stripped):
-            tag = "ol" if m.group(1) else "ul"
-            if para or (items and tag != list_tag):
-                flush()
-            list_tag = tag
-            items.append(f"<li>{_inline(m.group(2))}</li>")
-        elif items and line[:1] in (" ", "\t"):
-            items[-1] = items[-1][: -len("</li>")] + " " + _inline(stripped) + "</li>"
-        else:
-            if items:
-                flush()
-            para.append(stripped)
-        i += 1
-    flush()
-    return "".join(blocks)
-
-
-# ----------------------------------------------------------------------------- tables
+# ----------------------------------------------------------------------------- values
 
 
 def _fmt(value: Any) -> str:
     if value is None:
         return "—"
     if isinstance(value, bool):
-        return "true" if value else "false"
+        return "yes" if value else "no"
     if isinstance(value, float):
-        return format(value, ".6g")
+        return format(value, ".4g")
     if isinstance(value, (list, tuple)):
         text = ", ".join(_fmt(v) for v in value)
         return f"[{text if len(text) <= 300 else text[:297] + '...'}]"
@@ -181,6 +117,10 @@ def _fmt(value: Any) -> str:
 
 def _is_num(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _td(value: Any) -> str:
+    return f"<td{' class=num' if _is_num(value) else ''}>{html.escape(_fmt(value))}</td>"
 
 
 def _flatten(obj: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
@@ -195,11 +135,7 @@ def _flatten(obj: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
 
 
 def _kv_table(pairs: Sequence[tuple[str, Any]], headers: tuple[str, str]) -> str:
-    rows = "".join(
-        f"<tr><th>{html.escape(k)}</th>"
-        f"<td{' class=num' if _is_num(v) else ''}>{html.escape(_fmt(v))}</td></tr>"
-        for k, v in pairs
-    )
+    rows = "".join(f"<tr><th>{html.escape(k)}</th>{_td(v)}</tr>" for k, v in pairs)
     head = f"<tr><th>{html.escape(headers[0])}</th><th>{html.escape(headers[1])}</th></tr>"
     return f"<table>{head}{rows}</table>"
 
@@ -207,44 +143,32 @@ def _kv_table(pairs: Sequence[tuple[str, Any]], headers: tuple[str, str]) -> str
 def _rows_table(rows: Sequence[Mapping[str, Any]], total: int | None = None) -> str:
     columns: list[str] = []
     for row in rows:
-        for key in row:
-            if key not in columns:
-                columns.append(key)
+        columns.extend(k for k in row if k not in columns)
     head = "<tr>" + "".join(f"<th>{html.escape(str(c))}</th>" for c in columns) + "</tr>"
-    body = "".join(
-        "<tr>"
-        + "".join(
-            f"<td{' class=num' if _is_num(row.get(c)) else ''}>{html.escape(_fmt(row.get(c)))}</td>"
-            for c in columns
-        )
-        + "</tr>"
-        for row in rows
-    )
+    body = "".join("<tr>" + "".join(_td(row.get(c)) for c in columns) + "</tr>" for row in rows)
     note = ""
     if total is not None and total > len(rows):
         note = f"<p class=meta>First {len(rows)} of {total} rows.</p>"
     return f"<table>{head}{body}</table>{note}"
 
 
-def _is_records(value: Any) -> bool:
-    return isinstance(value, list) and bool(value) and all(isinstance(v, Mapping) for v in value)
-
-
-def _metrics_html(metrics: Mapping[str, Any]) -> str:
-    scalars: list[tuple[str, Any]] = []
-    tables: list[tuple[str, list[Mapping[str, Any]]]] = []
-    for key, value in _flatten(metrics):
-        if _is_records(value):
-            tables.append((key, value))
-        else:
-            scalars.append((key, value))
-    parts = []
-    if scalars:
-        parts.append(_kv_table(scalars, ("metric", "value")))
-    for key, rows in tables:
-        parts.append(f"<h3>{html.escape(key)}</h3>")
-        parts.append(_rows_table(rows[:MAX_TABLE_ROWS], len(rows)))
-    return "".join(parts)
+def _table_html(table: Table) -> str:
+    head = "<tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in table.columns) + "</tr>"
+    body = []
+    for row in table.rows[:MAX_TABLE_ROWS]:
+        label, *cells = row
+        body.append(f"<tr><th>{html.escape(_fmt(label))}</th>"
+                    + "".join(_td(c) for c in cells) + "</tr>")
+    note = ""
+    if len(table.rows) > MAX_TABLE_ROWS:
+        note = f"<p class=meta>First {MAX_TABLE_ROWS} of {len(table.rows)} rows.</p>"
+    helps = f"<p class=help>{html.escape(table.help)}</p>" if table.help else ""
+    notes = ""
+    if table.notes:
+        notes = "<ul class=notes>" + "".join(
+            f"<li>{html.escape(n)}</li>" for n in table.notes) + "</ul>"
+    return (f"<div><h3>{html.escape(table.title)}</h3>{helps}<table>{head}{''.join(body)}"
+            f"</table>{note}{notes}</div>")
 
 
 def _read_csv(path: Path) -> tuple[list[dict[str, Any]], int]:
@@ -270,6 +194,58 @@ def _number(text: str | None) -> Any:
         return float(text)
     except ValueError:
         return text
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        with path.open(encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
+# ----------------------------------------------------------------------------- summary
+
+
+def _number_html(n: Number) -> str:
+    value = html.escape(json.dumps(n.value))
+    return (f'<span class=num data-key="{html.escape(n.key)}" data-value="{value}">'
+            f"{html.escape(n.text)}</span>")
+
+
+def _line_html(line: Line) -> str:
+    text = "".join(html.escape(p) if isinstance(p, str) else _number_html(p) for p in line.parts)
+    return f"<li><span class=label>{html.escape(line.label)}</span><span>{text}</span></li>"
+
+
+_CARDS = (  # the demo's key figures: (label of the story line, which of its numbers, caption)
+    ("explained", -1, "of the skills explained"),
+    ("missing link", 0, "lift found: IoU"),
+    ("learned", 0, "of exploration"),
+    ("delivers", 0, "delivered by itself"),
+)
+
+
+def _summary_html(metrics: Any, what: str | None, status: str, keys: Sequence[str]) -> str:
+    parts = ['<section id="summary"><h2>Summary</h2>', status]
+    if what:
+        parts.append(f"<p class=what>{html.escape(what)}</p>")
+    if isinstance(metrics, Mapping) and metrics:
+        lines = _story(metrics, keys)
+        if is_demo(metrics):
+            by_label = {ln.label: ln for ln in lines}
+            cards = []
+            for label, k, caption in _CARDS:
+                nums = by_label[label].numbers if label in by_label else []
+                if nums:
+                    cards.append(f"<div class=card><b>{_number_html(nums[k])}</b>"
+                                 f"<span class=cap>{html.escape(caption)}</span></div>")
+            parts.append(f"<div class=cards>{''.join(cards)}</div>")
+        parts.append("<ol>" + "".join(_line_html(ln) for ln in lines) + "</ol>")
+    else:
+        parts.append("<p>This run wrote no metrics.</p>")
+    parts.append("</section>")
+    return "".join(parts)
 
 
 # ----------------------------------------------------------------------------- media
@@ -300,12 +276,53 @@ def _media(folder: Path, suffixes: Iterable[str]) -> list[Path]:
     )
 
 
-def _read_json(path: Path) -> Any:
-    try:
-        with path.open(encoding="utf-8") as fh:
-            return json.load(fh)
-    except (OSError, ValueError):
-        return None
+def _lead(paths: list[Path], prefixes: Sequence[str]) -> tuple[list[Path], list[Path]]:
+    """(``paths`` whose names start with one of ``prefixes``, in that order; the rest)."""
+    lead = [p for pre in prefixes for p in paths if p.stem.startswith(pre)]
+    return lead, [p for p in paths if p not in lead]
+
+
+def _img(run: Path, path: Path, caps: Mapping[str, str], ident: str = "") -> str:
+    cap = html.escape(_caption(path, caps))
+    attr = f' id="{ident}"' if ident else ""
+    return (f'<figure{attr}><img src="{_rel(run, path)}" alt="{cap}">'
+            f"<figcaption>{cap}</figcaption></figure>")
+
+
+def _video(run: Path, path: Path, caps: Mapping[str, str]) -> str:
+    cap = html.escape(_caption(path, caps))
+    src = _rel(run, path)
+    return (f'<figure><video controls preload="metadata" src="{src}">'
+            f'<source src="{src}" type="{_VIDEO_TYPES[path.suffix.lower()]}">'
+            f'<a href="{src}">{html.escape(path.name)}</a></video>'
+            f"<figcaption>{cap}</figcaption></figure>")
+
+
+# ----------------------------------------------------------------------------- provenance
+
+
+def _provenance_html(run: Path, meta: Any, status: str) -> str:
+    rows: list[tuple[str, Any]] = [("status", None)]
+    if isinstance(meta, Mapping):
+        argv = meta.get("argv")
+        if isinstance(argv, list) and argv:
+            rows.append(("command", " ".join(str(a) for a in argv)))
+        for key in ("started_at", "host", "sporadic", "python", "commit", "SPORADIC_KERNEL"):
+            if key in meta:
+                rows.append((key, meta[key]))
+        if "commit" not in meta:
+            rows.append(("commit", "not recorded (run from outside a git checkout?)"))
+        packages = meta.get("packages")
+        if isinstance(packages, Mapping):
+            rows.append(("packages", ", ".join(f"{k} {v}" for k, v in packages.items())))
+    body = "".join(
+        f"<tr><th>{html.escape(k)}</th><td>{status if k == 'status' else html.escape(_fmt(v))}"
+        "</td></tr>" for k, v in rows
+    )
+    made = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    return (f'<section id="provenance"><h2>Provenance</h2><table>{body}</table>'
+            f"<p class=meta>Report written {made} from {html.escape(run.resolve().name)}/.</p>"
+            "</section>")
 
 
 # ----------------------------------------------------------------------------- report
@@ -315,6 +332,8 @@ def build_report(
     run_dir: str | Path,
     *,
     title: str | None = None,
+    what: str | None = None,
+    key_metrics: Sequence[str] = (),
     sections: Sequence[tuple[str, str]] | Mapping[str, str] = (),
     captions: Mapping[str, str] | None = None,
     filename: str = "report.html",
@@ -327,8 +346,12 @@ def build_report(
         A run directory (see :class:`~sporadic.experiments.rundir.RunDir`).
     title : str, optional
         Page title; default ``"Run <directory name>"``.
+    what : str, optional
+        One sentence on what the run did, shown at the top of the summary.
+    key_metrics : sequence of str
+        Dotted keys of the numbers the summary shows first (a demo run tells its story).
     sections : sequence of (heading, text), or mapping heading -> text
-        Extra sections of markdown-ish text, placed after the status line.
+        Extra sections of markdown-ish text, placed after the figures.
     captions : mapping, optional
         Captions by media file name or stem; they win over sidecar ``NAME.txt`` files.
     filename : str
@@ -353,64 +376,56 @@ def build_report(
             raise TypeError(f"sections must be (heading, text) pairs of strings, got {item!r}")
     opened = RunDir.open(run)
     title = title if title is not None else f"Run {run.resolve().name}"
-    body: list[str] = [f"<h1>{html.escape(title)}</h1>"]
-
     meta = _read_json(run / RunDir.META) or {}
+    metrics = _read_json(run / RunDir.METRICS)
+
     if opened.is_complete:
         done = _read_json(run / RunDir.COMPLETE) or {}
-        status = f"Complete ({html.escape(str(done.get('completed_at', '')))})"
-        body.append(f'<p class="status complete">{status}</p>')
+        status = (f'<span class="status complete">Complete '
+                  f"({html.escape(str(done.get('completed_at', '')))})</span>")
+        top_status = ""
     else:
-        body.append(
-            '<p class="status incomplete">Incomplete: this run has no COMPLETE marker; it was '
-            "interrupted or is still running, so its results are not to be trusted.</p>"
+        status = (
+            '<span class="status incomplete">Incomplete: this run has no COMPLETE marker; it was '
+            "interrupted or is still running, so its results are not to be trusted.</span>"
         )
-    if isinstance(meta, Mapping) and meta:
-        bits = [f"{k}: {meta[k]}" for k in ("started_at", "host", "sporadic") if k in meta]
-        argv = meta.get("argv")
-        if isinstance(argv, list) and argv:
-            bits.append("command: " + " ".join(str(a) for a in argv))
-        body.append(f"<p class=meta>{html.escape(' · '.join(bits))}</p>")
+        top_status = f"<p>{status}</p>"
+    body = [f"<h1>{html.escape(title)}</h1>",
+            _summary_html(metrics, what, top_status, key_metrics)]
+
+    figures = _media(run / RunDir.FIGURES, IMAGE_SUFFIXES)
+    videos = _media(run / RunDir.VIDEO, VIDEO_SUFFIXES)
+    lead_figs, figures = _lead(figures, LEAD_FIGURES)
+    lead_vids, videos = _lead(videos, LEAD_VIDEOS)
+    fig5 = [p for p in lead_figs if p.stem.startswith("fig5")]
+    for k, path in enumerate(fig5):
+        body.append(_img(run, path, caps, "fig5" if k == 0 else ""))
+    rest = [p for p in lead_figs if p not in fig5]
+    if rest or lead_vids:
+        body.append('<section id="learning" class=row>'
+                    + "".join(_img(run, p, caps) for p in rest)
+                    + "".join(_video(run, p, caps) for p in lead_vids) + "</section>")
+    if videos:
+        body.append('<section id="videos"><h2>Videos</h2><div class=row>'
+                    + "".join(_video(run, p, caps) for p in videos) + "</div></section>")
+    if figures:
+        body.append('<section id="figures"><h2>Figures</h2>'
+                    + "".join(_img(run, p, caps) for p in figures) + "</section>")
 
     for heading, text in section_items:
         body.append(f"<section><h2>{html.escape(heading)}</h2>{render_markdown(text)}</section>")
 
-    metrics = _read_json(run / RunDir.METRICS)
     if isinstance(metrics, Mapping) and metrics:
-        body.append(f'<section id="metrics"><h2>Metrics</h2>{_metrics_html(metrics)}</section>')
+        tables = metric_tables(metrics)
+        body.append('<section id="metrics"><h2>Numbers in detail</h2><div class=tables>'
+                    + "".join(_table_html(t) for t in tables) + "</div></section>")
 
-    csvs = sorted(p for p in run.glob("*.csv") if p.is_file())
-    for path in csvs:
+    for path in sorted(p for p in run.glob("*.csv") if p.is_file()):
         rows, total = _read_csv(path)
         body.append(
             f'<section class="csv"><h2>{html.escape(path.name)}</h2>'
             f"{_rows_table(rows, total)}</section>"
         )
-
-    figures = _media(run / RunDir.FIGURES, IMAGE_SUFFIXES)
-    if figures:
-        body.append('<section id="figures"><h2>Figures</h2>')
-        for path in figures:
-            cap = html.escape(_caption(path, caps))
-            body.append(
-                f'<figure><img src="{_rel(run, path)}" alt="{cap}">'
-                f"<figcaption>{cap}</figcaption></figure>"
-            )
-        body.append("</section>")
-
-    videos = _media(run / RunDir.VIDEO, VIDEO_SUFFIXES)
-    if videos:
-        body.append('<section id="videos"><h2>Videos</h2>')
-        for path in videos:
-            cap = html.escape(_caption(path, caps))
-            src = _rel(run, path)
-            body.append(
-                f'<figure><video controls preload="metadata" src="{src}">'
-                f'<source src="{src}" type="{_VIDEO_TYPES[path.suffix.lower()]}">'
-                f'<a href="{src}">{html.escape(path.name)}</a></video>'
-                f"<figcaption>{cap}</figcaption></figure>"
-            )
-        body.append("</section>")
 
     config = _read_json(run / RunDir.CONFIG_JSON)
     if isinstance(config, Mapping) and config:
@@ -422,8 +437,7 @@ def build_report(
         text = (run / RunDir.CONFIG_TOML).read_text(encoding="utf-8")
         body.append(f'<section id="config"><h2>Config</h2><pre>{html.escape(text)}</pre></section>')
 
-    made = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    body.append(f"<p class=meta>Report written {made}.</p>")
+    body.append(_provenance_html(run, meta, status))
     page = (
         "<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8>"
         '<meta name=viewport content="width=device-width, initial-scale=1">'
