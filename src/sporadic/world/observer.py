@@ -21,6 +21,9 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
+from sporadic.world.perception import wrap_angle
+from sporadic.world.sight import sight_matrix
+
 if TYPE_CHECKING:
     from sporadic.world.recording import Episode
 
@@ -39,10 +42,6 @@ def _as_generator(seed: int | np.random.Generator | None) -> np.random.Generator
     if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool)):
         return np.random.default_rng(seed)
     raise TypeError(f"seed must be an int, a numpy Generator or None, got {type(seed)!r}")
-
-
-def _wrap_angle(a: np.ndarray | float) -> np.ndarray:
-    return (np.asarray(a, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)
@@ -187,33 +186,6 @@ def _camera_id(model: mujoco.MjModel, name: str) -> int:
     return int(cid)
 
 
-def _ray_clear(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    start: np.ndarray,
-    end: np.ndarray,
-    observer_root: int,
-    target_root: int,
-) -> bool:
-    """Whether the segment start->end meets nothing but the observer itself and the target."""
-    geomid = np.zeros(1, dtype=np.int32)
-    pnt = np.array(start, dtype=float)
-    # each of the observer's own geoms on the way costs two hits (entering, leaving)
-    for _ in range(2 * int(model.ngeom) + 1):
-        vec = np.asarray(end, dtype=float) - pnt
-        dist = mujoco.mj_ray(model, data, pnt, vec, None, 1, -1, geomid)
-        if geomid[0] < 0 or dist < 0 or dist >= 1.0:
-            return True
-        root = int(model.body_rootid[model.geom_bodyid[geomid[0]]])
-        if root == target_root:
-            return True
-        if root != observer_root:
-            return False
-        # the ray left from inside the observer's own body (paddles, lift): go on past it
-        pnt = pnt + vec * (dist + 1e-6)
-    return False
-
-
 def target_visible(
     world: Any,
     observer: int,
@@ -243,29 +215,22 @@ def target_visible(
     if observer == target:
         raise ValueError(f"observer and target must be different robots, both are {observer}")
     model, data = world.model, world.data
-    tgt_body = _body_id(model, f"robot{target}")
-    obs_body = _body_id(model, f"robot{observer}")
+    tgt_body = int(model.body_rootid[_body_id(model, f"robot{target}")])
+    obs_body = int(model.body_rootid[_body_id(model, f"robot{observer}")])
     cam = _camera_id(model, f"robot{observer}_cam")
-    cam_pos = np.array(data.cam_xpos[cam])
-    tgt_pos = np.array(data.xipos[tgt_body])
-    pose = np.asarray(world.robot_pose(observer), dtype=float)
-    delta = tgt_pos[:2] - cam_pos[:2]
-    dist = float(np.hypot(delta[0], delta[1]))
-    if dist > cfg.max_range:
-        return False
-    bearing = float(_wrap_angle(np.arctan2(delta[1], delta[0]) - pose[2]))
-    if abs(bearing) > cfg.fov / 2.0:
-        return False
-    if not cfg.occlusion:
-        return True
-    return _ray_clear(
+    yaw = float(world.robot_pose(observer)[2])
+    seen = sight_matrix(
         model,
         data,
-        cam_pos,
-        tgt_pos,
-        int(model.body_rootid[obs_body]),
-        int(model.body_rootid[tgt_body]),
+        np.array([cam]),
+        np.array([obs_body, tgt_body]),
+        np.array([yaw, 0.0]),
+        fov=cfg.fov,
+        max_range=cfg.max_range,
+        occlusion=cfg.occlusion,
+        observers=[0],
     )
+    return bool(seen[0, 1])
 
 
 # --------------------------------------------------------------------------- observing
@@ -320,7 +285,7 @@ class Observer:
             noisy_pose = pose + self._rng.normal(
                 0.0, [cfg.pose_noise_xy, cfg.pose_noise_xy, cfg.pose_noise_yaw]
             )
-            noisy_pose[2] = float(_wrap_angle(noisy_pose[2]))
+            noisy_pose[2] = float(wrap_angle(float(noisy_pose[2])))
             noisy_balls = balls + self._rng.normal(0.0, cfg.ball_noise, size=balls.shape)
             noisy_wb = float(np.clip(wellbeing + self._rng.normal(0.0, cfg.wellbeing_noise),
                                      0.0, 1.0))

@@ -107,14 +107,26 @@ OBS_ALL_FIELDS = tuple(f.name for f in fields(Observation))
 
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
-    """Wrap angles to (-pi, pi].
+    """Wrap angles to (-pi, pi]: the one angle convention of the project.
+
+    ``(a + pi) mod 2 pi - pi``, with -pi mapped to pi. A float (or numpy scalar) gives a
+    float, anything else an ndarray of the same shape.
 
     Examples
     --------
-    >>> round(float(wrap_angle(3 * np.pi / 2)), 6)
-    -1.570796
+    >>> round(wrap_angle(3 * np.pi / 2), 6), wrap_angle(-np.pi)
+    (-1.570796, 3.141592653589793)
+    >>> wrap_angle(np.array([0.5, 2 * np.pi + 0.5])).round(6).tolist()
+    [0.5, 0.5]
     """
-    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
+    if isinstance(a, float | int) and not isinstance(a, bool):
+        w = (a + math.pi) % _TWO_PI - math.pi
+        return math.pi if w == -math.pi else w
+    w = (np.asarray(a, dtype=float) + np.pi) % _TWO_PI - np.pi
+    return np.where(w == -np.pi, np.pi, w)
+
+
+_TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -341,17 +353,29 @@ def gripper_height(
     0.4
     """
     b = np.asarray(ball_positions, dtype=float).reshape(-1, 3)
-    if b.shape[0] == 0:
-        return 0.0
     x, y, yaw = (float(v) for v in robot_pose)
+    return _gripper_height(x, y, yaw, b.tolist(), float(radius))
+
+
+def _gripper_height(x: float, y: float, yaw: float, balls: list, radius: float) -> float:
+    """Trusting kernel of :func:`gripper_height` on floats and a list of [x, y, z] rows."""
+    if not balls:
+        return 0.0
     c, s = math.cos(yaw), math.sin(yaw)
     gx = x + c * GRIP_POINT[0] - s * GRIP_POINT[1]
     gy = y + s * GRIP_POINT[0] + c * GRIP_POINT[1]
-    d2 = (b[:, 0] - gx) ** 2 + (b[:, 1] - gy) ** 2
-    k = int(np.argmin(d2))
-    if d2[k] > GRIP_REACH**2:
+    best, best_z = math.inf, 0.0
+    for bx, by, bz in balls:
+        dx, dy = bx - gx, by - gy
+        d2 = dx * dx + dy * dy
+        if d2 < best:
+            best, best_z = d2, bz
+    if best > _GRIP_REACH2:
         return 0.0
-    return round(max(0.0, float(b[k, 2]) - radius), 12)
+    return round(max(0.0, best_z - radius), 12)
+
+
+_GRIP_REACH2 = GRIP_REACH**2
 
 
 def range_bearing(robot_pose: np.ndarray, target_xy: np.ndarray) -> tuple[float, float]:
@@ -363,14 +387,20 @@ def range_bearing(robot_pose: np.ndarray, target_xy: np.ndarray) -> tuple[float,
     >>> round(d, 6), round(b, 6)
     (1.414214, -0.785398)
     """
-    dx = float(target_xy[0]) - float(robot_pose[0])
-    dy = float(target_xy[1]) - float(robot_pose[1])
-    d = math.hypot(dx, dy)
-    b = math.atan2(dy, dx) - float(robot_pose[2])
-    b = (b + math.pi) % (2.0 * math.pi) - math.pi
-    if b == -math.pi:
-        b = math.pi
-    return d, b
+    return _range_bearing(
+        float(robot_pose[0]),
+        float(robot_pose[1]),
+        float(robot_pose[2]),
+        float(target_xy[0]),
+        float(target_xy[1]),
+    )
+
+
+def _range_bearing(x: float, y: float, yaw: float, tx: float, ty: float) -> tuple[float, float]:
+    """Trusting kernel of :func:`range_bearing` on floats."""
+    dx = tx - x
+    dy = ty - y
+    return math.hypot(dx, dy), wrap_angle(math.atan2(dy, dx) - yaw)
 
 
 def nearest_visible_ball(
@@ -403,22 +433,43 @@ def nearest_visible_ball(
     if b.shape[0] == 0:
         return None
     c = camera.to_camera(b, cam_pose)
-    z = c[:, 2]
-    front = z > radius
-    inside = (
-        front
-        & (np.abs(c[:, 0]) <= camera.tan_half_x * z)
-        & (np.abs(c[:, 1]) <= camera.tan_half_y * z)
-    )
-    idx = np.flatnonzero(inside)
-    if idx.size == 0:
+    seen = _nearest_ball(c, float(radius), camera.tan_half_x, camera.tan_half_y, visible)
+    if seen is None:
         return None
-    if idx.size > 1:
-        idx = idx[np.argsort(np.einsum("ij,ij->i", c[idx], c[idx]), kind="stable")]
+    return seen[0], np.array(seen[1:])
+
+
+def _nearest_ball(
+    c: np.ndarray, r: float, tx: float, ty: float, visible
+) -> tuple[int, float, float, float] | None:
+    """Trusting kernel of :func:`nearest_visible_ball` on camera-frame centres ``c``.
+
+    Plain floats for the per-ball tests (a handful of balls: numpy's per-call cost would
+    dominate); the same arithmetic, operation by operation, as :func:`_sphere_kernel`.
+    Returns ``(j, x_b, y_b, w_b)`` or None.
+    """
+    rows = c.tolist()
+    idx = [
+        j
+        for j, (x, y, z) in enumerate(rows)
+        if z > r and abs(x) <= tx * z and abs(y) <= ty * z
+    ]
+    if not idx:
+        return None
+    if len(idx) > 1:
+        sub = c[idx]
+        order = np.argsort(np.einsum("ij,ij->i", sub, sub), kind="stable")
+        idx = [idx[k] for k in order.tolist()]
     for j in idx:
-        if visible is None or visible(int(j)):
-            xyw = _sphere_kernel(c[j : j + 1], radius, camera.tan_half_x, camera.tan_half_y)[0]
-            return int(j), np.clip(xyw[:3], [-1.0, -1.0, 0.0], [1.0, 1.0, np.inf])
+        if visible is None or visible(j):
+            x, y, z = rows[j]
+            if not z > r * 1.0001:
+                return j, 1.0, 1.0, 0.0
+            den = z * z - r * r
+            xb = min(max(x * z / den / tx, -1.0), 1.0)
+            yb = min(max(y * z / den / ty, -1.0), 1.0)
+            wb = max(r * math.sqrt(max(x * x + z * z - r * r, 0.0)) / den / tx, 0.0)
+            return j, xb, yb, wb
     return None
 
 
@@ -474,25 +525,59 @@ def observation_from_poses(
     if cam_pose is None:
         cam_pose = robot_camera_pose(robot_pose)
     b = np.asarray(ball_positions, dtype=float).reshape(-1, 3)
-    seen = nearest_visible_ball(camera, cam_pose, b, radius, visible)
-    d_z, th_z = range_bearing(robot_pose, platform_center)
-    d_c, th_c = range_bearing(robot_pose, charger_center)
-    h_b = gripper_height(robot_pose, b, radius)
+    return _observe(
+        (float(robot_pose[0]), float(robot_pose[1]), float(robot_pose[2])),
+        b,
+        camera.to_camera(b, cam_pose),
+        platform_xy=(float(platform_center[0]), float(platform_center[1])),
+        charger_xy=(float(charger_center[0]), float(charger_center[1])),
+        battery=float(battery),
+        radius=float(radius),
+        tan_half=(camera.tan_half_x, camera.tan_half_y),
+        visible=visible,
+    )
+
+
+def _observe(
+    pose: tuple[float, float, float],
+    balls: np.ndarray,
+    balls_cam: np.ndarray,
+    *,
+    platform_xy: tuple[float, float],
+    charger_xy: tuple[float, float],
+    battery: float,
+    radius: float,
+    tan_half: tuple[float, float],
+    visible=None,
+) -> Observation:
+    """Trusting kernel of :meth:`World.perceive` and :func:`observation_from_poses`.
+
+    Floats and arrays come checked and converted. ``balls`` are the ball centres, shape
+    (n_balls, 3), ``balls_cam`` the same in the camera frame
+    (:meth:`PinholeCamera.to_camera`), ``tan_half`` the camera's (tan(fovx / 2),
+    tan(fovy / 2)).
+    """
+    x, y, yaw = pose
+    seen = None
+    if balls.shape[0]:
+        seen = _nearest_ball(balls_cam, radius, tan_half[0], tan_half[1], visible)
+    d_z, th_z = _range_bearing(x, y, yaw, platform_xy[0], platform_xy[1])
+    d_c, th_c = _range_bearing(x, y, yaw, charger_xy[0], charger_xy[1])
     if seen is None:
         xb = yb = wb = 0.0
     else:
-        xb, yb, wb = (float(v) for v in seen[1])
+        _, xb, yb, wb = seen
     return Observation(
         x_b=xb,
         y_b=yb,
         w_b=wb,
-        h_b=h_b,
+        h_b=_gripper_height(x, y, yaw, balls.tolist(), radius),
         d_z=d_z,
         theta_z=th_z,
         ball_in_view=seen is not None,
         d_c=d_c,
         theta_c=th_c,
-        battery=float(battery),
+        battery=battery,
     )
 
 

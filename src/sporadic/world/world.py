@@ -50,14 +50,14 @@ from sporadic.world._mjcf import (
     build_mjcf,
 )
 from sporadic.world.drives import EnergyDrive, TaskDrive, WellBeing
+from sporadic.world.observer import ObserverConfig
 from sporadic.world.perception import (
     Observation,
     PinholeCamera,
-    gripper_height,
-    nearest_visible_ball,
-    range_bearing,
+    _observe,
     ray_visibility,
 )
+from sporadic.world.sight import sight_matrix
 
 ACTUATOR_NAMES = ("v", "omega", "paddle", "lift")
 """The skill layer's input I, in command-column order."""
@@ -83,6 +83,15 @@ PLATFORM_MARGIN = (0.7, 0.35)
 """Minimum distance (m) of random robot / ball starts from the platform's edge."""
 ON_PLATFORM_TOL = 0.03
 """Height tolerance (m) around the resting height for :meth:`World.ball_on_platform`."""
+
+_HALF_TRACK = 0.5 * TRACK
+_DEFAULT_SIGHT = ObserverConfig()
+# paddle travel (m) in which the paddles hold a ball: from just short of touching it to
+# just short of fully closed (closed on nothing)
+_PADDLE_GRIP_MIN = PADDLE_OPEN_HALF_GAP - BALL_RADIUS - 0.012
+_PADDLE_GRIP_MAX = PADDLE_TRAVEL - 0.004
+_FLIP_Z = np.array([1.0, 1.0, -1.0])
+"""Camera frame (x right, y up, z backwards) to (right, up, depth)."""
 
 _WARNING_NAMES = tuple(mujoco.mjtWarning(k).name for k in range(int(mujoco.mjtWarning.mjNWARNING)))
 
@@ -237,14 +246,20 @@ class World:
         )
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
+        # live views into MjData (fetching an attribute builds a new array object each time)
+        self._warning_number = self.data.warning.number
         self.camera = PinholeCamera()
         self.n_robots = config.n_robots
         self.n_balls = config.n_balls
         self.n_substeps = config.n_substeps
         self.n_chunks = max(k for k in range(1, 6) if self.n_substeps % k == 0)
         self._chunk = self.n_substeps // self.n_chunks
+        self._dmax = _mjcf.ACCEL_MAX / WHEEL_RADIUS * self._chunk * self.model.opt.timestep
         self._platform_xy = np.asarray(config.platform_center, dtype=float)
         self._charger_xy = np.asarray(config.charger_center, dtype=float)
+        self._platform_floats = (float(self._platform_xy[0]), float(self._platform_xy[1]))
+        self._charger_floats = (float(self._charger_xy[0]), float(self._charger_xy[1]))
+        self._tan_half = (self.camera.tan_half_x, self.camera.tan_half_y)
         self._index()
         self.task_drives = [TaskDrive() for _ in range(self.n_robots)]
         self.energy_drives = [
@@ -281,6 +296,7 @@ class World:
         ).ravel()
         self._act_paddle = np.array([aid(f"robot{i}_paddle") for i in range(n)])
         self._act_lift = np.array([aid(f"robot{i}_lift") for i in range(n)])
+        self._wheel_ctrl = self._act_wheels.tolist()
         self._cam = np.array([m.camera(f"robot{i}_cam").id for i in range(n)])
         nb = self.n_balls
         self._ball_body = np.array([m.body(f"ball{j}").id for j in range(nb)], dtype=int)
@@ -292,6 +308,8 @@ class World:
             [m.jnt_dofadr[jid(f"ball{j}_root")] for j in range(nb)], dtype=int
         )
         self._ball_rows = (self._ball_qpos[:, None] + np.arange(3)[None, :]).ravel()
+        self._robot_xy_rows = (self._robot_qpos[:, None] + np.arange(2)[None, :]).ravel()
+        self._gripper_rows = np.column_stack([self._paddle_qpos, self._lift_qpos]).ravel()
 
     # ------------------------------------------------------------------ reset
     def reset(
@@ -331,7 +349,7 @@ class World:
             d.qpos[a : a + 3] = p
             d.qpos[a + 3 : a + 7] = (1.0, 0.0, 0.0, 0.0)
         d.ctrl[:] = 0.0
-        self._wheel_sp = np.zeros((self.n_robots, 2))
+        self._wheel_sp = [0.0] * (2 * self.n_robots)
         mujoco.mj_forward(m, d)
         self._warnings0 = np.array(d.warning.number, copy=True)
         for t in self.task_drives:
@@ -424,12 +442,16 @@ class World:
                 f"commands must have shape ({self.n_robots}, 4) in ACTUATOR_NAMES order"
                 f" {ACTUATOR_NAMES}; got shape {c.shape}"
             )
-        bad = ~np.isfinite(c)
-        if bad.any():
-            i, k = np.argwhere(bad)[0]
-            raise ValueError(
-                f"commands must be finite; commands[{i}, {k}] ({ACTUATOR_NAMES[k]}) is {c[i, k]}"
-            )
+        # one reduction for the common case; the sum of finite values can still overflow, so
+        # only the element-wise test decides
+        if not math.isfinite(c.sum()):
+            bad = ~np.isfinite(c)
+            if bad.any():
+                i, k = np.argwhere(bad)[0]
+                raise ValueError(
+                    f"commands must be finite; commands[{i}, {k}] ({ACTUATOR_NAMES[k]}) is"
+                    f" {c[i, k]}"
+                )
         return c
 
     def step(self, commands: np.ndarray) -> StepReport:
@@ -452,11 +474,14 @@ class World:
             MuJoCo raised a warning during the step.
         """
         raw = self.check_commands(commands)
-        cmd = np.clip(raw, ACTUATOR_LOW, ACTUATOR_HIGH)
+        # minimum(maximum()) is np.clip for finite values, without np.clip's per-call cost
+        cmd = np.minimum(np.maximum(raw, ACTUATOR_LOW), ACTUATOR_HIGH)
         clipped = cmd != raw
         v, w = cmd[:, 0], cmd[:, 1]
-        half_track = 0.5 * TRACK
-        target = np.column_stack([(v - w * half_track), (v + w * half_track)]) / WHEEL_RADIUS
+        target = np.empty((self.n_robots, 2))
+        target[:, 0] = v - w * _HALF_TRACK
+        target[:, 1] = v + w * _HALF_TRACK
+        target /= WHEEL_RADIUS
         peak = np.abs(target).max(axis=1)
         sat = peak > WHEEL_SPEED_MAX
         if sat.any():
@@ -465,18 +490,30 @@ class World:
             cmd[sat, 1] *= WHEEL_SPEED_MAX / peak[sat]
             clipped[sat, 0] |= v[sat] != 0.0
             clipped[sat, 1] |= w[sat] != 0.0
-        empty = np.array([e.empty for e in self.energy_drives])
+        empty = np.array([e.battery <= 0.0 for e in self.energy_drives])
         if empty.any():
             target[empty] = 0.0
         self.last_commands = cmd
         m, d = self.model, self.data
-        d.ctrl[self._act_paddle] = (1.0 - cmd[:, 2]) * PADDLE_TRAVEL
-        d.ctrl[self._act_lift] = cmd[:, 3]
-        dmax = _mjcf.ACCEL_MAX / WHEEL_RADIUS * self._chunk * m.opt.timestep
+        ctrl = d.ctrl
+        ctrl[self._act_paddle] = (1.0 - cmd[:, 2]) * PADDLE_TRAVEL
+        ctrl[self._act_lift] = cmd[:, 3]
+        dmax = self._dmax
         t0 = d.time
+        # the wheel set-point ramps in plain floats (a few numbers: numpy's per-call cost
+        # would dominate), sp += clip(target - sp, -dmax, dmax), the same operations
+        sp = self._wheel_sp
+        tgt = target.ravel().tolist()
+        wheels = self._wheel_ctrl
         for _ in range(self.n_chunks):
-            self._wheel_sp += np.clip(target - self._wheel_sp, -dmax, dmax)
-            d.ctrl[self._act_wheels] = self._wheel_sp.ravel()
+            for k, a in enumerate(wheels):
+                dv = tgt[k] - sp[k]
+                if dv > dmax:
+                    dv = dmax
+                elif dv < -dmax:
+                    dv = -dmax
+                sp[k] += dv
+                ctrl[a] = sp[k]
             mujoco.mj_step(m, d, nstep=self._chunk)
         self._check_warnings(t0)
         mujoco.mj_kinematics(m, d)
@@ -492,8 +529,8 @@ class World:
         )
 
     def _check_warnings(self, t0: float) -> None:
-        now = np.asarray(self.data.warning.number)
-        if np.any(now != self._warnings0) or self.data.time < t0:
+        now = self._warning_number
+        if self.data.time < t0 or (now != self._warnings0).any():
             new = [
                 f"{_WARNING_NAMES[k]} x{now[k] - self._warnings0[k]}"
                 for k in range(len(now))
@@ -509,39 +546,50 @@ class World:
         zz = self.data.xmat[self._robot_body, 8]
         return zz < math.cos(TIP_ANGLE)
 
-    def _gripper_travel_state(self) -> np.ndarray:
-        q = self.data.qpos
-        return np.column_stack([q[self._paddle_qpos], q[self._lift_qpos]])
+    def _gripper_travel_state(self) -> list[list[float]]:
+        return self.data.qpos[self._gripper_rows].reshape(self.n_robots, 2).tolist()
 
     def _update_drives(self) -> tuple[tuple[int, int], ...]:
         dt = self.config.control_dt
-        for j in range(self.n_balls):
-            holder = self._holder(j)
+        holders = self._holders()
+        for j, holder in enumerate(holders):
             if holder is not None:
                 self._last_holder[j] = holder
         deliveries = []
         credit = np.zeros(self.n_robots, dtype=int)
+        on_platform = self._balls_on_platform()
         for j in range(self.n_balls):
-            on = self.ball_on_platform(j) and self._holder(j) is None
+            on = on_platform[j] and holders[j] is None
             if on and not self._delivered[j]:
                 r = int(self._last_holder[j])
                 deliveries.append((j, r))
                 if r >= 0:
                     credit[r] += 1
             self._delivered[j] = on
+        # plain floats for these few numbers, the same operations as the array forms
+        # (|dpaddle| + |dlift|, the mean of |l| and |r|)
         g = self._gripper_travel_state()
-        travel = np.abs(g - self._gripper_q).sum(axis=1)
+        travel = [
+            abs(p - p0) + abs(h - h0) for (p, h), (p0, h0) in zip(g, self._gripper_q, strict=True)
+        ]
         self._gripper_q = g
-        wheel_speed = np.abs(self.data.qvel[self._wheel_qvel]).mean(axis=1) * WHEEL_RADIUS
+        wheels = self.data.qvel[self._wheel_qvel].tolist()
+        wheel_speed = [(abs(wl) + abs(wr)) / 2.0 * WHEEL_RADIUS for wl, wr in wheels]
+        cx, cy = self._charger_floats
+        reach = self.config.charger_radius
+        xy = self.data.qpos[self._robot_xy_rows].tolist()
+        on_charger = [
+            float(np.hypot(xy[2 * i] - cx, xy[2 * i + 1] - cy)) <= reach
+            for i in range(self.n_robots)
+        ]
+        credit_list = credit.tolist()
         for i in range(self.n_robots):
-            self.task_drives[i].update(dt, int(credit[i]))
-            xy = self.data.qpos[self._robot_qpos[i] : self._robot_qpos[i] + 2]
-            on_charger = float(np.hypot(*(xy - self._charger_xy))) <= self.config.charger_radius
+            self.task_drives[i].update(dt, credit_list[i])
             self.energy_drives[i].update(
                 dt,
-                wheel_speed=float(wheel_speed[i]),
-                gripper_travel=float(travel[i]),
-                on_charger=on_charger,
+                wheel_speed=wheel_speed[i],
+                gripper_travel=travel[i],
+                on_charger=on_charger[i],
             )
         return tuple(deliveries)
 
@@ -558,11 +606,12 @@ class World:
 
     def robot_pose(self, i: int) -> np.ndarray:
         """(x, y, yaw) of robot ``i``, shape (3,); yaw in (-pi, pi]."""
-        a = self._robot_qpos[self._check_robot(i)]
-        q = self.data.qpos
-        w, x, y, z = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-        return np.array([q[a], q[a + 1], yaw])
+        return np.array(self._pose_floats(self._check_robot(i)))
+
+    def _pose_floats(self, i: int) -> tuple[float, float, float]:
+        a = self._robot_qpos[i]
+        px, py, _, w, x, y, z = self.data.qpos[a : a + 7].tolist()
+        return px, py, math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
     def robot_poses(self) -> np.ndarray:
         """(x, y, yaw) of every robot, shape (n_robots, 3)."""
@@ -605,11 +654,32 @@ class World:
                 return i
         return None
 
+    def _holders(self) -> list[int | None]:
+        """:meth:`_holder` of every ball; only robots with closed paddles are looked at."""
+        paddle = self.data.qpos[self._paddle_qpos].tolist()
+        closing = [i for i, p in enumerate(paddle) if _PADDLE_GRIP_MIN <= p <= _PADDLE_GRIP_MAX]
+        out: list[int | None] = [None] * self.n_balls
+        if closing:
+            for j in range(self.n_balls):
+                for i in closing:
+                    if self._ball_between_paddles(i, j):
+                        out[j] = i
+                        break
+        return out
+
     def _grips(self, i: int, j: int) -> bool:
+        paddle = self.data.qpos[self._paddle_qpos[i]]
+        if not (_PADDLE_GRIP_MIN <= paddle <= _PADDLE_GRIP_MAX):
+            return False
+        return self._ball_between_paddles(i, j)
+
+    def _ball_between_paddles(self, i: int, j: int) -> bool:
         q = self.data.qpos
-        paddle = q[self._paddle_qpos[i]]
-        touch = PADDLE_OPEN_HALF_GAP - BALL_RADIUS
-        if not (touch - 0.012 <= paddle <= PADDLE_TRAVEL - 0.004):
+        a = self._ball_qpos[j]
+        bx, by, bz = q[a : a + 3].tolist()
+        rx, ry, rz = self.data.xpos[self._robot_body[i]].tolist()
+        # a ball between the paddles is within 0.8 m of the robot's origin: skip the far ones
+        if (bx - rx) ** 2 + (by - ry) ** 2 + (bz - rz) ** 2 > 1.0:
             return False
         x, y, z = self._ball_in_robot_frame(i, j)
         lift = q[self._lift_qpos[i]]
@@ -629,11 +699,17 @@ class World:
 
     def ball_on_platform(self, j: int) -> bool:
         """Whether ball ``j`` lies on the platform's top (inside the rim, at resting height)."""
-        p = self.ball_position(self._check_ball(j))
+        return self._balls_on_platform()[self._check_ball(j)]
+
+    def _balls_on_platform(self) -> list[bool]:
+        """:meth:`ball_on_platform` of every ball."""
         h = 0.5 * self.config.platform_size
-        inside = bool(np.all(np.abs(p[:2] - self._platform_xy) <= h))
+        cx, cy = self._platform_floats
         rest = self.config.platform_height + BALL_RADIUS
-        return inside and abs(p[2] - rest) <= ON_PLATFORM_TOL
+        return [
+            abs(x - cx) <= h and abs(y - cy) <= h and abs(z - rest) <= ON_PLATFORM_TOL
+            for x, y, z in self.ball_positions().tolist()
+        ]
 
     def ball_resting_on_platform(self, j: int, speed: float = 0.05) -> bool:
         """:meth:`ball_on_platform`, not gripped, and moving slower than ``speed`` m/s."""
@@ -668,31 +744,59 @@ class World:
         d = self.data
         c = self._cam[i]
         cam_pos = d.cam_xpos[c]
-        cam_pose = (cam_pos, d.cam_xmat[c].reshape(3, 3))
-        balls = self.ball_positions()
+        balls = d.qpos[self._ball_rows].reshape(self.n_balls, 3)
         visible = ray_visibility(
             self.model, d, int(self._robot_body[i]), self._ball_geom, balls, cam_pos
         )
-        seen = nearest_visible_ball(self.camera, cam_pose, balls, BALL_RADIUS, visible)
-        pose = self.robot_pose(i)
-        d_z, th_z = range_bearing(pose, self._platform_xy)
-        d_c, th_c = range_bearing(pose, self._charger_xy)
-        h_b = gripper_height(pose, balls, BALL_RADIUS)
-        if seen is None:
-            xb = yb = wb = 0.0
-        else:
-            xb, yb, wb = (float(v) for v in seen[1])
-        return Observation(
-            x_b=xb,
-            y_b=yb,
-            w_b=wb,
-            h_b=h_b,
-            d_z=d_z,
-            theta_z=th_z,
-            ball_in_view=seen is not None,
-            d_c=d_c,
-            theta_c=th_c,
+        return _observe(
+            self._pose_floats(i),
+            balls,
+            (balls - cam_pos) @ d.cam_xmat[c].reshape(3, 3) * _FLIP_Z,
+            platform_xy=self._platform_floats,
+            charger_xy=self._charger_floats,
             battery=self.energy_drives[i].battery,
+            radius=BALL_RADIUS,
+            tan_half=self._tan_half,
+            visible=visible,
+        )
+
+    def sight_matrix(self, config: ObserverConfig | None = None) -> np.ndarray:
+        """Which robots every robot sees, shape (n_robots, n_robots) of bool.
+
+        ``out[i, j]``: robot ``j``'s centre of mass is in robot ``i``'s field of view, in
+        range and not occluded (:mod:`sporadic.world.sight`); the diagonal is False.
+
+        Parameters
+        ----------
+        config : ObserverConfig or None
+            ``fov``, ``max_range`` and ``occlusion``; the defaults (60 deg, 8 m, rays) when
+            None.
+
+        Examples
+        --------
+        >>> w = World(WorldConfig(n_robots=3, n_balls=0))
+        >>> w.reset(robot_poses=[[0, 0, 0], [2, 0, 0], [4, 0, 0]])
+        >>> w.sight_matrix().astype(int).tolist()  # robot 1 hides robot 2 from robot 0
+        [[0, 1, 0], [0, 0, 1], [0, 0, 0]]
+        """
+        return self._sight(config, None)
+
+    def sees(self, i: int, config: ObserverConfig | None = None) -> np.ndarray:
+        """Row ``i`` of :meth:`sight_matrix`: which robots robot ``i`` sees, shape (n_robots,)."""
+        return self._sight(config, [self._check_robot(i)])[0]
+
+    def _sight(self, config: ObserverConfig | None, observers) -> np.ndarray:
+        cfg = config or _DEFAULT_SIGHT
+        return sight_matrix(
+            self.model,
+            self.data,
+            self._cam,
+            self._robot_body,
+            np.array([self._pose_floats(i)[2] for i in range(self.n_robots)]),
+            fov=cfg.fov,
+            max_range=cfg.max_range,
+            occlusion=cfg.occlusion,
+            observers=observers,
         )
 
     def wellbeing(self, i: int) -> WellBeing:
