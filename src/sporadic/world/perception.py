@@ -109,21 +109,23 @@ OBS_ALL_FIELDS = tuple(f.name for f in fields(Observation))
 def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
     """Wrap angles to (-pi, pi]: the one angle convention of the project.
 
-    ``(a + pi) mod 2 pi - pi``, with -pi mapped to pi. A float (or numpy scalar) gives a
-    float, anything else an ndarray of the same shape.
+    A Python float gives a float, ``(a + pi) mod 2 pi - pi`` with -pi mapped to pi;
+    anything else (arrays, numpy scalars) ``pi - (pi - a) mod 2 pi`` as numpy values. Both are
+    the same wrap and may differ in the last bit; each form keeps the arithmetic its users
+    were measured with (the perception's bearings, the error functions' arrays), so that
+    every recorded figure stays reproducible bit for bit.
 
     Examples
     --------
     >>> round(wrap_angle(3 * np.pi / 2), 6), wrap_angle(-np.pi)
     (-1.570796, 3.141592653589793)
-    >>> wrap_angle(np.array([0.5, 2 * np.pi + 0.5])).round(6).tolist()
-    [0.5, 0.5]
+    >>> wrap_angle(np.array([0.5, 2 * np.pi + 0.5, -np.pi])).round(6).tolist()
+    [0.5, 0.5, 3.141593]
     """
-    if isinstance(a, float | int) and not isinstance(a, bool):
+    if type(a) is float or type(a) is int:
         w = (a + math.pi) % _TWO_PI - math.pi
         return math.pi if w == -math.pi else w
-    w = (np.asarray(a, dtype=float) + np.pi) % _TWO_PI - np.pi
-    return np.where(w == -np.pi, np.pi, w)
+    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), _TWO_PI)
 
 
 _TWO_PI = 2.0 * math.pi
