@@ -140,8 +140,8 @@ def test_sweep_resumes_without_redoing_finished_seeds(tiny_cache, tmp_path):
 
 def test_the_initial_imitator_cannot_deliver(tiny_cache):
     """Why the learning curve may start at 0 unmeasured: no initial skill raises the ball."""
-    from sporadic.imitation.guided import delivery_trials
     from sporadic.skills.explore import place_ball_in_view
+    from sporadic.strategy.episodes import delivery_trials
 
     cfg = G.GuidedConfig(**TINY)
     imi = G.with_held_ball_field(train_imitator(cfg.paper(), cache_dir=tiny_cache))

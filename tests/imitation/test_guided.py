@@ -9,10 +9,8 @@ from sporadic.imitation.guided import (
     ExplorationGoal,
     GapExplorationConfig,
     GapExplorer,
-    credit_rewards,
     exploration_goal,
     gap_hints,
-    integrate_skill,
     learn_gap_skill,
     moved_dimensions,
     noise_scale,
@@ -20,6 +18,7 @@ from sporadic.imitation.guided import (
     start_condition,
     subgap_links,
 )
+from sporadic.strategy.credit import credit_rewards, integrate_skill
 from sporadic.world import OBS_FIELDS, Observation
 
 X, Y, W, H, DZ, TZ = range(6)

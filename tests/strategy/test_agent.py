@@ -389,7 +389,7 @@ def test_charge_on_arrival_waits_on_the_spot_until_full():
 
 def test_on_event_continues_living_and_the_run_ends_after_the_respawn():
     from sporadic.strategy import ball_edge_gaps
-    from sporadic.strategy._training import _respawn
+    from sporadic.strategy.episodes import _respawn
 
     w = World()
     c = w.platform_center

@@ -55,6 +55,7 @@ from sporadic.experiments.paper import PlatformApproach
 from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
 from sporadic.skills.handcrafted import IDLE, LIFT_COMMAND, ApproachGoal, ScriptedDemonstrator
+from sporadic.strategy.agent import Agent
 from sporadic.world import CONTROL_DT, Observation
 from sporadic.world._mjcf import LIFT_TRAVEL, PLATFORM_HEIGHT
 
@@ -458,8 +459,8 @@ def _test(agent: Any, config: GuidedConfig, *, final: bool = False) -> Any:
     The final test, after learning, runs on fresh starts (not those the loop stopped on)
     and to the end.
     """
-    from sporadic.imitation.guided import delivery_trials
     from sporadic.skills.explore import place_ball_in_view
+    from sporadic.strategy.episodes import delivery_trials
 
     if final:
         n, salt, stop = config.n_final, 98, None
@@ -506,9 +507,9 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         and ``n_events`` (recorded traces during which a ball was delivered: the unguided
         learner's only signal; 0 for the guided explorers, which record no reward).
     """
-    from sporadic.imitation.guided import practice
     from sporadic.skills.explore import place_ball_in_view
     from sporadic.skills.traces import Traces
+    from sporadic.strategy.episodes import practice
 
     if config.test_initial:
         base = _test(agent, config).rate
@@ -593,14 +594,21 @@ def _imitator(config: GuidedConfig, run: Any) -> Any:
     return with_held_ball_field(train_imitator(config.paper(), cache_dir=cache, log=run.logger))
 
 
-def _agent(imitator: Any, config: GuidedConfig, salt: int) -> Any:
-    from sporadic.strategy.agent import Agent
+def _agent(imitator: Any, config: GuidedConfig, salt: int) -> Agent:
+    """The imitator as an agent of the delivery task.
+
+    A ball at the edge is neither an end nor a reward in this task (a carried ball crosses
+    the edge on its way up: ``RewardRule(edge=0)``), and the regions learned in training
+    stay as they are while it practises (``adapt_every=0``).
+    """
+    from sporadic.strategy.rules import DELIVERY_TASK, RewardRule
     from sporadic.world import World
 
     k = imitator.knowledge
     return Agent(World(), [imitator.approach_ball, HoldingApproach()], layer=k.layer,
                  fields=k.fields, skill_timeout=config.paper().skill_timeout,
                  novelty_radius=config.paper().region_radius, novel_regions=True,
+                 rewards=RewardRule(edge=0.0), adapt_every=0, task=DELIVERY_TASK,
                  seed=np.random.default_rng([config.seed, salt]))
 
 
@@ -630,11 +638,11 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
         GapExplorer,
         UnguidedExplorer,
         gap_hints,
-        integrate_skill,
         learn_gap_skill,
         learn_unguided_skill,
     )
     from sporadic.skills.explore import place_ball_in_view
+    from sporadic.strategy.credit import integrate_skill
 
     cfg = config.exploration()
     out: dict[str, Any] = {}
@@ -733,8 +741,8 @@ def _exploration_world(agent: Any) -> Any:
 
 def _video(agent: Any, config: GuidedConfig, run: Any) -> str:
     """Film one test episode of the imitator alone after learning; returns the file name."""
-    from sporadic.imitation.guided import delivery_trials
     from sporadic.skills.explore import place_ball_in_view
+    from sporadic.strategy.episodes import delivery_trials
     from sporadic.world import VideoRecorder
 
     path = run.video_path("delivery")

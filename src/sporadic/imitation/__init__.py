@@ -79,7 +79,6 @@ __all__ += [
 
 # --- guided exploration (beyond the paper): hints -> exploration -> a new skill ---
 from sporadic.imitation.guided import (  # noqa: E402
-    DeliveryTrials,
     ExplorationBatch,
     ExplorationGoal,
     GapExplorationConfig,
@@ -88,25 +87,19 @@ from sporadic.imitation.guided import (  # noqa: E402
     GapSkillFit,
     StartCondition,
     UnguidedExplorer,
-    credit_rewards,
-    delivery_trials,
     exploration_goal,
     gap_hints,
-    integrate_skill,
     learn_gap_skill,
     learn_unguided_skill,
     moved_dimensions,
     noise_scale,
     own_moved_dimensions,
-    practice,
     reach_start,
-    run_skill,
     start_condition,
     subgap_links,
 )
 
 __all__ += [
-    "DeliveryTrials",
     "ExplorationBatch",
     "ExplorationGoal",
     "GapExplorationConfig",
@@ -115,19 +108,14 @@ __all__ += [
     "GapSkillFit",
     "StartCondition",
     "UnguidedExplorer",
-    "credit_rewards",
-    "delivery_trials",
     "exploration_goal",
     "gap_hints",
-    "integrate_skill",
     "learn_gap_skill",
     "learn_unguided_skill",
     "moved_dimensions",
     "noise_scale",
     "own_moved_dimensions",
-    "practice",
     "reach_start",
-    "run_skill",
     "start_condition",
     "subgap_links",
 ]

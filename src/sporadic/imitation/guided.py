@@ -16,7 +16,8 @@ It then explores there (:class:`GapExplorer`): random actions over *all* actuato
 random times, recorded as traces; the skill pipeline (:class:`~sporadic.skills.SkillLearner`:
 cut, cluster, PCA, polynomial) on the goal's error gives a new
 :class:`~sporadic.skills.LearnedSkill` (:func:`learn_gap_skill`), which joins the strategy
-layer as a new SMDP action, with :math:`\Gamma` credited or not (:func:`integrate_skill`).
+layer as a new SMDP action, with :math:`\Gamma` credited or not
+(:func:`sporadic.strategy.credit.integrate_skill`).
 :class:`UnguidedExplorer` is the baseline without hints.
 
 Rules, with the reasons
@@ -61,12 +62,12 @@ from typing import Any
 import numpy as np
 
 from sporadic.imitation.recognize import MissingLink, Recognition, homogeneous_subgaps
+from sporadic.rng import check_random_state
 from sporadic.world import CONTROL_DT, OBS_FIELDS, Observation
 from sporadic.world.perception import OBS_ALL_FIELDS
 
 __all__ = [
     "ANGLE_FIELDS",
-    "DeliveryTrials",
     "FIELD_RESOLUTION",
     "GOAL_THRESHOLD",
     "START_DIMS",
@@ -80,20 +81,15 @@ __all__ = [
     "GapSkillFit",
     "StartCondition",
     "UnguidedExplorer",
-    "credit_rewards",
-    "delivery_trials",
     "exploration_goal",
     "gap_hints",
     "gripper_at_rest",
-    "integrate_skill",
     "learn_gap_skill",
     "learn_unguided_skill",
     "moved_dimensions",
     "noise_scale",
     "own_moved_dimensions",
-    "practice",
     "reach_start",
-    "run_skill",
     "start_condition",
     "subgap_links",
 ]
@@ -304,7 +300,7 @@ def own_moved_dimensions(
     """
     from sporadic.skills.explore import execute
 
-    rng = _generator(seed)
+    rng = check_random_state(seed)
     reset = _default_reset if reset is None else reset
     floor = np.array([FIELD_RESOLUTION[n] for n in OBS_FIELDS])
     runs: list[np.ndarray] = []
@@ -950,14 +946,6 @@ def _default_reset(world: Any, rng: np.random.Generator) -> None:
     world.reset(seed=rng)
 
 
-def _generator(rng: int | np.random.Generator | None) -> np.random.Generator:
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if rng is None or (isinstance(rng, numbers.Integral) and not isinstance(rng, bool)):
-        return np.random.default_rng(rng)
-    raise TypeError(f"rng must be an int, a numpy Generator or None; got {type(rng).__name__}")
-
-
 class _Recorder:
     """Random held actions in a world, recorded as traces (the shared core of both explorers)."""
 
@@ -1177,7 +1165,7 @@ class GapExplorer:
         self.candidates = None if candidates is None else list(candidates)
         self.start = start
         self.config = GapExplorationConfig() if config is None else config
-        self._rec = _Recorder(world, self.config, _generator(rng), robot)
+        self._rec = _Recorder(world, self.config, check_random_state(rng, "rng"), robot)
         self.world, self.robot = world, robot
         self.reset = _default_reset if reset is None else reset
         self._tries_in_episode = self.config.tries_per_episode  # forces a reset first
@@ -1387,7 +1375,7 @@ class UnguidedExplorer:
                 f"follow_time must be a range 0 <= low <= high (s); got {follow_time}"
             )
         self.follow_time = follow_time
-        self._rec = _Recorder(agent.world, self.config, _generator(rng), agent.robot)
+        self._rec = _Recorder(agent.world, self.config, check_random_state(rng, "rng"), agent.robot)
         self._tries_in_episode = self.config.tries_per_episode
 
     def _follow(self, seconds: float) -> tuple[bool, float]:
@@ -1475,303 +1463,3 @@ _UNGUIDED_GOAL = ExplorationGoal(
     dims=("h_b",), target=np.zeros(1), origin=np.ones(1), span=np.ones(1),
     change=np.zeros(len(OBS_FIELDS)), scale=np.ones(len(OBS_FIELDS)),
 )
-
-
-# ===================================================== living with the new skill (adapter)
-@dataclass(frozen=True)
-class DeliveryTrials:
-    """Outcome of :func:`delivery_trials`.
-
-    Attributes
-    ----------
-    success : ndarray of bool, shape (n,)
-        A ball was delivered onto the platform within the time limit.
-    time : ndarray of shape (n,)
-        Simulated seconds until then, or until the episode stopped.
-    skills : list of list of str
-        The skills run in each episode, in order.
-    """
-
-    success: np.ndarray
-    time: np.ndarray
-    skills: list[list[str]]
-
-    @property
-    def rate(self) -> float:
-        """Fraction of successful episodes."""
-        return float(self.success.mean()) if self.success.size else 0.0
-
-
-def run_skill(agent: Any, skill: int, *, learn: bool, max_time: float | None = None,
-              on_step: Any = None) -> str:
-    """Run one skill of ``agent`` until it ends, for the delivery task; returns the end.
-
-    The same run as :meth:`sporadic.strategy.Agent.run_skill` -- rewards per drive from the
-    agent's :class:`~sporadic.strategy.agent.RewardRule`, the run logged as one SMDP
-    experience when ``learn`` (novel region vectors added as the agent adds them), the
-    agent's age advanced, a run that stayed in its region and earned nothing remembered so
-    that the next choice skips it -- except that a ball at the platform's edge does not
-    end it: that event is the imitator's stand-in task while it cannot lift, and a carried
-    ball crosses it on its way onto the platform. Ends: ``"done"``, ``"timeout"``,
-    ``"delivered"``, ``"tipped"``, ``"empty"``, ``"diverged"``. ``on_step(world)``, if
-    given, is called after every control step (e.g. to film it).
-
-    Notes
-    -----
-    An adapter: ``Agent.run_skill`` ends every run at the edge event, also for a ball held
-    up. It uses the agent's public attributes and its no-op marker ``_noop``.
-    """
-    from sporadic.world import SimulationDiverged
-
-    w, i, dt = agent.world, agent.robot, agent.dt
-    sk = agent.skills[skill]
-    obs = agent.observe()
-    vec0 = agent.vector(obs)
-    region0 = agent.region(obs)
-    sk.start(obs)
-    cmd = np.zeros((w.n_robots, 4))
-    cmd[:, 2] = 1.0
-    rewards = np.zeros(2)
-    limit = agent.skill_timeout if max_time is None else min(agent.skill_timeout, max_time)
-    n_max = max(1, int(math.ceil(limit / dt - 1e-9)))
-    end, n = "timeout", 0
-    while n < n_max:
-        cmd[i] = sk.act(obs, w.actuator_values(i))
-        b0 = w.energy_drives[i].battery
-        try:
-            rep = w.step(cmd)
-        except SimulationDiverged:
-            end = "diverged"
-            break
-        n += 1
-        if on_step is not None:
-            on_step(w)
-        obs = agent.observe()
-        b1 = w.energy_drives[i].battery
-        empty = b1 <= 0.0 < b0
-        rewards[1] += agent.rewards.energy(b0, b1, dt, empty)
-        delivered = sum(1 for _, r in rep.deliveries if r == i)
-        if not delivered and any(w.ball_resting_on_platform(j) for j in range(w.n_balls)):
-            delivered = 1  # at rest on the platform's top, not held: the task is done
-        rewards[0] += agent.rewards.delivery * delivered
-        if rep.tipped[i]:
-            end = "tipped"
-        elif empty:
-            end = "empty"
-        elif delivered:
-            end = "delivered"
-        elif sk.done(obs):
-            end = "done"
-        else:
-            continue
-        break
-    duration = max(n, 1) * dt
-    agent.age += duration
-    vec1 = agent.vector(obs)
-    if learn and end != "diverged":
-        agent.layer.record(vec0, int(skill), vec1, rewards, duration)
-        if not agent.layer.extend_on_record:
-            agent.layer.abstraction.extend(
-                np.stack([vec0, vec1]), new_region=bool(getattr(agent, "novel_regions", True))
-            )
-        agent.layer.replan()
-    region1 = agent.region(obs)
-    if hasattr(agent, "_noop"):
-        # as the agent does: a run that left the region and earned nothing is not repeated
-        # right away
-        idle = end in ("done", "timeout") and region1 == region0 and bool(np.all(rewards <= 0))
-        agent._noop = int(skill) if idle else None
-    return end
-
-
-def _episode(agent: Any, rng: np.random.Generator, time_limit: float, *, explore: bool,
-             learn: bool, reset: Any, on_step: Any = None) -> tuple[bool, float, list[str]]:
-    w = agent.world
-    (_default_reset if reset is None else reset)(w, rng)
-    agent.begin_episode()
-    spent, names = 0.0, []
-    while spent < time_limit - 1e-9:
-        age = agent.age
-        b, _ = agent.choose(explore=explore)
-        end = run_skill(agent, b, learn=learn, max_time=time_limit - spent, on_step=on_step)
-        spent += agent.age - age
-        names.append(agent.skill_names[b])
-        if end == "delivered":
-            return True, spent, names
-        if end in ("tipped", "empty", "diverged"):
-            break
-    return False, spent, names
-
-
-def delivery_trials(
-    agent: Any,
-    n: int,
-    seed: int | np.random.Generator | None = None,
-    *,
-    time_limit: float = 60.0,
-    reset: Any = None,
-    on_step: Any = None,
-    stop_after_failures: int | None = None,
-) -> DeliveryTrials:
-    """Test episodes: from random starts (full battery), put the ball onto the platform.
-
-    The agent follows its strategy without exploring and without learning; skills run by
-    :func:`run_skill`. An episode succeeds when a ball is delivered within ``time_limit``.
-    ``reset(world, rng)`` makes the starts (default ``world.reset(seed=rng)``);
-    ``on_step(world)`` is called after every control step. With ``stop_after_failures``
-    the trials stop after that many failures (a sequential test: e.g. 5 failures of 20
-    decide that the success is below 80 %); the result then holds the episodes run.
-    """
-    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-        raise ValueError(f"n must be an int >= 1 (test episodes); got {n!r}")
-    rng = _generator(seed)
-    out, failures = [], 0
-    for _ in range(int(n)):
-        out.append(_episode(agent, rng, time_limit, explore=False, learn=False, reset=reset,
-                            on_step=on_step))
-        failures += not out[-1][0]
-        if stop_after_failures is not None and failures >= stop_after_failures:
-            break
-    return DeliveryTrials(
-        np.array([o[0] for o in out], dtype=bool),
-        np.array([o[1] for o in out]),
-        [o[2] for o in out],
-    )
-
-
-def practice(
-    agent: Any,
-    seconds: float,
-    seed: int | np.random.Generator | None = None,
-    *,
-    episode_time: float = 60.0,
-    reset: Any = None,
-) -> float:
-    """Live for ``seconds`` (simulated) exploring and learning, episodes from random starts.
-
-    The agent's own exploration rule chooses (optimism for skills untried in a region,
-    epsilon-random, else greedy), every run is logged and the strategy re-solved
-    (:func:`run_skill`). Returns the simulated seconds spent (at least ``seconds`` unless
-    0 was asked). ``reset(world, rng)`` makes the starts (default ``world.reset(seed=rng)``).
-    """
-    rng = _generator(seed)
-    spent = 0.0
-    while spent < seconds - 1e-9:
-        _, t, _ = _episode(agent, rng, min(episode_time, seconds - spent + agent.dt),
-                           explore=True, learn=True, reset=reset)
-        spent += max(t, agent.dt)
-    return spent
-
-
-def credit_rewards(transitions: Sequence[Any], wellbeing: np.ndarray | None,
-                   n_obs: int) -> np.ndarray:
-    r"""Task reward to credit to each understood transition, from the visible well-being.
-
-    The demonstrator's reward is not observed; its well-being :math:`e_t` (the mean of its
-    drives' satisfactions) is. A rise of :math:`e_t` inside a transition's span (for the last
-    transition: up to the episode's end) is credited as task reward, one delivery
-    (``RewardRule.delivery = 1``) per rise of ``DELIVERY_GAIN / n_drives``, the well-being
-    step of one delivery. Energy rewards are 0.
-
-    Returns
-    -------
-    ndarray of shape (len(transitions), 2)
-    """
-    from sporadic.world import DRIVE_NAMES
-    from sporadic.world.drives import DELIVERY_GAIN
-
-    R = np.zeros((len(transitions), len(DRIVE_NAMES)))
-    if wellbeing is None or not len(transitions):
-        return R
-    e = np.asarray(wellbeing, dtype=np.float64)
-    if e.shape != (n_obs,):
-        raise ValueError(f"wellbeing has shape {e.shape}; expected ({n_obs},)")
-    step = DELIVERY_GAIN / len(DRIVE_NAMES)
-    rise = np.maximum(np.diff(e), 0.0)
-    last = max(range(len(transitions)), key=lambda k: transitions[k][4])
-    for k, tr in enumerate(transitions):
-        a, b = int(tr[3]), int(tr[4])
-        if k == last:
-            b = n_obs - 1
-        R[k, 0] = float(rise[a:b].sum()) / step
-    return np.round(R, 6)
-
-
-def integrate_skill(
-    agent: Any,
-    skill: Any,
-    hint: GapHint,
-    recognition: Recognition,
-    *,
-    credit: bool = True,
-    wellbeing: np.ndarray | None = None,
-    region_vectors: np.ndarray | None = None,
-    weight: float = 0.5,
-) -> int:
-    r"""Add a skill learned for a gap to the agent's SMDP and (optionally) credit :math:`\Gamma`.
-
-    The skill becomes a new action (:meth:`~sporadic.strategy.Agent.add_skill`, untried
-    everywhere). With ``credit``, the demonstration as now understood -- :math:`\Gamma`'s
-    transitions and the gap itself as a run of the new skill from ``region_start`` to
-    ``region_end`` -- is credited to the strategy layer as experience of source
-    "imitation" (:meth:`~sporadic.strategy.Agent.credit`, weight ``weight``), with task
-    rewards from the well-being (:func:`credit_rewards`); the strategy is replanned either
-    way. Without ``credit`` (the ablation) the agent has to find out by itself where the
-    new skill helps.
-
-    Parameters
-    ----------
-    agent : Agent
-        The imitator.
-    skill : Skill
-        The skill learned for the gap (:attr:`GapSkillFit.skill`).
-    hint : GapHint
-        The gap the skill was learned for.
-    recognition : Recognition
-        Where :math:`\Gamma` comes from; its regions must be the agent's.
-    credit : bool
-        Credit :math:`\Gamma` and the gap (False: the ablation).
-    wellbeing : ndarray of shape (T,), optional
-        The demonstrator's well-being over the episode.
-    region_vectors : ndarray of shape (T, d), optional
-        The agent's region vectors of the subjective observations; with them the credited
-        experience is logged between the real observations, and those at or after the
-        gap's end that are novel to the agent (farther than its novelty radius from every
-        prototype, such as a ball held up for a robot that never held one) first become
-        prototypes of new regions, as its own novel observations do. Those before the gap
-        are not added: the agent reaches them with its own skills, and seen from outside
-        they are biased (a ball in the mouth looks smaller), so they belong to its own
-        regions. Without vectors the experience is logged between the decoded regions'
-        representatives.
-    weight : float
-        Weight of each credited transition relative to one own run.
-
-    Returns
-    -------
-    int
-        The new skill's id.
-    """
-    b = agent.add_skill(skill)
-    if credit:
-        n_obs = int(recognition.labels.shape[0])
-        rows = [(t.s_from, t.skill, t.s_to, t.t_start, t.t_end)
-                for t in recognition.transitions if t.t_end > t.t_start]
-        g = hint.link
-        rows.append((g.region_start, b, g.region_end, g.t_start, g.t_end))
-        rows.sort(key=lambda r: r[3])
-        R = credit_rewards(rows, wellbeing, n_obs)
-        if region_vectors is not None:
-            V = np.asarray(region_vectors, dtype=np.float64)
-            if V.ndim != 2 or V.shape[0] != n_obs:
-                raise ValueError(
-                    f"region_vectors must have shape ({n_obs}, d), one per observation; got "
-                    f"{V.shape}"
-                )
-            # only what follows the gap is new to the agent (a ball held up); what precedes
-            # it, it reached with its own skills, and the other robot's view of it is biased
-            ends = sorted({t for r in rows for t in (r[3], r[4]) if t >= hint.link.t_end})
-            agent.layer.abstraction.extend(V[ends])
-            agent.layer.replan()
-        agent.credit(rows, observations=region_vectors, rewards=R, weight=weight)
-    agent.layer.replan()
-    return b

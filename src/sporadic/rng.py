@@ -1,0 +1,81 @@
+"""Random numbers: one way to turn a seed into a generator, and named independent streams.
+
+Every function that draws accepts ``seed`` as ``None | int | numpy.random.Generator``
+(scikit-learn's ``check_random_state``): :func:`check_random_state` turns it into a
+:class:`numpy.random.Generator`, passing a generator through unchanged so that a caller can
+thread one stream through several calls.
+
+Independent streams of one trial (its demonstration, its exploration, its tests, ...) are
+:func:`stream` children of the trial's seed, named in :data:`STREAMS`: a name says what the
+stream is for, and two names never share a stream. Their keys are the numbers the
+experiments used before they had names, so that every recorded result stays reproducible.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = ["STREAMS", "check_random_state", "stream"]
+
+#: Named streams of a trial: name -> the key of its SeedSequence child of the trial's seed.
+STREAMS: dict[str, int] = {
+    "guided.practice": 31,
+    "guided.test": 97,
+    "guided.final_test": 98,
+    "guided.video": 61,
+}
+
+
+def check_random_state(seed: int | np.random.Generator | None, name: str = "seed"
+                       ) -> np.random.Generator:
+    """A :class:`numpy.random.Generator` from ``None``, an int or a Generator.
+
+    A Generator is returned as it is (the caller's stream goes on); an int or None seeds a
+    new one (``numpy.random.default_rng``).
+
+    Examples
+    --------
+    >>> g = np.random.default_rng(0)
+    >>> check_random_state(g) is g
+    True
+    >>> check_random_state(3).integers(100) == np.random.default_rng(3).integers(100)
+    True
+    >>> check_random_state(1.5)
+    Traceback (most recent call last):
+    ...
+    TypeError: seed: expected an int, a numpy Generator or None; got float
+    """
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is None or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)):
+        return np.random.default_rng(None if seed is None else int(seed))
+    raise TypeError(
+        f"{name}: expected an int, a numpy Generator or None; got {type(seed).__name__}"
+    )
+
+
+def stream(seed: int, name: str, *keys: int) -> np.random.Generator:
+    """The named independent stream ``name`` of the trial seeded ``seed``.
+
+    ``keys`` tell apart repeated uses of one stream (e.g. the practice after batch ``k``).
+
+    Examples
+    --------
+    >>> a, b = stream(0, "guided.test"), stream(0, "guided.final_test")
+    >>> bool(a.integers(2**32) != b.integers(2**32))
+    True
+    >>> stream(0, "guided.tset")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: stream: unknown name 'guided.tset'; the named streams are [...]
+    """
+    if name not in STREAMS:
+        raise ValueError(
+            f"stream: unknown name {name!r}; the named streams are {sorted(STREAMS)} "
+            f"(add one to sporadic.rng.STREAMS)"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+        raise TypeError(f"seed: expected an int trial seed; got {type(seed).__name__}")
+    return np.random.default_rng([int(seed), STREAMS[name], *(int(k) for k in keys)])

@@ -1,0 +1,312 @@
+"""What an agent perceives of its state, what it is rewarded for, what ends its runs.
+
+The rules an :class:`~sporadic.strategy.Agent` lives by, apart from the agent:
+
+* the **region vector** (:func:`region_vector`), by default the fields :data:`REGION_FIELDS`:
+
+  ============  ==========  ===============================================================
+  field         range       why the strategy needs it
+  ============  ==========  ===============================================================
+  ball_in_view  0 / 1       searching or not (``x_b, y_b, w_b`` are 0 when no ball is seen)
+  w_b           0 .. 0.5    how close the ball is (about 0.47 when it sits in the mouth)
+  d_z           0 .. 10 m   how far the platform is (where the task ends)
+  d_c           0 .. 10 m   how far the charging spot is (what a recharge costs)
+  battery       0 .. 0.6    the energy drive's state (its range is half the charge, so that
+                            low levels, where decisions change, are resolved more finely)
+  ============  ==========  ===============================================================
+
+  Each field is normalised by its range (:data:`REGION_RANGES`, through
+  :meth:`~sporadic.strategy.NearestNeighbourAbstraction.from_ranges`), so that a step of
+  one unit means "the whole range" in every dimension. Bearings are left out: they wrap
+  at +-pi, which a Euclidean nearest neighbour would misread, and the skills steer by
+  them themselves;
+* the **rewards** per drive of one control step (:class:`RewardRule`);
+* the **exploration** while learning (:class:`ExplorationRule`);
+* the **task** (:class:`Task`): which events end a skill run, and the episode with it, and
+  which of them count as the task done. :data:`EDGE_TASK` is the imitator's task while it
+  cannot lift (a ball at the platform's edge), :data:`DELIVERY_TASK` the demonstrator's
+  (a ball onto the platform).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sporadic.world import Observation, World
+from sporadic.world._mjcf import BALL_RADIUS
+
+__all__ = [
+    "CHOICE_KINDS",
+    "DELIVERY_TASK",
+    "EDGE_TASK",
+    "END_REASONS",
+    "EVENTS",
+    "REGION_FIELDS",
+    "REGION_RANGES",
+    "ExplorationRule",
+    "RewardRule",
+    "Task",
+    "ball_edge_gaps",
+    "region_vector",
+]
+
+#: Observation fields of the default region vector (see the module docstring).
+REGION_FIELDS = ("ball_in_view", "w_b", "d_z", "d_c", "battery")
+
+#: Normalisation range (low, high) of every field that a region vector may use.
+REGION_RANGES = {
+    "x_b": (-1.0, 1.0),
+    "y_b": (-1.0, 1.0),
+    "w_b": (0.0, 0.5),
+    "h_b": (0.0, 0.5),
+    "d_z": (0.0, 10.0),
+    "theta_z": (-math.pi, math.pi),
+    "ball_in_view": (0.0, 1.0),
+    "d_c": (0.0, 10.0),
+    "theta_c": (-math.pi, math.pi),
+    "battery": (0.0, 0.6),
+}
+
+def region_vector(obs: Observation, fields: Sequence[str] = REGION_FIELDS) -> np.ndarray:
+    """The region vector of an observation: the named fields as floats.
+
+    Parameters
+    ----------
+    obs : Observation
+        The perception.
+    fields : sequence of str
+        Names from :data:`~sporadic.world.perception.OBS_ALL_FIELDS`
+        (``ball_in_view`` becomes 0.0 or 1.0).
+
+    Returns
+    -------
+    ndarray of shape (len(fields),)
+
+    Examples
+    --------
+    >>> from sporadic.world import Observation
+    >>> o = Observation(0.1, -0.2, 0.3, 0.0, 4.0, 0.5, True, 6.0, -1.0, 0.8)
+    >>> region_vector(o).tolist()
+    [1.0, 0.3, 4.0, 6.0, 0.8]
+    """
+    if not isinstance(obs, Observation):
+        raise TypeError(f"obs: expected a sporadic.world.Observation; got {type(obs).__name__}")
+    return np.array([float(getattr(obs, f)) for f in fields], dtype=np.float64)
+
+
+def ball_edge_gaps(world: World) -> np.ndarray:
+    """Horizontal gap (m) between each ball's surface and the platform's footprint.
+
+    ``max(0, dist(ball centre, footprint square) - ball radius)``: 0 for a ball touching
+    the platform's side (or over the platform), shape (n_balls,).
+    """
+    h = 0.5 * world.config.platform_size
+    c = world.platform_center
+    xy = world.ball_positions()[:, :2]
+    q = np.maximum(np.abs(xy - c) - h, 0.0)
+    return np.maximum(np.hypot(q[:, 0], q[:, 1]) - BALL_RADIUS, 0.0)
+
+
+@dataclass(frozen=True)
+class RewardRule:
+    """Rewards per drive of one control step (see the module docstring).
+
+    Attributes
+    ----------
+    delivery : float
+        Task reward per ball that came to rest on the platform.
+    edge : float
+        Task reward when a ball on the floor comes within ``edge_gap`` of the platform.
+    edge_gap : float
+        Gap (m, ball surface to the platform's side) that counts as "at the edge".
+    low_battery : float
+        Battery level below which running costs ``low_battery_cost`` per second (scaled).
+    low_battery_cost : float
+        Energy cost per second at an empty battery; linear up to 0 at ``low_battery``.
+    empty_penalty : float
+        Energy reward -``empty_penalty`` when the battery runs empty.
+    """
+
+    delivery: float = 1.0
+    edge: float = 0.5
+    edge_gap: float = 0.3
+    low_battery: float = 0.3
+    low_battery_cost: float = 0.02
+    empty_penalty: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("delivery", "edge", "edge_gap", "low_battery_cost", "empty_penalty"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"RewardRule.{name}: expected a finite number >= 0; got {v!r}")
+        if not 0.0 < self.low_battery <= 1.0:
+            raise ValueError(
+                f"RewardRule.low_battery: expected a battery level in (0, 1]; "
+                f"got {self.low_battery!r}"
+            )
+
+    def energy(self, before: float, after: float, dt: float, ran_empty: bool) -> float:
+        """Energy reward of one step from the battery level ``before`` -> ``after``.
+
+        Examples
+        --------
+        >>> r = RewardRule()
+        >>> round(r.energy(0.5, 0.6, 1.0, False), 6)    # charging, no discomfort
+        0.1
+        >>> round(r.energy(0.151, 0.15, 1.0, False), 6)  # half-way below 0.3: -0.001 - 0.01
+        -0.011
+        """
+        discomfort = max(0.0, 1.0 - after / self.low_battery)
+        r = (after - before) - self.low_battery_cost * discomfort * dt
+        return r - (self.empty_penalty if ran_empty else 0.0)
+
+
+@dataclass(frozen=True)
+class ExplorationRule:
+    r"""Exploration while learning (see :meth:`Agent.choose`).
+
+    With the agent's simulated age ``t`` (s):
+
+        p_optimism(t) = optimism * exp(-t / optimism_time)
+        epsilon(t)    = epsilon_min + (epsilon - epsilon_min) * exp(-t / epsilon_time)
+
+    Attributes
+    ----------
+    epsilon, epsilon_min : float
+        Start and floor of the probability of a uniformly random skill.
+    epsilon_time : float
+        Decay time (s) of epsilon.
+    optimism : float
+        Start of the probability of taking a skill tried fewer than ``optimism_visits``
+        times in the current region, when there is one.
+    optimism_time : float
+        Decay time (s) of that probability.
+    optimism_visits : float
+        (Weighted) visits below which a (region, skill) pair counts as untried.
+
+    Examples
+    --------
+    >>> r = ExplorationRule(epsilon=0.3, epsilon_min=0.1, epsilon_time=100.0)
+    >>> round(r.epsilon_at(0.0), 3), round(r.epsilon_at(100.0), 3)
+    (0.3, 0.174)
+    """
+
+    epsilon: float = 0.2
+    epsilon_min: float = 0.02
+    epsilon_time: float = 1800.0
+    optimism: float = 1.0
+    optimism_time: float = 3600.0
+    optimism_visits: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("epsilon", "epsilon_min", "optimism"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
+                raise ValueError(f"ExplorationRule.{name}: expected a probability; got {v!r}")
+        if self.epsilon_min > self.epsilon:
+            raise ValueError(
+                f"ExplorationRule: epsilon_min ({self.epsilon_min}) must not exceed "
+                f"epsilon ({self.epsilon})"
+            )
+        for name in ("epsilon_time", "optimism_time"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and v > 0 and math.isfinite(v)):
+                raise ValueError(f"ExplorationRule.{name}: expected seconds > 0; got {v!r}")
+        if not self.optimism_visits >= 0:
+            raise ValueError(
+                f"ExplorationRule.optimism_visits: expected >= 0; got {self.optimism_visits!r}"
+            )
+
+    def epsilon_at(self, t: float) -> float:
+        """Probability of a random skill at age ``t`` (s)."""
+        return self.epsilon_min + (self.epsilon - self.epsilon_min) * math.exp(
+            -t / self.epsilon_time
+        )
+
+    def optimism_at(self, t: float) -> float:
+        """Probability of trying an untried skill of the region at age ``t`` (s)."""
+        return self.optimism * math.exp(-t / self.optimism_time)
+
+
+#: How a skill was chosen (:attr:`~sporadic.strategy.SkillRun.chosen`).
+CHOICE_KINDS = ("greedy", "fallback", "optimism", "epsilon", "given")
+
+#: Why a skill run ended (:attr:`~sporadic.strategy.SkillRun.end`). ``done``/``timeout``
+#: leave the episode going; the others are the :data:`EVENTS` that end it.
+END_REASONS = ("done", "timeout", "edge", "delivered", "tipped", "empty", "resting", "diverged")
+
+#: Events that can end a skill run (:attr:`Task.ends` chooses among them):
+#:
+#: * ``edge`` -- a ball on the floor came within ``RewardRule.edge_gap`` of the platform;
+#: * ``delivered`` -- the world reports a ball delivered onto the platform by this robot;
+#: * ``resting`` -- a ball lies at rest on the platform's top, not held (a delivery that the
+#:   world's delivery rule has not counted yet; it earns the delivery reward);
+#: * ``tipped`` -- the robot tipped over;
+#: * ``empty`` -- its battery ran empty;
+#: * ``diverged`` -- the simulation diverged (:class:`~sporadic.world.SimulationDiverged`):
+#:   the run ends there, unlogged, instead of the error propagating.
+EVENTS = ("edge", "delivered", "resting", "tipped", "empty", "diverged")
+
+_CHECK_ORDER = ("tipped", "empty", "delivered", "resting", "edge")
+
+
+@dataclass(frozen=True)
+class Task:
+    """Which events end a skill run (and the episode), and which are the task done.
+
+    A run also ends when its skill is done (``"done"``) or after the agent's
+    ``skill_timeout`` (``"timeout"``); those leave the episode going.
+
+    Attributes
+    ----------
+    ends : tuple of str
+        Events (from :data:`EVENTS`) that end a run and the episode. Checked after every
+        control step in the order ``tipped, empty, delivered, resting, edge`` (a robot
+        that tipped while delivering has tipped; a delivery is more than an edge).
+    goals : tuple of str
+        Those of ``ends`` that count as the task done (an episode's success).
+
+    Examples
+    --------
+    >>> DELIVERY_TASK.ends
+    ('delivered', 'resting', 'tipped', 'empty', 'diverged')
+    >>> Task(ends=("edge",), goals=("delivered",))
+    Traceback (most recent call last):
+    ...
+    ValueError: Task.goals: ('delivered',) must be among ends ('edge',)
+    """
+
+    ends: tuple[str, ...] = ("edge", "delivered", "tipped", "empty")
+    goals: tuple[str, ...] = ("edge", "delivered")
+
+    def __post_init__(self) -> None:
+        for name in ("ends", "goals"):
+            v = getattr(self, name)
+            if isinstance(v, str) or not all(isinstance(e, str) for e in v):
+                raise TypeError(f"Task.{name}: expected a tuple of event names; got {v!r}")
+            object.__setattr__(self, name, tuple(v))
+        bad = [e for e in self.ends if e not in EVENTS]
+        if bad:
+            raise ValueError(f"Task.ends: unknown events {bad}; expected names from {EVENTS}")
+        if not set(self.goals) <= set(self.ends):
+            raise ValueError(f"Task.goals: {self.goals} must be among ends {self.ends}")
+
+    @property
+    def order(self) -> tuple[str, ...]:
+        """The events of :attr:`ends` that a control step can raise, in checking order."""
+        return tuple(e for e in _CHECK_ORDER if e in self.ends)
+
+
+#: The imitator's task while it cannot lift: a ball at the platform's edge (or delivered).
+EDGE_TASK = Task()
+
+#: The delivery task: a ball onto the platform (delivered or at rest there). The edge does
+#: not end a run -- a carried ball crosses it on its way up -- and a diverged simulation
+#: ends the episode instead of the experiment.
+DELIVERY_TASK = Task(
+    ends=("delivered", "resting", "tipped", "empty", "diverged"), goals=("delivered", "resting")
+)
