@@ -192,9 +192,8 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
 # ------------------------------------------------------------------------- the standalone test
 def standalone_test(learner: Any, config: SocietyConfig, t: float) -> dict[str, Any]:
     """A copy of ``learner``'s knowledge alone in a fresh world: deliveries of the test starts."""
-    from sporadic.imitation import delivery_trials
     from sporadic.skills.explore import place_ball_in_view
-    from sporadic.strategy import Agent
+    from sporadic.strategy import Agent, delivery_trials
     from sporadic.world import World
 
     a = learner.agent

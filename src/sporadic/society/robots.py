@@ -32,7 +32,7 @@ Learner (:class:`Learner`)
     was missed twice in a row (it is out of reach from where the robot is: no ball near).
     After each bout it fits :func:`~sporadic.imitation.learn_gap_skill` on all its traces
     of that gap; the first fit joins its skills and strategy with Gamma credited
-    (:func:`~sporadic.imitation.integrate_skill`), later fits with more improving traces
+    (:func:`~sporadic.strategy.integrate_skill`), later fits with more improving traces
     replace it. Others keep living around it; nothing is reset.
 """
 
@@ -44,11 +44,12 @@ from typing import Any
 
 import numpy as np
 
-from sporadic.imitation import GapExplorationConfig, integrate_skill, learn_gap_skill
+from sporadic.imitation import GapExplorationConfig, learn_gap_skill
 from sporadic.imitation.guided import gripper_at_rest
 from sporadic.skills import ScriptedDemonstrator, Traces
 from sporadic.strategy import ApproachCharger
 from sporadic.strategy.agent import ball_edge_gaps
+from sporadic.strategy.credit import integrate_skill
 from sporadic.world import ACTUATOR_NAMES, Observation
 from sporadic.world.perception import OBS_ALL_FIELDS
 
