@@ -40,7 +40,7 @@ def check_random_state(seed: int | np.random.Generator | None, name: str = "seed
     >>> g = np.random.default_rng(0)
     >>> check_random_state(g) is g
     True
-    >>> check_random_state(3).integers(100) == np.random.default_rng(3).integers(100)
+    >>> bool(check_random_state(3).integers(100) == np.random.default_rng(3).integers(100))
     True
     >>> check_random_state(1.5)
     Traceback (most recent call last):
@@ -66,10 +66,11 @@ def stream(seed: int, name: str, *keys: int) -> np.random.Generator:
     >>> a, b = stream(0, "guided.test"), stream(0, "guided.final_test")
     >>> bool(a.integers(2**32) != b.integers(2**32))
     True
-    >>> stream(0, "guided.tset")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    ValueError: stream: unknown name 'guided.tset'; the named streams are [...]
+    >>> try:
+    ...     stream(0, "guided.tset")
+    ... except ValueError as e:
+    ...     print(str(e).split(";")[0])
+    stream: unknown name 'guided.tset'
     """
     if name not in STREAMS:
         raise ValueError(
