@@ -82,6 +82,7 @@ from sporadic.imitation.perspective import (
     platform_occludes,
 )
 from sporadic.imitation.recognize import Recognition, RecognitionModel
+from sporadic.imitation.smoothing import MotionModel
 from sporadic.skills.errors import LIFT_TARGET, approach_ball_error, approach_goal_error
 from sporadic.skills.handcrafted import (
     IDLE,
@@ -110,7 +111,9 @@ __all__ = [
     "PaperConfig",
     "PlatformApproach",
     "TrainedImitator",
+    "WanderDemonstrator",
     "episode_metrics",
+    "lose_bursts",
     "observe_demonstration",
     "recognize_episode",
     "run_paper_demo",
@@ -122,12 +125,13 @@ DECODERS = ("viterbi", "online")
 """The two RECOGNIZE decoders."""
 METHODS = ("viterbi", "online", "argmax", "greedy")
 """Decoders and baselines, in table order."""
-VARIANTS = ("lift", "push", "skillset")
+VARIANTS = ("lift", "push", "skillset", "wander")
 """Demonstration variants: ``lift`` (:class:`~sporadic.skills.ScriptedDemonstrator`),
 ``push`` (:class:`~sporadic.skills.PushDemonstrator`: its push retreats and drives round
 behind the ball before pushing, which the imitator cannot do) and ``skillset`` (the
 issue's control: only the imitator's own skills, :class:`SkillsetDemonstrator` with its
-learned approach ball)."""
+learned approach ball); ``wander`` (:class:`WanderDemonstrator`: random drive commands,
+never a delivery; for the "worth imitating" test)."""
 
 TRUE_CLASSES = {
     "approach_ball": "B",
@@ -161,10 +165,23 @@ class PaperConfig:
     """Simulated seconds after which one of the imitator's skill runs is stopped."""
     region_radius: float = 0.35
     """Novelty radius of the imitator's regions (normalised units of its region vector)."""
+    smoother: str = "rts"
+    """Track smoother of the perspective transform: ``"rts"`` (the observer's noise model
+    and a constant-velocity motion model, :mod:`sporadic.imitation.smoothing`) or
+    ``"average"`` (the moving average of ``smooth`` frames, gaps of ``max_gap`` bridged)."""
+    motion_xy: float = 0.5
+    """``"rts"``: acceleration density (m²/s³) of the demonstrator's x and y."""
+    motion_yaw: float = 2.0
+    """``"rts"``: acceleration density (rad²/s³) of its yaw."""
+    motion_ball: float = 0.5
+    """``"rts"``: acceleration density (m²/s³) of every ball coordinate."""
+    max_track_std: float = 0.15
+    """``"rts"``: posterior standard deviation (m) of the demonstrator's position above which
+    a frame is unknown (neutral votes, no evidence)."""
     smooth: int = 5
-    """Frames of the moving average on the observed track (perspective transform)."""
+    """``"average"``: frames of the moving average on the observed track."""
     max_gap: int = 5
-    """Longest run of unseen frames that is bridged by interpolation."""
+    """``"average"``: longest run of unseen frames that is bridged by interpolation."""
     floor_tolerance: float = 0.05
     """A ball seen less than this (m) above the floor lies on it (perspective transform)."""
     vote_window: int = 9
@@ -198,6 +215,15 @@ class PaperConfig:
     """Range (m) of the imitator's distance from the ball."""
     observation_noise: bool = True
     """Observe with the default noise of :class:`~sporadic.world.ObserverConfig`."""
+    noise_scale: float = 1.0
+    """Multiplies every noise of :class:`~sporadic.world.ObserverConfig` (robustness)."""
+    lost_fraction: float = 0.0
+    """Fraction of the observed frames lost in bursts after observing (robustness): the
+    demonstrator is marked unseen there, as if it had been hidden."""
+    burst_seconds: tuple[float, float] = (0.5, 2.0)
+    """Range (s) of the length of each lost burst (uniform)."""
+    wander_seconds: float = 60.0
+    """Length of a ``"wander"`` demonstration (random drive commands, no task)."""
 
 
 IMITATOR_VERSION = 4
@@ -475,6 +501,68 @@ class SkillsetDemonstrator:
         return np.asarray(cmd, dtype=float)
 
 
+class WanderDemonstrator:
+    """A demonstrator that only wanders: random drive commands, no task, never a delivery.
+
+    Translation uniform in [-0.3, 0.6] m/s and rotation in [-1.5, 1.5] rad/s, each pair
+    held for 0.5-3 s; paddles open, lift down. Label ``"wander"``.
+    """
+
+    labels = ("wander",)
+
+    def __init__(self, rng: np.random.Generator, dt: float = 0.1):
+        self.rng, self.dt = rng, dt
+        self.reset(None)
+
+    def reset(self, obs) -> None:
+        """Start a new random command."""
+        self.current_skill, self._left, self._cmd = "wander", 0.0, np.zeros(4)
+
+    def act(self, obs, actuators):
+        """Command (4,) for this step."""
+        if self._left <= 0.0:
+            self._cmd = np.array([self.rng.uniform(-0.3, 0.6), self.rng.uniform(-1.5, 1.5),
+                                  1.0, 0.0])
+            self._left = self.rng.uniform(0.5, 3.0)
+        self._left -= self.dt
+        return self._cmd.copy()
+
+
+def lose_bursts(
+    observed: ObservedEpisode,
+    fraction: float,
+    burst_seconds: tuple[float, float],
+    rng: np.random.Generator,
+) -> ObservedEpisode:
+    """``observed`` with bursts of frames lost (unseen), until ``fraction`` of them are.
+
+    Bursts of a length uniform in ``burst_seconds`` start at uniformly drawn frames (they may
+    overlap and merge) until at least ``fraction`` of all frames are lost; lost frames get
+    ``visible = False`` and zero values, as a gap in sight does.
+    """
+    if not 0.0 <= fraction < 1.0:
+        raise ValueError(f"lost_fraction must lie in [0, 1); got {fraction!r}")
+    lo, hi = (float(x) for x in burst_seconds)
+    if not 0.0 < lo <= hi:
+        raise ValueError(f"burst_seconds must be (lo, hi) with 0 < lo <= hi; got {burst_seconds}")
+    n = len(observed)
+    lost = np.zeros(n, dtype=bool)
+    if fraction <= 0.0 or n < 2:
+        return observed
+    dt = float(np.median(np.diff(observed.times)))
+    while lost.mean() < fraction:
+        length = max(1, int(round(rng.uniform(lo, hi) / dt)))
+        start = int(rng.integers(0, n))
+        lost[start:start + length] = True
+    vis = observed.visible & ~lost
+    return dataclasses.replace(
+        observed, visible=vis,
+        pose=np.where(vis[:, None], observed.pose, 0.0),
+        balls=np.where(vis[:, None, None], observed.balls, 0.0),
+        wellbeing=np.where(vis, observed.wellbeing, 0.0),
+    )
+
+
 @dataclass(frozen=True)
 class Demonstration:
     """One observed demonstration.
@@ -581,7 +669,7 @@ def observe_demonstration(
         handcrafted one).
     seed : int
         Seeds the start, the vantage point and the observation noise.
-    variant : {"lift", "push", "skillset"}
+    variant : {"lift", "push", "skillset", "wander"}
         Which demonstrator (see :data:`VARIANTS`).
     cfg : PaperConfig, optional
         Scenario and episode length.
@@ -598,13 +686,21 @@ def observe_demonstration(
     rng = np.random.default_rng([int(seed), VARIANTS.index(variant)])
     demo_pose, ball, imit_pose = _scenario(cfg, wcfg, rng)
     world.reset(seed=rng, robot_poses=[demo_pose, imit_pose], ball_positions=[ball])
+    max_steps = cfg.max_steps
     if variant == "skillset":
         own = None if imitator is None else copy.deepcopy(imitator.approach_ball)
         demo = SkillsetDemonstrator.from_world(world, approach_ball=own)
+    elif variant == "wander":
+        demo = WanderDemonstrator(np.random.default_rng([int(seed), VARIANTS.index(variant), 5]),
+                                  dt=wcfg.control_dt)
+        max_steps = int(round(cfg.wander_seconds / wcfg.control_dt))
     else:
         demo = {"lift": ScriptedDemonstrator, "push": PushDemonstrator}[variant].from_world(world)
-    ocfg = ObserverConfig() if cfg.observation_noise else ObserverConfig(
-        pose_noise_xy=0.0, pose_noise_yaw=0.0, ball_noise=0.0, wellbeing_noise=0.0)
+    d = ObserverConfig()
+    k = float(cfg.noise_scale) if cfg.observation_noise else 0.0
+    ocfg = dataclasses.replace(d, pose_noise_xy=k * d.pose_noise_xy,
+                               pose_noise_yaw=k * d.pose_noise_yaw, ball_noise=k * d.ball_noise,
+                               wellbeing_noise=k * d.wellbeing_noise)
     observer = Observer(target=0, observer=1, config=ocfg, seed=rng)
     rec = EpisodeRecorder(meta={"seed": int(seed), "variant": variant})
     obs = world.perceive(0)
@@ -612,7 +708,7 @@ def observe_demonstration(
     last_seen: np.ndarray | None = None
     unseen, search = 0, 1.0
     delivered = False
-    for _ in range(cfg.max_steps):
+    for _ in range(max_steps):
         cmd = np.zeros((2, 4))
         cmd[:, 2] = 1.0
         cmd[0] = demo.act(obs, world.actuator_values(0))
@@ -648,8 +744,11 @@ def observe_demonstration(
             break  # the demonstrator's well-being rose: the episode is worth imitating
         obs = world.perceive(0)
     episode = rec.episode()
-    return Demonstration(variant, int(seed), episode, observer.episode(), episode.labels[:, 0],
-                         delivered)
+    seen = observer.episode()
+    if cfg.lost_fraction > 0.0:
+        seen = lose_bursts(seen, cfg.lost_fraction, cfg.burst_seconds,
+                           np.random.default_rng([int(seed), VARIANTS.index(variant), 11]))
+    return Demonstration(variant, int(seed), episode, seen, episode.labels[:, 0], delivered)
 
 
 # --------------------------------------------------------------------------- recognising
@@ -678,8 +777,10 @@ class EpisodeRecognition:
 
 def _transform(cfg: PaperConfig):
     wcfg = WorldConfig()
-    return lambda ep: perspective_transform(ep, wcfg, max_gap=cfg.max_gap, smooth=cfg.smooth,
-                                            floor_tolerance=cfg.floor_tolerance)
+    motion = MotionModel(cfg.motion_xy, cfg.motion_yaw, cfg.motion_ball)
+    return lambda ep, rng=None: perspective_transform(
+        ep, wcfg, max_gap=cfg.max_gap, smooth=cfg.smooth, floor_tolerance=cfg.floor_tolerance,
+        smoother=cfg.smoother, motion=motion, max_std=cfg.max_track_std, rng=rng)
 
 
 def prepare_model(
@@ -691,13 +792,14 @@ def prepare_model(
     sub = transform(demo.observed)
     k = imitator.knowledge
     noise = change_noise(demo.observed, transform, k.error_fns, window=cfg.vote_window,
-                         n_draws=cfg.noise_draws, rng=np.random.default_rng([demo.seed, 7]))
+                         n_draws=cfg.noise_draws, rng=np.random.default_rng([demo.seed, 7]),
+                         posterior=cfg.smoother == "rts")
     step_noise = None
     if cfg.link_evidence:
         step_noise = change_noise(demo.observed, transform, k.error_fns,
                                   window=cfg.vote_window, n_draws=cfg.noise_draws,
                                   rng=np.random.default_rng([demo.seed, 8]),
-                                  span=cfg.vote_window)
+                                  span=cfg.vote_window, posterior=cfg.smoother == "rts")
     model = build_recognition_model(k, sub, noise=noise, theta=cfg.theta,
                                     novelty_noise=step_noise,
                                     novelty_tolerance=cfg.evidence_tolerance,

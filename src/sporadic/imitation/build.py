@@ -336,6 +336,7 @@ def change_noise(
     n_draws: int = 8,
     rng: int | np.random.Generator | None = None,
     span: int | None = None,
+    posterior: bool = False,
 ) -> np.ndarray:
     r"""Per-step noise standard deviation of every skill's observed window change.
 
@@ -362,6 +363,12 @@ def change_noise(
     span : int, optional
         Given, the noise of the changes over ``span`` steps (:func:`span_changes`) instead of
         the window medians, and not averaged over steps.
+    posterior : bool
+        Draw the track from its posterior instead of adding the noise once more:
+        ``transform(observed, rng=...)`` must return the transform of one joint posterior
+        draw of the track (``perspective_transform(..., smoother="rts", rng=...)``). The
+        spread then also holds the uncertainty of bridged gaps, which grows towards a
+        gap's middle, so a stretch seen badly gets broad (uninformative) votes.
 
     Returns
     -------
@@ -374,8 +381,8 @@ def change_noise(
     cfg = observed.config
     vis = np.asarray(observed.visible, dtype=bool)
 
-    def changes(ep: ObservedEpisode) -> np.ndarray:
-        sub = transform(ep)
+    def changes(ep: ObservedEpisode, draw: np.random.Generator | None = None) -> np.ndarray:
+        sub = transform(ep) if draw is None else transform(ep, rng=draw)
         if span is not None:
             return span_changes(np.stack([f(sub.obs) for f in error_fns], axis=1), span)
         return np.stack([window_changes(f(sub.obs), window) for f in error_fns], axis=1)
@@ -383,6 +390,9 @@ def change_noise(
     base = changes(observed)
     sq = np.zeros_like(base)
     for _ in range(n_draws):
+        if posterior:
+            sq += (changes(observed, gen) - base) ** 2
+            continue
         pose = observed.pose + gen.normal(
             0.0, [cfg.pose_noise_xy, cfg.pose_noise_xy, cfg.pose_noise_yaw], observed.pose.shape
         )
@@ -885,5 +895,7 @@ def build_recognition_model(
         skill_names=list(knowledge.skill_names),
         theta=theta,
         wellbeing=subjective.wellbeing,
+        wellbeing_noise=subjective.wellbeing_noise,
+        wellbeing_seen=subjective.observed,
         novelty=novelty,
     )

@@ -36,10 +36,23 @@ Gaps (frames where the demonstrator was not seen) are handled explicitly:
 
 Observation noise: the observed pose and balls carry Gaussian noise (``ObserverConfig``),
 which per-step error changes amplify (a 2 cm jitter on the pose is a 3 cm jitter on a
-step's change of ``d_z``, as large as the progress of a slow drive). ``smooth`` applies a
-centred moving average of that many frames to the pose (unwrapped yaw) and the balls over
-each run of valid frames before the transform (shrinking at the run's ends); 1 switches it
-off. It is the imitator's own estimate of the demonstrator's track, not extra knowledge.
+step's change of ``d_z``, as large as the progress of a slow drive). Two smoothers of the
+track are available (``smoother``), both the imitator's own estimate of the demonstrator's
+track, not extra knowledge:
+
+* ``"rts"`` -- the smoother that knows the sensor (:mod:`sporadic.imitation.smoothing`): a
+  Rauch-Tung-Striebel smoother of a constant-velocity motion model (``motion``) with the
+  observer's own noise (``observed.config``) over the pose (unwrapped yaw) and every ball.
+  It bridges every gap between two seen frames with the posterior mean, whose variance
+  grows into the gap; a frame is valid when the posterior standard deviation of the
+  demonstrator's position (``track_std``) is at most ``max_std`` (``max_gap`` is not used).
+  A badly seen stretch is thus *unknown* (invalid), not unexplained. With ``rng`` the
+  transform uses one draw of the track from its joint posterior instead of the mean
+  (:func:`sporadic.imitation.build.change_noise` propagates the track's uncertainty
+  into the votes that way).
+* ``"average"`` -- the earlier fixed rule: a centred moving average of ``smooth`` frames
+  over each run of valid frames (shrinking at the run's ends; 1: none), gaps of at most
+  ``max_gap`` frames bridged by linear interpolation.
 """
 
 from __future__ import annotations
@@ -49,6 +62,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sporadic.imitation.smoothing import MotionModel, rts_smooth
 from sporadic.world import ObservedEpisode, PinholeCamera, WorldConfig
 from sporadic.world._mjcf import BALL_RADIUS
 from sporadic.world.perception import (
@@ -59,7 +73,13 @@ from sporadic.world.perception import (
     robot_camera_pose,
 )
 
-__all__ = ["SubjectiveEpisode", "perspective_transform", "platform_occludes"]
+__all__ = ["SMOOTHERS", "SubjectiveEpisode", "perspective_transform", "platform_occludes"]
+
+SMOOTHERS = ("rts", "average")
+"""Track smoothers of :func:`perspective_transform` (see the module docstring)."""
+MAX_TRACK_STD = 0.15
+"""Default ``max_std`` (m): posterior standard deviation of the demonstrator's position
+above which a frame counts as unknown (``"rts"``)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,6 +104,11 @@ class SubjectiveEpisode:
     charger : ndarray of shape (T, 2)
         ``d_c`` (m) and ``theta_c`` (rad) of the charging spot from the pose (the imitator
         knows the map). The battery is not observable from outside.
+    track_std : ndarray of shape (T,) or None
+        Posterior standard deviation (m) of the demonstrator's position (``"rts"``), None
+        for the moving average.
+    wellbeing_noise : float
+        Standard deviation of the noise on each seen well-being (the observer's own).
     """
 
     times: np.ndarray
@@ -93,6 +118,8 @@ class SubjectiveEpisode:
     valid: np.ndarray
     wellbeing: np.ndarray
     charger: np.ndarray
+    track_std: np.ndarray | None = None
+    wellbeing_noise: float = 0.0
 
     def __len__(self) -> int:
         return int(self.times.shape[0])
@@ -108,6 +135,7 @@ class SubjectiveEpisode:
         return SubjectiveEpisode(
             self.times[sl], self.obs[sl], self.ball_in_view[sl], self.observed[sl],
             self.valid[sl], self.wellbeing[sl], self.charger[sl],
+            None if self.track_std is None else self.track_std[sl], self.wellbeing_noise,
         )
 
     def field(self, name: str) -> np.ndarray:
@@ -222,6 +250,27 @@ def _fill(times: np.ndarray, known: np.ndarray, values: np.ndarray) -> np.ndarra
     return out.reshape(values.shape)
 
 
+def _rts_track(times, seen, pose, balls, ocfg, motion, max_std, rng):
+    """RTS-smoothed pose and balls, the valid frames and the position's posterior std."""
+    n, nb = balls.shape[0], balls.shape[1]
+    values = np.concatenate([pose, balls.reshape(n, 3 * nb)], axis=1)
+    r = np.r_[ocfg.pose_noise_xy, ocfg.pose_noise_xy, ocfg.pose_noise_yaw,
+              np.full(3 * nb, ocfg.ball_noise)]
+    q = np.r_[motion.xy, motion.xy, motion.yaw, np.full(3 * nb, motion.ball)]
+    est = rts_smooth(times, values, seen, r, q, draws=0 if rng is None else 1, rng=rng)
+    track = est.mean if rng is None else est.samples[0]
+    idx = np.flatnonzero(seen)
+    first, last = int(idx[0]), int(idx[-1])
+    # outside the seen range the track is held (as the moving average does), never extrapolated
+    track[:first] = track[first]
+    track[last + 1:] = track[last]
+    std = np.hypot(est.std[:, 0], est.std[:, 1])
+    valid = std <= max_std
+    valid[:first] = False
+    valid[last + 1:] = False
+    return track[:, :3].copy(), track[:, 3:].reshape(n, nb, 3), valid, std
+
+
 def perspective_transform(
     observed: ObservedEpisode,
     world_config: WorldConfig | None = None,
@@ -232,6 +281,10 @@ def perspective_transform(
     smooth: int = 1,
     occlusion: bool = True,
     floor_tolerance: float | None = None,
+    smoother: str = "average",
+    motion: MotionModel | None = None,
+    max_std: float = MAX_TRACK_STD,
+    rng: np.random.Generator | None = None,
 ) -> SubjectiveEpisode:
     r"""What the imitator's own sensors would have read in the demonstrator's place.
 
@@ -247,9 +300,10 @@ def perspective_transform(
         Ball radius (m).
     max_gap : int >= 0
         Longest run of unseen frames that is bridged by interpolation (see the module
-        docstring); longer gaps are invalid frames.
+        docstring); longer gaps are invalid frames (``"average"`` only).
     smooth : int >= 1
-        Width (frames) of the centred moving average applied to the seen track; 1: none.
+        Width (frames) of the centred moving average applied to the seen track; 1: none
+        (``"average"`` only).
     occlusion : bool
         Hide balls behind the platform (see the module docstring).
     floor_tolerance : float or None
@@ -257,6 +311,15 @@ def perspective_transform(
         on the floor (its height set to ``radius``): balls do not float, and the noise on
         an observed ball's height would otherwise move it up and down in the image. None:
         the heights are used as seen.
+    smoother : {"average", "rts"}
+        Which smoother estimates the track (see the module docstring).
+    motion : MotionModel, optional
+        The motion model of ``"rts"``; default ``MotionModel()``.
+    max_std : float > 0
+        ``"rts"``: frames whose posterior position standard deviation (m) exceeds this are
+        invalid.
+    rng : numpy Generator, optional
+        ``"rts"``: use one joint posterior draw of the track instead of its mean.
 
     Returns
     -------
@@ -297,6 +360,12 @@ def perspective_transform(
         raise ValueError(f"max_gap must be >= 0 frames; got {max_gap}")
     if smooth < 1:
         raise ValueError(f"smooth must be >= 1 frame (1 = no smoothing); got {smooth}")
+    if smoother not in SMOOTHERS:
+        raise ValueError(f"smoother must be one of {SMOOTHERS}; got {smoother!r}")
+    if not (math.isfinite(max_std) and max_std > 0):
+        raise ValueError(f"max_std must be a finite number of metres > 0; got {max_std!r}")
+    if rng is not None and smoother != "rts":
+        raise ValueError("rng (a posterior draw of the track) needs smoother='rts'")
     cfg = world_config or WorldConfig()
     camera = camera or PinholeCamera()
     seen = np.asarray(observed.visible, dtype=bool)
@@ -313,10 +382,6 @@ def perspective_transform(
     balls = np.array(observed.balls, dtype=float)
     wb = np.array(observed.wellbeing, dtype=float)
 
-    valid = seen.copy()
-    for a, b in _runs(~seen):
-        if a > 0 and b < n and b - a <= max_gap:
-            valid[a:b] = True
     pose = _fill(times, seen, pose)
     balls = _fill(times, seen, balls)
     if floor_tolerance is not None:
@@ -325,10 +390,19 @@ def perspective_transform(
         low = balls[..., 2] < radius + floor_tolerance
         balls[..., 2] = np.where(low, radius, balls[..., 2])
     wb = np.clip(_fill(times, seen, wb), 0.0, 1.0)
-    if smooth > 1:
-        for a, b in _runs(valid):
-            pose[a:b] = _moving_average(pose[a:b], smooth)
-            balls[a:b] = _moving_average(balls[a:b], smooth)
+    track_std = None
+    if smoother == "rts":
+        pose, balls, valid, track_std = _rts_track(
+            times, seen, pose, balls, observed.config, motion or MotionModel(), max_std, rng)
+    else:
+        valid = seen.copy()
+        for a, b in _runs(~seen):
+            if a > 0 and b < n and b - a <= max_gap:
+                valid[a:b] = True
+        if smooth > 1:
+            for a, b in _runs(valid):
+                pose[a:b] = _moving_average(pose[a:b], smooth)
+                balls[a:b] = _moving_average(balls[a:b], smooth)
 
     platform = np.asarray(cfg.platform_center, dtype=float)
     charger_xy = np.asarray(cfg.charger_center, dtype=float)
@@ -363,4 +437,6 @@ def perspective_transform(
         valid=valid,
         wellbeing=wb,
         charger=charger,
+        track_std=track_std,
+        wellbeing_noise=float(observed.config.wellbeing_noise),
     )

@@ -20,6 +20,8 @@ log_prior      (S,)         :math:`\log P(s)`
 skill_names    B            names of the imitator's skills
 theta          scalar       missing-link threshold :math:`\theta` in [0, 1]
 wellbeing      (T,) or None the demonstrator's visible well-being :math:`e_t` (optional)
+wellbeing_noise scalar      its observation noise standard deviation (for the rise test)
+wellbeing_seen (T,) bool    frames where it was seen (None: all)
 novelty        (T-1,) bool  evidence of a behaviour none of the skills shows (optional, see
                or None      :func:`explained_segments`)
 ============== ============ =================================================================
@@ -77,6 +79,7 @@ from scipy.special import logsumexp
 
 from sporadic.imitation import _jit
 from sporadic.imitation._kernels import DegreeBlocks, MaxPlusOperator
+from sporadic.imitation.rise import RISE_LEVEL, RISE_STRETCH, RiseTest, rise_test
 
 __all__ = [
     "DECODER_ALGORITHMS",
@@ -268,20 +271,34 @@ def _readonly(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def worth_imitating(wellbeing: object) -> bool:
+def worth_imitating(
+    wellbeing: object,
+    *,
+    seen: object = None,
+    noise_std: float = 0.0,
+    level: float = RISE_LEVEL,
+    stretch: int = RISE_STRETCH,
+) -> bool:
     r"""Check Alg. 1's input condition :math:`e_1 < e_T` (the well-being improved).
+
+    Seen with noise, the condition is a one-sided test that the last seen stretch lies
+    above the first beyond what the noise explains (:func:`~sporadic.imitation.rise.rise_test`,
+    where the arguments are described); with ``noise_std = 0`` and two frames it is
+    :math:`e_1 < e_T` as printed.
 
     Parameters
     ----------
     wellbeing : array_like of shape (T,)
         The demonstrator's visible well-being :math:`e_t` over the episode.
+    seen, noise_std, level, stretch
+        See :func:`~sporadic.imitation.rise.rise_test`.
 
     Returns
     -------
     bool
-        ``True`` when the last well-being is strictly above the first. An episode that did
-        not improve is still recognisable, but not worth imitating; :func:`recognize`
-        reports the answer in :attr:`Recognition.worth_imitating`.
+        ``True`` when the well-being rose. An episode that did not improve is still
+        recognisable, but not worth imitating; :func:`recognize` reports the answer in
+        :attr:`Recognition.worth_imitating` and the reason in :attr:`Recognition.worth_reason`.
 
     Examples
     --------
@@ -290,20 +307,7 @@ def worth_imitating(wellbeing: object) -> bool:
     >>> worth_imitating([0.5, 0.9, 0.5])
     False
     """
-    try:
-        e = np.asarray(wellbeing, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(
-            f"wellbeing must be a numeric 1-D array; got {type(wellbeing).__name__}"
-        ) from exc
-    if e.ndim != 1 or e.size < 2:
-        raise ValueError(
-            f"wellbeing must be a 1-D array with at least 2 entries (e_1 and e_T); "
-            f"got shape {e.shape}"
-        )
-    if not np.isfinite(e).all():
-        raise ValueError("wellbeing must be finite (no NaN or inf)")
-    return bool(e[-1] > e[0])
+    return rise_test(wellbeing, seen, noise_std, level=level, stretch=stretch).accepted
 
 
 @dataclass(frozen=True, eq=False)
@@ -349,6 +353,10 @@ class RecognitionModel:
     """Missing-link threshold: a step no skill votes >= theta for is unexplained."""
     wellbeing: np.ndarray | None = field(default=None)
     """(T,) the demonstrator's well-being :math:`e_t`, or None if not observed."""
+    wellbeing_noise: float = 0.0
+    """Standard deviation of the noise on each seen :math:`e_t` (the rise test's sigma)."""
+    wellbeing_seen: np.ndarray | None = field(default=None)
+    """(T,) bool: frames where :math:`e_t` was seen (others are filled in); None: all."""
     novelty: np.ndarray | None = field(default=None)
     """(T-1,) bool: step t -> t+1 shows a change none of the imitator's skills ever made (the
     evidence a missing link needs, see :func:`explained_segments`), or None: no evidence is
@@ -452,6 +460,17 @@ class RecognitionModel:
                     f"must be a finite array of shape (T,) = ({n_obs},); got shape {e.shape}",
                 )
             set_(self, "wellbeing", _readonly(e))
+        if self.wellbeing_seen is not None:
+            ws = np.asarray(self.wellbeing_seen)
+            if ws.dtype != np.bool_ or ws.shape != (n_obs,):
+                raise _fail("wellbeing_seen", f"must be a bool array of shape ({n_obs},) or "
+                            f"None; got dtype {ws.dtype} and shape {ws.shape}")
+            set_(self, "wellbeing_seen", _readonly(ws.copy()))
+        wn = self.wellbeing_noise
+        if isinstance(wn, bool) or not isinstance(wn, numbers.Real) or not (
+                np.isfinite(wn) and wn >= 0):
+            raise _fail("wellbeing_noise", f"must be a finite standard deviation >= 0; got {wn!r}")
+        set_(self, "wellbeing_noise", float(wn))
 
         if self.novelty is not None:
             nov = np.asarray(self.novelty)
@@ -571,7 +590,15 @@ class Recognition:
     skill_names: tuple[str, ...]
     """Names for the labels."""
     worth_imitating: bool | None
-    """Alg. 1's input condition e_1 < e_T, or None if the model had no well-being."""
+    """Alg. 1's input condition e_1 < e_T (tested against the noise,
+    :func:`~sporadic.imitation.rise.rise_test`), or None if the model had no well-being."""
+    rise: RiseTest | None = None
+    """The rise test behind :attr:`worth_imitating` (its ``reason`` says why), or None."""
+
+    @property
+    def worth_reason(self) -> str | None:
+        """Why the episode is, or is not, worth imitating (None without a well-being)."""
+        return None if self.rise is None else self.rise.reason
 
     def label_names(self) -> list[str]:
         """Per-observation skill names, ``"missing link"`` for -1."""
@@ -1131,7 +1158,8 @@ def _assemble(
     )
     starts = [0] + [b for _, b, _ in gaps]
     ends = [a for a, _, _ in gaps] + [n_obs - 1]
-    worth = None if model.wellbeing is None else worth_imitating(model.wellbeing)
+    rise = None if model.wellbeing is None else rise_test(
+        model.wellbeing, model.wellbeing_seen, model.wellbeing_noise)
     return Recognition(
         transitions=tuple(sorted(transitions, key=lambda t: t.t_start)),
         missing_links=links,
@@ -1142,7 +1170,8 @@ def _assemble(
         decoding=decoding,
         theta=theta,
         skill_names=tuple(model.skill_names),
-        worth_imitating=worth,
+        worth_imitating=None if rise is None else rise.accepted,
+        rise=rise,
     )
 
 

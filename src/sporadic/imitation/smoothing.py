@@ -46,7 +46,36 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["TrackEstimate", "rts_smooth"]
+__all__ = ["MotionModel", "TrackEstimate", "rts_smooth"]
+
+
+@dataclass(frozen=True)
+class MotionModel:
+    r"""How fast the demonstrator's and the balls' velocities may change (white acceleration).
+
+    Spectral densities :math:`q` of the constant-velocity model (see the module docstring);
+    over one second a velocity wanders by about :math:`\sqrt{q}`. Chosen on the
+    development seeds (docs/results.md, "Robustness").
+
+    Attributes
+    ----------
+    xy : float
+        The demonstrator's x and y (m²/s³).
+    yaw : float
+        Its unwrapped yaw (rad²/s³).
+    ball : float
+        Every ball coordinate (m²/s³).
+    """
+
+    xy: float = 0.5
+    yaw: float = 2.0
+    ball: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("xy", "yaw", "ball"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"MotionModel.{name} must be a finite density >= 0; got {v!r}")
 
 
 @dataclass(frozen=True, eq=False)
