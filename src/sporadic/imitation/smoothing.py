@@ -186,77 +186,125 @@ def rts_smooth(
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be finite and > 0; got {v!r}")
 
-    # states (T, C, 2), covariances (T, C, 2, 2); predicted (-) and filtered
-    m_pred = np.zeros((T, C, 2))
-    p_pred = np.zeros((T, C, 2, 2))
-    m_filt = np.zeros((T, C, 2))
-    p_filt = np.zeros((T, C, 2, 2))
+    cov = _covariances(t, ok, r2, q, float(init_position_std), float(init_velocity_std))
+    k0, k1, g, fvar, svar = cov["k0"], cov["k1"], cov["g"], cov["fvar"], cov["svar"]
+    # forward means (the gains do not depend on the data: cached above)
+    mf = np.empty((T, 2, C))
+    mp = np.empty((T, 2, C))
     first = int(np.flatnonzero(ok)[0])
-    m = np.stack([y[first], np.zeros(C)], axis=1)
-    p = np.zeros((C, 2, 2))
-    p[:, 0, 0] = init_position_std ** 2
-    p[:, 1, 1] = init_velocity_std ** 2
-    fs = np.zeros((T, 2, 2))
+    m0, m1 = y[first].copy(), np.zeros(C)
     for k in range(T):
         if k:
-            d = t[k] - t[k - 1]
-            f = np.array([[1.0, d], [0.0, 1.0]])
-            fs[k] = f
-            m = m @ f.T
-            p = f @ p @ f.T
-            p[:, 0, 0] += q * d ** 3 / 3.0
-            p[:, 0, 1] += q * d ** 2 / 2.0
-            p[:, 1, 0] += q * d ** 2 / 2.0
-            p[:, 1, 1] += q * d
-        m_pred[k], p_pred[k] = m, p
+            m0 = m0 + (t[k] - t[k - 1]) * m1
+        mp[k, 0], mp[k, 1] = m0, m1
         if ok[k]:
-            s = p[:, 0, 0] + r2
-            gain = p[:, :, 0] / s[:, None]  # (C, 2)
-            m = m + gain * (y[k] - m[:, 0])[:, None]
-            p = p - gain[:, :, None] * p[:, 0, :][:, None, :]
-            p = 0.5 * (p + np.swapaxes(p, 1, 2))
-        m_filt[k], p_filt[k] = m, p
-
-    m_s = m_filt.copy()
-    p_s = p_filt.copy()
+            inn = y[k] - m0
+            m0 = m0 + k0[k] * inn
+            m1 = m1 + k1[k] * inn
+        mf[k, 0], mf[k, 1] = m0, m1
+    ms = mf.copy()
     for k in range(T - 2, -1, -1):
-        g = p_filt[k] @ fs[k + 1].T @ np.linalg.inv(p_pred[k + 1])  # (C, 2, 2)
-        m_s[k] = m_filt[k] + np.einsum("cij,cj->ci", g, m_s[k + 1] - m_pred[k + 1])
-        p = p_filt[k] + g @ (p_s[k + 1] - p_pred[k + 1]) @ np.swapaxes(g, 1, 2)
-        p_s[k] = 0.5 * (p + np.swapaxes(p, 1, 2))
+        e0 = ms[k + 1, 0] - mp[k + 1, 0]
+        e1 = ms[k + 1, 1] - mp[k + 1, 1]
+        gk = g[k]
+        ms[k, 0] = mf[k, 0] + gk[0] * e0 + gk[1] * e1
+        ms[k, 1] = mf[k, 1] + gk[2] * e0 + gk[3] * e1
     samples = None
     if draws:
         if rng is None:
             raise ValueError("draws > 0 needs rng (a numpy Generator)")
-        samples = _backward_sample(m_filt, p_filt, m_pred, p_pred, fs, int(draws), rng)
+        samples = _backward_sample(mf, mp, g, fvar, cov["bchol"], int(draws), rng)
     return TrackEstimate(
-        mean=m_s[:, :, 0],
-        std=np.sqrt(np.maximum(p_s[:, :, 0, 0], 0.0)),
-        velocity=m_s[:, :, 1],
+        mean=ms[:, 0].copy(),
+        std=np.sqrt(np.maximum(svar[:, 0], 0.0)),
+        velocity=ms[:, 1].copy(),
         samples=samples,
     )
 
 
-def _chol2(p: np.ndarray) -> np.ndarray:
-    """Lower Cholesky factors of (..., 2, 2) covariances (clipped at 0 for round-off)."""
-    a = np.sqrt(np.maximum(p[..., 0, 0], 0.0))
-    b = np.where(a > 0, p[..., 1, 0] / np.where(a > 0, a, 1.0), 0.0)
-    c = np.sqrt(np.maximum(p[..., 1, 1] - b * b, 0.0))
-    out = np.zeros(p.shape)
-    out[..., 0, 0], out[..., 1, 0], out[..., 1, 1] = a, b, c
+_CACHE: dict = {}
+_CACHE_SIZE = 8
+
+
+def _chol(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factors (l00, l10, l11) of [[a, b], [b, c]] (round-off clipped at 0)."""
+    l00 = np.sqrt(np.maximum(a, 0.0))
+    l10 = np.where(l00 > 0, b / np.where(l00 > 0, l00, 1.0), 0.0)
+    l11 = np.sqrt(np.maximum(c - l10 * l10, 0.0))
+    return np.stack([l00, l10, l11])
+
+
+def _covariances(t, ok, r2, q, p0, v0) -> dict:
+    """Filter gains, smoother gains and variances of the model: they depend on the frame
+    times and the seen mask, never on the data, so repeated calls on one episode (the
+    posterior draws of the vote noise) share them."""
+    key = (t.tobytes(), ok.tobytes(), r2.tobytes(), q.tobytes(), p0, v0)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        return hit
+    T, C = t.shape[0], r2.shape[0]
+    pa, pb, pc = (np.empty((T, C)) for _ in range(3))
+    fa, fb, fc = (np.empty((T, C)) for _ in range(3))
+    k0, k1 = np.zeros((T, C)), np.zeros((T, C))
+    a, b, c = np.full(C, p0 * p0), np.zeros(C), np.full(C, v0 * v0)
+    for k in range(T):
+        if k:
+            d = t[k] - t[k - 1]
+            a = a + 2 * d * b + d * d * c + q * d ** 3 / 3.0
+            b = b + d * c + q * d * d / 2.0
+            c = c + q * d
+        pa[k], pb[k], pc[k] = a, b, c
+        if ok[k]:
+            s = a + r2
+            k0[k], k1[k] = a / s, b / s
+            a, b, c = a - k0[k] * a, b - k0[k] * b, c - k1[k] * b
+        fa[k], fb[k], fc[k] = a, b, c
+    g = np.zeros((T, 4, C))
+    sa, sb, sc = fa.copy(), fb.copy(), fc.copy()
+    bchol = np.zeros((T, 3, C))
+    for k in range(T - 2, -1, -1):
+        d = t[k + 1] - t[k]
+        m00, m01, m10, m11 = fa[k] + d * fb[k], fb[k], fb[k] + d * fc[k], fc[k]
+        det = pa[k + 1] * pc[k + 1] - pb[k + 1] ** 2
+        g00 = (m00 * pc[k + 1] - m01 * pb[k + 1]) / det
+        g01 = (m01 * pa[k + 1] - m00 * pb[k + 1]) / det
+        g10 = (m10 * pc[k + 1] - m11 * pb[k + 1]) / det
+        g11 = (m11 * pa[k + 1] - m10 * pb[k + 1]) / det
+        g[k] = g00, g01, g10, g11
+
+        def sandwich(da, db, dc):
+            h00, h01 = g00 * da + g01 * db, g00 * db + g01 * dc
+            h10, h11 = g10 * da + g11 * db, g10 * db + g11 * dc
+            return h00 * g00 + h01 * g01, h00 * g10 + h01 * g11, h10 * g10 + h11 * g11
+
+        xa, xb, xc = sandwich(sa[k + 1] - pa[k + 1], sb[k + 1] - pb[k + 1], sc[k + 1] - pc[k + 1])
+        sa[k], sb[k], sc[k] = fa[k] + xa, fb[k] + xb, fc[k] + xc
+        ya, yb, yc = sandwich(pa[k + 1], pb[k + 1], pc[k + 1])
+        bchol[k] = _chol(fa[k] - ya, fb[k] - yb, fc[k] - yc)
+    bchol[T - 1] = _chol(fa[-1], fb[-1], fc[-1])
+    out = {"k0": k0, "k1": k1, "g": g, "fvar": np.stack([fa, fb, fc], axis=1),
+           "svar": np.stack([sa, sb, sc], axis=1), "bchol": bchol}
+    if len(_CACHE) >= _CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = out
     return out
 
 
-def _backward_sample(m_filt, p_filt, m_pred, p_pred, fs, n, rng):
-    T, C, _ = m_filt.shape
+def _backward_sample(mf, mp, g, fvar, bchol, n, rng):
+    """Forward filtering, backward sampling: n joint posterior draws of the positions."""
+    T, _, C = mf.shape
     out = np.empty((n, T, C))
-    z = m_filt[-1] + np.einsum("cij,ncj->nci", _chol2(p_filt[-1]), rng.standard_normal((n, C, 2)))
-    out[:, -1] = z[..., 0]
+    eps = rng.standard_normal((T, 2, n, C))
+    lc = bchol[-1]
+    z0 = mf[-1, 0] + lc[0] * eps[-1, 0]
+    z1 = mf[-1, 1] + lc[1] * eps[-1, 0] + lc[2] * eps[-1, 1]
+    out[:, -1] = z0
     for k in range(T - 2, -1, -1):
-        g = p_filt[k] @ fs[k + 1].T @ np.linalg.inv(p_pred[k + 1])
-        mean = m_filt[k] + np.einsum("cij,ncj->nci", g, z - m_pred[k + 1])
-        cov = p_filt[k] - g @ p_pred[k + 1] @ np.swapaxes(g, 1, 2)
-        cov = 0.5 * (cov + np.swapaxes(cov, 1, 2))
-        z = mean + np.einsum("cij,ncj->nci", _chol2(cov), rng.standard_normal((n, C, 2)))
-        out[:, k] = z[..., 0]
+        e0, e1 = z0 - mp[k + 1, 0], z1 - mp[k + 1, 1]
+        gk, lc = g[k], bchol[k]
+        m0 = mf[k, 0] + gk[0] * e0 + gk[1] * e1
+        m1 = mf[k, 1] + gk[2] * e0 + gk[3] * e1
+        z0 = m0 + lc[0] * eps[k, 0]
+        z1 = m1 + lc[1] * eps[k, 0] + lc[2] * eps[k, 1]
+        out[:, k] = z0
     return out
