@@ -101,3 +101,73 @@ def test_rts_rejects_bad_input_with_clear_errors():
         rts_smooth(t, np.zeros(3), np.ones(3, bool), 0.1, -1.0)
     with pytest.raises(ValueError, match="rng"):
         rts_smooth(t, np.zeros(3), np.ones(3, bool), 0.1, 1.0, draws=2)
+
+
+# --------------------------------------------------------------------------- recorded episodes
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    from sporadic.experiments.paper import PaperConfig, observe_demonstration
+
+    return observe_demonstration(None, 3, "lift", PaperConfig()).episode
+
+
+def _observe(episode, scale, seed, lost=0.0):
+    import dataclasses
+
+    from sporadic.experiments.paper import lose_bursts
+    from sporadic.world import ObserverConfig, observe_episode
+
+    d = ObserverConfig()
+    cfg = dataclasses.replace(d, pose_noise_xy=scale * d.pose_noise_xy,
+                              pose_noise_yaw=scale * d.pose_noise_yaw,
+                              ball_noise=scale * d.ball_noise,
+                              wellbeing_noise=scale * d.wellbeing_noise)
+    seen = observe_episode(episode, target=0, observer=None, config=cfg, seed=seed)
+    if lost:
+        seen = lose_bursts(seen, lost, (0.5, 2.0), np.random.default_rng(seed))
+    return seen
+
+
+@pytest.mark.parametrize("scale", [1, 2, 3, 4])
+def test_smoothing_brings_a_recorded_track_closer_to_the_truth_at_every_noise_level(
+        recorded, scale):
+    from sporadic.imitation.smoothing import MotionModel
+
+    truth = recorded.robot_pose[:, 0]
+    m = MotionModel()
+    for seed in range(3):
+        seen = _observe(recorded, scale, seed)
+        c = seen.config
+        est = rts_smooth(seen.times, seen.pose[:, :2], seen.visible, c.pose_noise_xy, m.xy)
+        raw = np.sqrt(np.mean((seen.pose[:, :2] - truth[:, :2]) ** 2))
+        rts = np.sqrt(np.mean((est.mean - truth[:, :2]) ** 2))
+        assert rts < 0.7 * raw, (scale, seed, rts, raw)
+        # the posterior standard deviation is honest: about the error actually made
+        assert 0.5 < rts / np.sqrt(np.mean(est.std ** 2)) < 2.0
+
+
+@pytest.mark.parametrize("scale", [1, 3])
+def test_subjective_observations_are_closer_to_the_noise_free_ones_with_the_rts_smoother(
+        recorded, scale):
+    from sporadic.imitation.perspective import perspective_transform
+
+    exact = perspective_transform(_observe(recorded, 0, 0), floor_tolerance=0.05)
+    for seed in range(2):
+        seen = _observe(recorded, scale, seed, lost=0.2)
+        raw = perspective_transform(seen, floor_tolerance=0.05, max_gap=20)
+        rts = perspective_transform(seen, floor_tolerance=0.05, smoother="rts", max_std=1.0)
+        # smoothing is judged where the demonstrator was seen (inside a gap neither guess
+        # can know a turn it did not see; there the posterior spread says so, below)
+        both = raw.valid & rts.valid & exact.valid & seen.visible
+        assert both.mean() > 0.5
+        for f in ("d_z", "theta_z"):
+            err_raw = np.sqrt(np.mean((raw.field(f) - exact.field(f))[both] ** 2))
+            err_rts = np.sqrt(np.mean((rts.field(f) - exact.field(f))[both] ** 2))
+            assert err_rts < err_raw, (f, scale, seed, err_rts, err_raw)
+        # unseen stretches: the posterior spread grows into the gap, frames beyond
+        # max_std are unknown
+        strict = perspective_transform(seen, smoother="rts", max_std=0.03 * scale)
+        assert rts.track_std[~seen.visible].mean() > rts.track_std[seen.visible].mean()
+        assert not strict.valid[~seen.visible].all() and strict.valid[seen.visible].mean() > 0.9
