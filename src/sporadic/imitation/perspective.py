@@ -195,25 +195,26 @@ def platform_occludes(
     """
     p = np.asarray(cam_pos, dtype=float).reshape(3)
     q = np.asarray(targets, dtype=float).reshape(-1, 3)
+    return _occluded(p[None, :], q[None], platform_center, platform_size, platform_height)[0]
+
+
+def _occluded(p, q, platform_center, platform_size, platform_height):
+    """:func:`platform_occludes` for many cameras at once: p (F, 3), q (F, N, 3) -> (F, N)."""
     h = 0.5 * float(platform_size)
     lo = np.array([platform_center[0] - h, platform_center[1] - h, 0.0])
     hi = np.array([platform_center[0] + h, platform_center[1] + h, float(platform_height)])
+    p = p[:, None, :]
     d = q - p
-    t0 = np.zeros(q.shape[0])
-    t1 = np.ones(q.shape[0])
-    hit = np.ones(q.shape[0], dtype=bool)
-    for k in range(3):
-        dk = d[:, k]
-        par = np.abs(dk) < 1e-12
-        inside = (p[k] >= lo[k]) & (p[k] <= hi[k])
-        hit &= ~par | inside
-        with np.errstate(divide="ignore", invalid="ignore"):
-            a = (lo[k] - p[k]) / dk
-            b = (hi[k] - p[k]) / dk
-        near = np.where(par, -np.inf, np.minimum(a, b))
-        far = np.where(par, np.inf, np.maximum(a, b))
-        t0 = np.maximum(t0, near)
-        t1 = np.minimum(t1, far)
+    par = np.abs(d) < 1e-12
+    inside = (p >= lo) & (p <= hi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (lo - p) / d
+        b = (hi - p) / d
+    near = np.where(par, -np.inf, np.minimum(a, b))
+    far = np.where(par, np.inf, np.maximum(a, b))
+    t0 = np.maximum(near.max(axis=-1), 0.0)
+    t1 = np.minimum(far.min(axis=-1), 1.0)
+    hit = (~par | inside).all(axis=-1)
     return hit & (t0 <= t1)
 
 
@@ -409,17 +410,20 @@ def perspective_transform(
     obs = np.zeros((n, len(OBS_FIELDS)))
     charger = np.zeros((n, 2))
     in_view = np.zeros(n, dtype=bool)
+    cams = [robot_camera_pose(np.r_[pose[t, :2], math.remainder(pose[t, 2], 2.0 * math.pi)])
+            for t in range(n)]
+    hidden_all = None
+    if occlusion and balls.shape[1]:
+        hidden_all = _occluded(np.array([c[0] for c in cams]), balls, cfg.platform_center,
+                               cfg.platform_size, cfg.platform_height)
     for t in range(n):
         p = pose[t].copy()
         p[2] = math.remainder(p[2], 2.0 * math.pi)
-        cam_pose = robot_camera_pose(p)
+        cam_pose = cams[t]
         bt = balls[t]
         visible = None
-        if occlusion and bt.shape[0]:
-            hidden = platform_occludes(
-                cam_pose[0], bt, cfg.platform_center, cfg.platform_size, cfg.platform_height
-            )
-            visible = lambda j, hidden=hidden: not bool(hidden[j])  # noqa: E731
+        if hidden_all is not None:
+            visible = lambda j, hidden=hidden_all[t]: not bool(hidden[j])  # noqa: E731
         seen_ball = nearest_visible_ball(camera, cam_pose, bt, radius, visible)
         d_z, th_z = range_bearing(p, platform)
         obs[t, 3] = gripper_height(p, bt, radius)
