@@ -47,7 +47,6 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from seed_split import DEVELOPMENT, FRESH, ROBUSTNESS  # noqa: E402
-
 from sporadic.experiments.paper import (  # noqa: E402
     DECODERS,
     VARIANTS,

@@ -39,14 +39,14 @@ from scipy.stats import norm
 __all__ = ["RISE_LEVEL", "RISE_STRETCH", "RiseTest", "rise_test"]
 
 RISE_LEVEL = 0.01
-"""Default level :math:`\\alpha` of the one-sided test."""
+r"""Default level :math:`\alpha` of the one-sided test."""
 RISE_STRETCH = 10
 """Default length (seen frames, 1 s at 10 Hz) of the first stretch and the longest last one."""
 
 
 @dataclass(frozen=True)
 class RiseTest:
-    """Outcome of :func:`rise_test`.
+    r"""Outcome of :func:`rise_test`.
 
     Attributes
     ----------
@@ -55,13 +55,13 @@ class RiseTest:
     reason : str
         Why, in words.
     rise : float
-        :math:`\\bar e_{L,k} - \\bar e_F` at the most significant ``k``.
+        :math:`\bar e_{L,k} - \bar e_F` at the most significant ``k``.
     z : float
         Its :math:`z_k` (inf with zero noise and a rise, -inf or 0 without).
     critical : float
-        :math:`\\Phi^{-1}(1 - \\alpha / m)`.
+        :math:`\Phi^{-1}(1 - \alpha / m)`.
     level : float
-        :math:`\\alpha`.
+        :math:`\alpha`.
     first, last : int
         :math:`m` and the most significant :math:`k` (seen frames).
     """
@@ -84,7 +84,7 @@ def rise_test(
     level: float = RISE_LEVEL,
     stretch: int = RISE_STRETCH,
 ) -> RiseTest:
-    """Test that the well-being rose beyond observation noise (see the module docstring).
+    r"""Test that the well-being rose beyond observation noise (see the module docstring).
 
     Parameters
     ----------
@@ -95,7 +95,7 @@ def rise_test(
     noise_std : float >= 0
         Standard deviation of the noise on each seen value.
     level : float in (0, 1)
-        :math:`\\alpha`.
+        :math:`\alpha`.
     stretch : int >= 1
         :math:`m`, the first stretch's length and the longest last one (capped at half the
         seen frames).

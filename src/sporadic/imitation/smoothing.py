@@ -140,7 +140,8 @@ def rts_smooth(
     draws : int >= 0
         Number of joint posterior draws of the whole track (forward filtering, backward
         sampling: :math:`z_T \sim N(m_T, P_T)`, then
-        :math:`z_t | z_{t+1} \sim N(m_t + G_t (z_{t+1} - m^-_{t+1}), P_t - G_t P^-_{t+1} G_t^\top)`).
+        :math:`z_t | z_{t+1} \sim N(m_t + G_t (z_{t+1} - m^-_{t+1}),
+        P_t - G_t P^-_{t+1} G_t^\top)`).
     rng : numpy Generator, optional
         Source of the draws (needed when ``draws > 0``).
 
@@ -234,10 +235,20 @@ def _chol(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return np.stack([l00, l10, l11])
 
 
+def _sandwich(g, da, db, dc):
+    """Entries (00, 01, 11) of G D G^T for G = g (4, C) row-major and symmetric D."""
+    g00, g01, g10, g11 = g
+    h00, h01 = g00 * da + g01 * db, g00 * db + g01 * dc
+    h10, h11 = g10 * da + g11 * db, g10 * db + g11 * dc
+    return h00 * g00 + h01 * g01, h00 * g10 + h01 * g11, h10 * g10 + h11 * g11
+
+
 def _covariances(t, ok, r2, q, p0, v0) -> dict:
-    """Filter gains, smoother gains and variances of the model: they depend on the frame
-    times and the seen mask, never on the data, so repeated calls on one episode (the
-    posterior draws of the vote noise) share them."""
+    """Filter gains, smoother gains and variances of the model.
+
+    They depend on the frame times and the seen mask, never on the data, so repeated calls
+    on one episode (the posterior draws of the vote noise) share them.
+    """
     key = (t.tobytes(), ok.tobytes(), r2.tobytes(), q.tobytes(), p0, v0)
     hit = _CACHE.get(key)
     if hit is not None:
@@ -271,15 +282,10 @@ def _covariances(t, ok, r2, q, p0, v0) -> dict:
         g10 = (m10 * pc[k + 1] - m11 * pb[k + 1]) / det
         g11 = (m11 * pa[k + 1] - m10 * pb[k + 1]) / det
         g[k] = g00, g01, g10, g11
-
-        def sandwich(da, db, dc):
-            h00, h01 = g00 * da + g01 * db, g00 * db + g01 * dc
-            h10, h11 = g10 * da + g11 * db, g10 * db + g11 * dc
-            return h00 * g00 + h01 * g01, h00 * g10 + h01 * g11, h10 * g10 + h11 * g11
-
-        xa, xb, xc = sandwich(sa[k + 1] - pa[k + 1], sb[k + 1] - pb[k + 1], sc[k + 1] - pc[k + 1])
+        xa, xb, xc = _sandwich(g[k], sa[k + 1] - pa[k + 1], sb[k + 1] - pb[k + 1],
+                               sc[k + 1] - pc[k + 1])
         sa[k], sb[k], sc[k] = fa[k] + xa, fb[k] + xb, fc[k] + xc
-        ya, yb, yc = sandwich(pa[k + 1], pb[k + 1], pc[k + 1])
+        ya, yb, yc = _sandwich(g[k], pa[k + 1], pb[k + 1], pc[k + 1])
         bchol[k] = _chol(fa[k] - ya, fb[k] - yb, fc[k] - yc)
     bchol[T - 1] = _chol(fa[-1], fb[-1], fc[-1])
     out = {"k0": k0, "k1": k1, "g": g, "fvar": np.stack([fa, fb, fc], axis=1),
