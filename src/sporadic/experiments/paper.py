@@ -175,6 +175,10 @@ class PaperConfig:
     """``"rts"``: acceleration density (rad²/s³) of its yaw."""
     motion_ball: float = 0.5
     """``"rts"``: acceleration density (m²/s³) of every ball coordinate."""
+    evidence_posterior: bool = True
+    """``"rts"``: the noise of the missing-link evidence from posterior draws of the track
+    (like the votes'); False: from adding the sensor noise once more to what was seen, so
+    that a change across a bridged gap counts with the bridge's mean timing."""
     max_track_std: float = 0.15
     """``"rts"``: posterior standard deviation (m) of the demonstrator's position above which
     a frame is unknown (neutral votes, no evidence)."""
@@ -799,7 +803,8 @@ def prepare_model(
         step_noise = change_noise(demo.observed, transform, k.error_fns,
                                   window=cfg.vote_window, n_draws=cfg.noise_draws,
                                   rng=np.random.default_rng([demo.seed, 8]),
-                                  span=cfg.vote_window, posterior=cfg.smoother == "rts")
+                                  span=cfg.vote_window,
+                                  posterior=cfg.smoother == "rts" and cfg.evidence_posterior)
     model = build_recognition_model(k, sub, noise=noise, theta=cfg.theta,
                                     novelty_noise=step_noise,
                                     novelty_tolerance=cfg.evidence_tolerance,
