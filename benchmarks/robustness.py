@@ -51,12 +51,14 @@ from sporadic.experiments.paper import (  # noqa: E402
     DECODERS,
     VARIANTS,
     PaperConfig,
+    _transform,  # noqa: E402
     lose_bursts,
     observe_demonstration,
     recognize_episode,
     summarize_metrics,
     train_imitator,
 )
+from sporadic.imitation.rise import rise_test  # noqa: E402
 
 NOISE = (1, 2, 3, 4)
 LOST = (0.1, 0.2, 0.3)
@@ -85,10 +87,14 @@ def run_seed(args) -> list[dict]:
     im = train_imitator(cfg, cache_dir=cache)
     out = []
     if wander:
+        # the rise test RECOGNIZE reports reads only the subjective well-being, its seen
+        # mask and the observer's noise: the same call, without decoding the episode
         d = observe_demonstration(im, seed, "wander", cfg)
-        r = _episode_rows(im, d, cfg, ("viterbi",))
+        sub = _transform(cfg)(d.observed)
+        rise = rise_test(sub.wellbeing, sub.observed, sub.wellbeing_noise)
         out.append({"point": "wander", "seed": seed, "variant": "wander",
-                    "worth": r["worth"], "reason": r["reason"], "delivered": r["delivered"]})
+                    "worth": bool(rise.accepted), "reason": rise.reason,
+                    "delivered": bool(d.delivered)})
         return out
     for v in ("lift", "skillset"):
         base = None
