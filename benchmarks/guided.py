@@ -23,17 +23,24 @@ One sweep of the registered experiment ``guided`` (:mod:`sporadic.experiments.gu
 
 Exploration spent is simulated seconds (reaching start situations, resting, acting and
 practising) and recorded traces. A trial that did not reach the goal within the budget is
-censored at the cap: its mean is then a lower bound (printed ">="), and so is the ratio
-unguided / guided. The learning-curve figure (mean task success against exploration spent,
-95 % bands over seeds) is written to ``--figure``.
+censored at what it spent: the mean over all trials is then a lower bound (printed ">=").
+The time to 80 % is estimated by Kaplan-Meier (:mod:`sporadic.experiments.censored`:
+median with its 95 % interval); the ratio unguided / guided is stated as a bound only, the
+lower end of the unguided median over the upper end of the guided one (a ratio of two
+censored means bounds nothing). The learning-curve figure (mean task success against
+exploration spent, 95 % bands over seeds) is written to ``--figure``.
 
 The guided success is the task success after learning over 20 fresh test episodes (not
 the test that stopped the loop). When no unguided trace ever delivered a ball, the rule of
 three bounds the expected exploration the unguided learner needs before it can learn
 anything (two delivering traces) at 95 % confidence: ``ratio_bound_rule_of_three``.
 
+``--first-seed`` moves the seed range (seeds 0-19 were those the design was developed on;
+3000-3019 were never used while developing it).
+
 The last line is ``exploration_ratio=... guided_success=... two_gaps_found=...
-ratio_bound_rule_of_three=...``.
+ratio_bound_rule_of_three=... guided_km_median=...``; ``exploration_ratio`` is the
+Kaplan-Meier bound above.
 """
 
 from __future__ import annotations
@@ -50,6 +57,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
+from sporadic.experiments.censored import ratio_bound, time_to_goal  # noqa: E402
 from sporadic.experiments.guided import CONDITIONS, GuidedConfig  # noqa: E402
 from sporadic.experiments.paper import train_imitator  # noqa: E402
 from sporadic.experiments.registry import run_experiment, sweep_experiment  # noqa: E402
@@ -89,6 +97,7 @@ def fmt(m: float, lo: float, hi: float, censored: int, unit: str = "") -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="seeds per condition")
+    ap.add_argument("--first-seed", type=int, default=0, help="first seed of the range")
     ap.add_argument("--budget", type=float, default=4000.0,
                     help="cap on the exploration spent per trial (simulated s)")
     ap.add_argument("--workers", type=int, default=2, help="worker processes")
@@ -105,7 +114,8 @@ def main() -> None:
     t0 = time.perf_counter()
     train_imitator(config.paper(), cache_dir=cache)  # once, before the workers need it
     conditions = [c for c in args.conditions.split(",") if c]
-    result = sweep_experiment("guided", config, range(args.seeds), out / "sweep",
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    result = sweep_experiment("guided", config, seeds, out / "sweep",
                               conditions=conditions, n_workers=args.workers, progress=False,
                               console=False)
     wall = time.perf_counter() - t0
@@ -113,13 +123,15 @@ def main() -> None:
     for rec in result.records:
         rows[rec["trial"]["condition"]].append(rec["metrics"])
 
-    print(f"guided exploration: {args.seeds} seeds x {len(conditions)} conditions, budget "
+    print(f"guided exploration: {args.seeds} seeds ({seeds.start}-{seeds.stop - 1}) x "
+          f"{len(conditions)} conditions, budget "
           f"{args.budget:.0f} simulated s, {wall / 60:.1f} min wall "
           f"({result.n_run} trials run, {result.n_skipped} resumed)\n")
     print(f"{'condition':<18} {'reached':>8} {'exploration s to 80 % (mean, 95% CI)':>44} "
           f"{'traces to 80 %':>30} {'final success':>14}")
     means: dict[str, tuple[float, int]] = {}
     success: dict[str, float] = {}
+    km: dict = {}
     for c in ("guided", "guided_no_credit", "unguided"):
         if c not in rows or not rows[c]:
             continue
@@ -132,17 +144,19 @@ def main() -> None:
         reached = sum(bool(r["reached"]) for r in rs)
         means[c] = (ms[0], cs)
         success[c] = succ
+        km[c] = time_to_goal(sec, [bool(r["reached"]) for r in rs])
         print(f"{c:<18} {reached:>4}/{len(rs):<3} {fmt(*ms, cs):>44} {fmt(*mt, ct):>30} "
               f"{succ:>14.2f}")
-    ratio_txt, ratio = "n/a", float("nan")
-    if "guided" in means and "unguided" in means:
-        ratio = means["unguided"][0] / means["guided"][0]
-        ratio_txt = (">= " if means["unguided"][1] else "") + f"{ratio:.1f}"
-        print(f"\nexploration ratio unguided / guided (simulated s): {ratio_txt}"
-              + (" (a lower bound: unguided trials censored at the cap)"
-                 if means["unguided"][1] else "")
-              + ("; guided trials censored too, so the ratio is not a clean bound"
-                 if means["guided"][1] else ""))
+    print("\nKaplan-Meier median exploration s to 80 % [95 % CI]:")
+    for c, est in km.items():
+        print(f"  {c:<18} {est}")
+    ratio = float("nan")
+    if "guided" in km and "unguided" in km:
+        ratio = ratio_bound(km["unguided"], km["guided"])
+        print(f"exploration ratio unguided / guided (KM medians): >= {ratio:.1f} "
+              f"(lower end of the unguided median {km['unguided'].low:.0f} s over the upper "
+              f"end of the guided one {km['guided'].high:.0f} s; both intervals hold with "
+              f">= 90 %)")
     bound = float("nan")
     if rows.get("unguided") and "guided" in means:
         # the unguided learner needs at least two traces with a delivery before it can
@@ -154,9 +168,10 @@ def main() -> None:
         print(f"unguided: {events} traces with a delivery in {total:.0f} simulated s of "
               f"exploration over {len(ru)} seeds")
         if events == 0:
-            bound = (2 * total / 3.0) / means["guided"][0]
+            bound = (2 * total / 3.0) / km["guided"].high
             print(f"  rule of three: expected time to its first two deliveries >= "
-                  f"{2 * total / 3:.0f} s (95 %), i.e. >= {bound:.1f} x the guided mean")
+                  f"{2 * total / 3:.0f} s (95 %), i.e. >= {bound:.1f} x the upper end of the "
+                  f"guided KM median")
     if "guided_no_credit" in means and "guided" in means:
         print(f"ablation: crediting Gamma -> {means['guided'][0]:.0f} s, without -> "
               f"{means['guided_no_credit'][0]:.0f} s; success {success['guided']:.2f} vs "
@@ -180,9 +195,10 @@ def main() -> None:
         m = run_experiment("guided", vcfg, out / "video-run", console=False)
         print(f"video: {out / 'video-run' / 'video' / m.get('video', '(not reached)')}")
     gs = success.get("guided", float("nan"))
-    prefix = ">=" if means.get("unguided", (0, 0))[1] else ""
-    print(f"exploration_ratio={prefix}{ratio:.1f} guided_success={gs:.2f} "
-          f"two_gaps_found={found:.2f} ratio_bound_rule_of_three=>={bound:.1f}")
+    gm = km["guided"].median if "guided" in km else float("nan")
+    print(f"exploration_ratio=>={ratio:.1f} guided_success={gs:.2f} "
+          f"two_gaps_found={found:.2f} ratio_bound_rule_of_three=>={bound:.1f} "
+          f"guided_km_median={gm:.0f}")
 
 
 if __name__ == "__main__":
