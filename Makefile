@@ -32,6 +32,7 @@ test: $(STAMP) $(CHROMIUM)
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m "not slow" tests src/sporadic
 
 test-slow: $(STAMP) $(CHROMIUM)
+	$(BIN)/python -m pip install --quiet torch==2.13.0 -e ".[test,peers]"
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m slow tests
 
 lint: $(STAMP)

@@ -71,6 +71,7 @@ __all__ = [
     "learning_loop",
     "observe_two_gap_demonstration",
     "recognize_demonstration",
+    "task_test",
     "with_held_ball_field",
 ]
 
@@ -453,11 +454,11 @@ def _hint_order(hints: Sequence[Any]) -> list[Any]:
     return sorted(hints, key=lambda h: (not h.goal.novel, -(h.link.t_end - h.link.t_start)))
 
 
-def _test(agent: Any, config: GuidedConfig, *, final: bool = False) -> Any:
+def task_test(agent: Any, config: GuidedConfig, *, final: bool = False) -> Any:
     """Task-success test episodes: the loop's sequential test, or ``final`` the last one.
 
     The final test, after learning, runs on fresh starts (not those the loop stopped on)
-    and to the end.
+    and to the end. The peers (:mod:`sporadic.experiments.peers`) are tested with it.
     """
     from sporadic.skills.explore import place_ball_in_view
     from sporadic.strategy.episodes import delivery_trials
@@ -512,7 +513,7 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
     from sporadic.strategy.episodes import practice
 
     if config.test_initial:
-        base = _test(agent, config).rate
+        base = task_test(agent, config).rate
         measured = True
     else:
         # the initial skills cannot raise the ball above the platform, which a delivery
@@ -564,7 +565,7 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         seconds += practice(agent, config.practice_time,
                             seed=np.random.default_rng([config.seed, 31, k]),
                             reset=place_ball_in_view)
-        res = _test(agent, config)
+        res = task_test(agent, config)
         curve.append(Point(seconds, n_traces, res.rate, True))
         reached = res.rate >= config.success_goal
         if log:
@@ -716,7 +717,7 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
     if res["skill_id"] is not None and config.n_final > 0:
         # the loop stops on the first test that reaches the goal: re-measured on fresh
         # starts, so that the reported success is not the lucky draw that stopped it
-        final = _test(agent, config, final=True)
+        final = task_test(agent, config, final=True)
         out["final_success"] = final.rate
         out["final_measured"] = True
     else:

@@ -1,0 +1,320 @@
+"""Against what a user would pick instead: PPO, SAC, BC and BCO on the same task (issue 15).
+
+Run (many CPU-hours at the full budgets; resumable -- rerun the same command and every
+trial goes on from its last checkpoint; ``--report`` only reads what is there):
+
+    OPENBLAS_NUM_THREADS=1 MUJOCO_GL=egl nice -n 19 .venv/bin/python benchmarks/peers.py \\
+        --guided runs/bench-guided-3000/sweep
+
+Needs the ``peers`` extra (``pip install torch==2.13.0 -e '.[peers]'``) for the deep-RL arms.
+One sweep of the registered experiment ``peers`` (:mod:`sporadic.experiments.peers`) over
+``--seeds`` seeds and its arms, every trial at once on a local process pool (``--workers``;
+at ``nice`` they share the idle CPU, and every arm's seeds advance together):
+
+* ``ppo_sparse``, ``ppo_shaped`` -- SB3 PPO, default hyperparameters, ``--ppo-steps``
+  control steps, sparse reward or the env's potential-based shaping;
+* ``sac_shaped`` -- SB3 SAC with shaping, ``--sac-steps``;
+* ``bc1``, ``bc10``, ``bc100`` -- behavioural cloning of 1 / 10 / 100 scripted
+  demonstrations with the demonstrator's own perception and commands (exploration 0);
+* ``bco1x``, ``bco10x`` -- BCO(0): inverse dynamics from 2,000 / 20,000 s of own random
+  exploration, labels the one observed demonstration, cloned.
+
+Each is tested with the guided experiment's test (20 fresh starts with a ball in view,
+60 s, ball onto the platform); deep RL every ``--eval-every`` steps. Against the guided and
+unguided arms of ``benchmarks/guided.py`` (``--guided``: its sweep directory).
+
+Time to 80 % success: Kaplan-Meier median over seeds (:mod:`sporadic.experiments.censored`),
+a run that never reached 80 % censored at the experience it had (an unfinished run at what
+it has done so far). Each ratio ``exploration_ratio_X`` is the lower end of the peer's median
+over the upper end of the guided learner's -- a bound (``>=``) -- and is printed ``>=cap/...``
+the same way when the peer never reached 80 %.
+
+Throughput (``--throughput``): control steps per second of raw ``World.step``, of the
+gymnasium env, and of SB3's PPO and SAC learning on 1 env and on 2 (``SubprocVecEnv``, 2
+processes), measured in one run.
+
+The last line is ``exploration_ratio_ppo=... exploration_ratio_sac=...
+exploration_ratio_bco=... bc1_success=... bc10_success=...
+best_peer_success_at_guided_budget=...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from sporadic.experiments import peers as P  # noqa: E402
+from sporadic.experiments.censored import ratio_bound, time_to_goal  # noqa: E402
+from sporadic.experiments.registry import sweep_experiment  # noqa: E402
+from sporadic.report.fig_learning import curve_on_grid, mean_band  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+DEEP = ("ppo_sparse", "ppo_shaped", "sac_shaped")
+LABELS = {
+    "guided": "guided (ours)", "unguided": "unguided (ours)",
+    "ppo_sparse": "PPO, sparse", "ppo_shaped": "PPO, shaped", "sac_shaped": "SAC, shaped",
+    "bc1": "BC, 1 demo", "bc10": "BC, 10 demos", "bc100": "BC, 100 demos",
+    "bco1x": "BCO, 1x budget", "bco10x": "BCO, 10x budget",
+}
+COLOURS = {
+    "guided": "#1b9e77", "unguided": "#d95f02", "ppo_sparse": "#7570b3",
+    "ppo_shaped": "#e7298a", "sac_shaped": "#66a61e", "bc1": "#a6761d", "bc10": "#a6761d",
+    "bc100": "#a6761d", "bco1x": "#666666", "bco10x": "#666666",
+}
+
+
+def run(args: argparse.Namespace) -> None:
+    """Every trial in its own process, ``--workers`` at once (a trial resumes its checkpoint)."""
+    import multiprocessing as mp
+
+    conditions = [c for c in args.conditions.split(",") if c]
+    out = Path(args.out)
+    ctx = mp.get_context("spawn")
+    procs = []
+    for cond in conditions:
+        for seed in range(args.seeds):
+            p = ctx.Process(target=_one, args=(cond, seed, args.ppo_steps, args.sac_steps,
+                                                  args.eval_every, str(out / "sweep")))
+            p.start()
+            procs.append((cond, seed, p))
+            if len([q for q in procs if q[2].is_alive()]) >= args.workers:
+                while len([q for q in procs if q[2].is_alive()]) >= args.workers:
+                    time.sleep(5)
+    for cond, seed, p in procs:
+        p.join()
+        if p.exitcode:
+            print(f"{cond} seed {seed}: exit code {p.exitcode}")
+
+
+def _config(cond: str, ppo_steps: int, sac_steps: int, eval_every: int) -> P.PeersConfig:
+    """The base config of an arm (its budget is part of the trial's id and directory)."""
+    steps = sac_steps if cond.startswith("sac") else ppo_steps
+    return P.PeersConfig(steps=steps, eval_every=eval_every)
+
+
+def _one(cond: str, seed: int, ppo_steps: int, sac_steps: int, eval_every: int,
+         sweep_dir: str) -> None:
+    cfg = _config(cond, ppo_steps, sac_steps, eval_every)
+    sweep_experiment("peers", cfg, [seed], sweep_dir, conditions=[cond], backend="serial",
+                     progress=False, console=False)
+
+
+def _guided_rows(sweep_dir: Path) -> dict[str, list[dict]]:
+    from sporadic.experiments.sweep import load_records
+
+    rows: dict[str, list[dict]] = {}
+    if not sweep_dir.exists():
+        return rows
+    for rec in load_records(sweep_dir).records:
+        rows.setdefault(rec["trial"]["condition"], []).append(rec["metrics"])
+    return rows
+
+
+def _times(curves: list[dict], cap: float | None = None) -> tuple[list[float], list[bool]]:
+    """Per run: seconds to 80 % (reached) or the experience it had (censored)."""
+    t, r = [], []
+    for c in curves:
+        s = P.seconds_to_goal(c["curve"])
+        t.append(s if math.isfinite(s) else c["curve"][-1]["seconds"])
+        r.append(math.isfinite(s))
+    return t, r
+
+
+def _band(curves: list[list[dict]], grid: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Mean and 95 % band over runs, on the grid up to the shortest run's last point."""
+    last = min(c[-1]["seconds"] for c in curves)
+    g = grid[grid <= last + 1e-9]
+    vals = np.array([curve_on_grid(c, g) for c in curves])
+    return (g, *mean_band(vals))
+
+
+def report(args: argparse.Namespace) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    peers = P.load_curves(Path(args.out) / "sweep")
+    by_cond: dict[str, list[dict]] = {}
+    for runs in peers.values():
+        for r in runs:
+            cfg = r["config"]
+            cond = {"bc": f"bc{cfg['n_demos']}",
+                    "bco": "bco1x" if cfg["bco_seconds"] <= P.GUIDED_SECONDS else "bco10x"
+                    }.get(cfg["peer"], cfg["peer"])
+            by_cond.setdefault(cond, []).append(r)
+    g = _guided_rows(Path(args.guided))
+    km: dict = {}
+    print(f"{'arm':<14} {'runs':>5} {'experience s (min-max)':>24} {'final success':>22} "
+          f"{'KM median s to 80 % [95 % CI]':>44}")
+    for cond in ("guided", "unguided"):
+        rs = g.get(cond, [])
+        if not rs:
+            continue
+        t = [float(r["seconds_to_goal"] if r["reached"] else r["seconds_censored"]) for r in rs]
+        km[cond] = time_to_goal(t, [bool(r["reached"]) for r in rs])
+        fs = [float(r.get("final_success", r["success"])) for r in rs]
+        print(f"{cond:<14} {len(rs):>5} {min(t):>11,.0f}-{max(t):<11,.0f} "
+              f"{np.mean(fs):>10.2f} ({min(fs):.2f}-{max(fs):.2f}) {str(km[cond]):>44}")
+    for cond in P.CONDITIONS:
+        rs = by_cond.get(cond, [])
+        if not rs:
+            continue
+        t, r = _times(rs)
+        km[cond] = time_to_goal(t, r)
+        fs = [c["curve"][-1]["success"] for c in rs]
+        exp = [c["curve"][-1]["seconds"] for c in rs]
+        part = sum(c["partial"] for c in rs)
+        print(f"{cond:<14} {len(rs):>5} {min(exp):>11,.0f}-{max(exp):<11,.0f} "
+              f"{np.mean(fs):>10.2f} ({min(fs):.2f}-{max(fs):.2f}) {str(km[cond]):>44}"
+              + (f"  ({part} unfinished)" if part else ""))
+
+    # the figure: success against own experience, log axis, 95 % bands over seeds
+    fig, ax = plt.subplots(figsize=(8, 5))
+    grid = np.logspace(1, 6, 400)
+    curves = {c: [r["curve"] for r in rs] for c, rs in by_cond.items()}
+    for cond in ("guided", "unguided"):
+        if g.get(cond):
+            curves[cond] = [[{"seconds": p["seconds"], "success": p["success"]}
+                             for p in r["curve"]] for r in g[cond]]
+    for cond, cs in curves.items():
+        if cond.startswith("bc") and not cond.startswith("bco"):
+            continue
+        if cond.startswith("bco"):
+            x = cs[0][-1]["seconds"]
+            m, lo, hi = mean_band(np.array([[c[-1]["success"]] for c in cs]))
+            ax.errorbar([x], m, yerr=[m - lo, hi - m], fmt="s", color=COLOURS[cond],
+                        capsize=3, label=f"{LABELS[cond]} (n={len(cs)})",
+                        mfc="none" if cond == "bco1x" else COLOURS[cond])
+            continue
+        gx, m, lo, hi = _band(cs, grid)
+        ax.plot(gx, m, color=COLOURS[cond], label=f"{LABELS[cond]} (n={len(cs)})")
+        ax.fill_between(gx, lo, hi, color=COLOURS[cond], alpha=0.15)
+    for k, cond in enumerate(("bc1", "bc10", "bc100")):
+        if cond in by_cond:
+            vals = np.array([[c["curve"][-1]["success"]] for c in by_cond[cond]])
+            m, lo, hi = mean_band(vals)
+            x = 12.0 * (1.6 ** k)
+            ax.errorbar([x], m, yerr=[m - lo, hi - m], fmt=["o", "^", "D"][k],
+                        color=COLOURS[cond], capsize=3, label=f"{LABELS[cond]} (at 0 s)")
+    ax.set_xscale("log")
+    ax.set_xlim(10, 1.2e5)
+    ax.set_ylim(-0.02, 1.02)
+    ax.axhline(0.8, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("simulated seconds of own experience (BC: none, drawn at the left edge)")
+    ax.set_ylabel("task success (20 test episodes)")
+    ax.set_title("Ball onto the platform: ours against PPO, SAC, BC, BCO")
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.figure, dpi=120)
+    print(f"figure: {args.figure}")
+
+    def ratio(conds: tuple[str, ...]) -> str:
+        have = [c for c in conds if c in km]
+        if "guided" not in km or not have:
+            return "nan"
+        best = min((ratio_bound(km[c], km["guided"]), c) for c in have)
+        return f">={best[0]:.1f}"
+
+    budget = km["guided"].median if "guided" in km else P.GUIDED_SECONDS
+    at_budget = {}
+    for cond, cs in curves.items():
+        if cond in ("guided", "unguided"):
+            continue
+        if cond.startswith("bco") and cs[0][-1]["seconds"] > budget:
+            continue
+        at_budget[cond] = float(np.mean([curve_on_grid(c, np.array([budget]))[0]
+                                         for c in cs]))
+    best = max(at_budget.items(), key=lambda kv: kv[1], default=("none", float("nan")))
+    print(f"best peer at the guided learner's budget ({budget:,.0f} s): {best[0]} "
+          f"{best[1]:.2f}")
+
+    def bc(n: int) -> str:
+        c = by_cond.get(f"bc{n}")
+        return "nan" if not c else f"{np.mean([r['curve'][-1]['success'] for r in c]):.2f}"
+
+    print(f"exploration_ratio_ppo={ratio(('ppo_sparse', 'ppo_shaped'))} "
+          f"exploration_ratio_sac={ratio(('sac_shaped',))} "
+          f"exploration_ratio_bco={ratio(('bco1x', 'bco10x'))} bc1_success={bc(1)} "
+          f"bc10_success={bc(10)} best_peer_success_at_guided_budget={best[1]:.2f}")
+
+
+def throughput(seconds: float = 20.0) -> None:
+    """Control steps per second: World.step, the env, SB3 PPO / SAC on 1 and 2 envs."""
+    import stable_baselines3 as sb3
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from sporadic.world import World
+
+    def rate(fn, unit_steps: int) -> float:
+        n, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            fn()
+            n += unit_steps
+        return n / (time.perf_counter() - t0)
+
+    w = World()
+    w.reset(seed=0)
+    cmd = np.array([[0.3, 0.5, 1.0, 0.0]])
+    raw = rate(lambda: w.step(cmd), 1)
+    env = P.make_env(1.0)
+    env.reset(seed=0)
+    a = env.action_space.sample()
+
+    def env_step() -> None:
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+
+    gym_rate = rate(env_step, 1)
+    out = {"world_step": raw, "env_step": gym_rate}
+    for name, algo, n_env, chunk in (("ppo_1env", sb3.PPO, 1, 2048), ("ppo_2env", sb3.PPO, 2, 2048),
+                                     ("sac_1env", sb3.SAC, 1, 200), ("sac_2env", sb3.SAC, 2, 200)):
+        venv = make_vec_env(lambda: P.make_env(1.0), n_envs=n_env, seed=0,
+                            vec_env_cls=SubprocVecEnv if n_env > 1 else None)
+        kw = {"n_steps": 2048 // n_env} if algo is sb3.PPO else {"learning_starts": 100}
+        model = algo("MlpPolicy", venv, seed=0, device="cpu", **kw)
+        model.learn(chunk)  # warm up (SAC: past learning_starts)
+        out[name] = rate(lambda m=model, c=chunk: m.learn(c, reset_num_timesteps=False), chunk)
+        venv.close()
+    print("throughput (control steps/s, one run, ratios to World.step):")
+    for k, v in out.items():
+        print(f"  {k:<10} {v:8.0f}  {v / raw:5.2f}x")
+    print("throughput_" + " throughput_".join(f"{k}={v:.0f}" for k, v in out.items()))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=int, default=3, help="seeds per arm")
+    ap.add_argument("--ppo-steps", type=int, default=1_000_000)
+    ap.add_argument("--sac-steps", type=int, default=200_000)
+    ap.add_argument("--eval-every", type=int, default=50_000)
+    ap.add_argument("--workers", type=int, default=9, help="trials at once")
+    ap.add_argument("--conditions", default=",".join(P.CONDITIONS))
+    ap.add_argument("--out", default=str(REPO / "runs" / "bench-peers"))
+    ap.add_argument("--guided", default=str(REPO / "runs" / "bench-guided-3000" / "sweep"),
+                    help="sweep directory of benchmarks/guided.py (guided, unguided arms)")
+    ap.add_argument("--report", action="store_true", help="only report what is there")
+    ap.add_argument("--throughput", action="store_true", help="measure steps per second")
+    ap.add_argument("--figure", default=str(REPO / "docs" / "figures" / "peers.png"))
+    args = ap.parse_args()
+    if args.throughput:
+        throughput()
+    if not args.report:
+        run(args)
+    report(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,159 @@
+"""The peers' adapter: the env from the imitator's starts, the guided test protocol, BC, BCO, SB3.
+
+The deep-RL tests need the ``peers`` extra (``make test-slow`` installs it) and are slow;
+the others need no torch.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from sporadic.experiments import peers as P
+from sporadic.experiments.guided import GuidedConfig, task_test
+from sporadic.experiments.registry import run_experiment
+from sporadic.skills.explore import place_ball_in_view
+from sporadic.skills.handcrafted import ScriptedDemonstrator
+from sporadic.strategy.agent import Agent
+from sporadic.world import World
+
+
+def test_env_starts_with_the_ball_in_view_and_is_deterministic():
+    env = P.make_env(shaping=1.0)
+    firsts = []
+    for seed in (0, 1, 0):
+        obs, _ = env.reset(seed=seed)
+        assert obs[6] == 1.0 and env.unwrapped.world.perceive(0).ball_in_view
+        firsts.append(obs)
+    np.testing.assert_array_equal(firsts[0], firsts[2])
+    assert not np.array_equal(firsts[0], firsts[1])
+    assert env.spec.max_episode_steps == 600  # 60 s, the imitator's episodes
+
+
+def test_policy_observation_is_the_envs_own_vector():
+    env = P.make_env()
+    env.reset(seed=3)
+    w = env.unwrapped.world
+    for _ in range(40):
+        obs, *_ = env.step(env.action_space.sample())
+        own = P.env_observation(w.perceive(0), w.actuator_values(0), env.observation_space)
+        np.testing.assert_array_equal(obs, own)
+
+
+class Recording:
+    """A policy that stands still and notes each episode's first observation."""
+
+    def __init__(self):
+        self.starts = []
+
+    def reset(self, obs):
+        self.starts.append(obs.vector())
+
+    def __call__(self, obs, actuators):
+        return np.array([0.0, 0.0, 1.0, 0.0])
+
+
+def test_evaluation_uses_the_guided_final_tests_starts_and_limits():
+    rec = Recording()
+    res = P.evaluate(rec, seed=5, n_test=3, test_time=2.0)
+    # the guided experiment's final test: starts with a ball in view from [seed, 98]
+    world, rng = World(), np.random.default_rng([5, 98])
+    expected = []
+    for _ in range(3):
+        place_ball_in_view(world, rng)
+        expected.append(world.perceive(0).vector())
+    np.testing.assert_allclose(np.array(rec.starts), np.array(expected))
+    assert not res.success.any()
+    np.testing.assert_allclose(res.time, 2.0)
+    # and the same function the guided learner is tested with
+    agent = Agent(World(), [P.PolicySkill(Recording())], skill_timeout=2.0)
+    direct = task_test(agent, GuidedConfig(seed=5, n_final=3, test_time=2.0), final=True)
+    np.testing.assert_array_equal(direct.time, res.time)
+
+
+def test_scripted_demonstrator_as_a_policy_delivers_in_the_test():
+    # the delivery rule of the test counts a policy that delivers
+    world = World()
+    demo = ScriptedDemonstrator.from_world(world)
+    res = P.evaluate(demo, seed=0, n_test=3)
+    assert res.rate >= 2 / 3
+    assert np.all(res.time[res.success] < 60.0)
+
+
+def test_bc_clone_recovers_the_demonstrators_commands():
+    X, Y, tried = P.demonstrations(2, seed=0)
+    assert tried >= 2 and X.shape[1] == 14 and Y.shape == (X.shape[0], 4)
+    n = X.shape[0] // 2
+    est = P.clone(X[:n], Y[:n],
+                  bounds=P.state_bounds(P.make_env().observation_space), seed=0)
+    const_in = np.abs(Y[:n].mean(axis=0) - Y[:n]).mean(axis=0)
+    err_in = np.abs(est.predict(X[:n]) - Y[:n]).mean(axis=0)
+    # v, paddle, lift (omega is 0 but for a few turns: a constant is already close)
+    assert np.all(err_in[[0, 2, 3]] < 0.8 * const_in[[0, 2, 3]]), (err_in, const_in)
+    # on the other half: the lift, which follows the perception (ball in the paddles), too
+    err = np.abs(est.predict(X[n:]) - Y[n:]).mean(axis=0)
+    const = np.abs(Y[:n].mean(axis=0) - Y[n:]).mean(axis=0)
+    assert err[3] < 0.7 * const[3], (err, const)
+
+
+@pytest.mark.slow
+def test_bco_inverse_dynamics_explains_own_exploration():
+    S, A, S1, I1 = P.explore_random(600.0, seed=0)
+    assert S.shape == (6000, len(P.DEMO_STATE)) and A.shape == I1.shape == (6000, 4)
+    n = 4800
+    idm = P.fit_inverse_dynamics(S[:n], I1[:n], S1[:n], seed=0)
+    pred = idm.predict(P.idm_features(S[n:], S1[n:]))
+    err = np.abs(pred - I1[n:]).mean(axis=0)
+    const = np.abs(I1[:n].mean(axis=0) - I1[n:]).mean(axis=0)
+    # the wheels show in the next observation (the platform's distance and bearing)
+    assert err[0] < 0.7 * const[0] and err[1] < 0.7 * const[1], (err, const)
+
+
+def test_seconds_to_goal_reads_the_first_test_at_the_goal():
+    c = [{"seconds": 0.0, "success": 0.0}, {"seconds": 5.0, "success": 0.8},
+         {"seconds": 9.0, "success": 0.9}]
+    assert P.seconds_to_goal(c) == 5.0
+    assert math.isinf(P.seconds_to_goal(c[:1]))
+
+
+def test_bc_trial_is_a_registered_sweep_arm(tmp_path):
+    m = run_experiment("peers", P.PeersConfig(peer="bc", n_demos=1, n_test=2, test_time=20.0),
+                       tmp_path / "bc", console=False)
+    assert m["seconds"] == 0.0 and len(m["curve"]) == 1 and m["n_samples"] > 50
+    assert P.CONDITIONS["bc10"] == {"peer": "bc", "n_demos": 10}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("peer, steps", [("ppo_shaped", 2048), ("sac_shaped", 300)])
+def test_sb3_learns_is_tested_and_resumes_from_its_checkpoint(tmp_path, peer, steps):
+    pytest.importorskip("stable_baselines3", reason="the peers extra (make test-slow)")
+    cfg = P.PeersConfig(peer=peer, steps=steps, eval_every=steps, n_test=2, test_time=10.0)
+    out = tmp_path / peer
+    m = run_experiment("peers", cfg, out, console=False)
+    assert [p["seconds"] for p in m["curve"]] == [0.0, pytest.approx(steps * 0.1)]
+    ckpt = out / "sb3" / "model.zip"
+    assert ckpt.exists()
+    # resume with a larger budget: from the checkpoint's steps, one more test
+    longer = P.PeersConfig(peer=peer, steps=2 * steps, eval_every=steps, n_test=2,
+                           test_time=10.0)
+    m2 = run_experiment("peers", longer, out, console=False)
+    assert [p["seconds"] for p in m2["curve"]] == [0.0, pytest.approx(steps * 0.1),
+                                                   pytest.approx(2 * steps * 0.1)]
+    assert "resumed at" in (out / "run.log").read_text()
+    assert json.loads((out / "sb3" / "curve.json").read_text()) == m2["curve"]
+
+
+@pytest.mark.slow
+def test_ppo_on_the_shaped_reward_raises_its_return():
+    pytest.importorskip("stable_baselines3", reason="the peers extra (make test-slow)")
+    import stable_baselines3 as sb3
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    env = P.make_env(shaping=1.0, episode_time=20.0)
+    env.reset(seed=0)
+    model = sb3.PPO("MlpPolicy", env, seed=0, device="cpu", n_steps=1024)
+    before, _ = evaluate_policy(model, env, n_eval_episodes=8, deterministic=True)
+    model.learn(12_288)
+    after, _ = evaluate_policy(model, env, n_eval_episodes=8, deterministic=True)
+    assert after > before, (before, after)
