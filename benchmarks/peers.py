@@ -129,10 +129,15 @@ def _times(curves: list[dict], cap: float | None = None) -> tuple[list[float], l
     return t, r
 
 
-def _band(curves: list[list[dict]], grid: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Mean and 95 % band over runs, on the grid up to the shortest run's last point."""
-    last = min(c[-1]["seconds"] for c in curves)
-    g = grid[grid <= last + 1e-9]
+def _band(curves: list[list[dict]], grid: np.ndarray,
+          hold_to: float | None = None) -> tuple[np.ndarray, ...]:
+    """Mean and 95 % band over runs, on the grid up to the shortest run's last point.
+
+    ``hold_to``: finished runs (ours, stopped at 80 % or at the cap) hold their last value
+    to there, as in the guided learning-curve figure.
+    """
+    last = hold_to if hold_to is not None else min(c[-1]["seconds"] for c in curves)
+    g = np.union1d(grid[grid <= last + 1e-9], [last])
     vals = np.array([curve_on_grid(c, g) for c in curves])
     return (g, *mean_band(vals))
 
@@ -170,13 +175,14 @@ def report(args: argparse.Namespace) -> None:
         if not rs:
             continue
         t, r = _times(rs)
-        km[cond] = time_to_goal(t, r)
+        if not cond.startswith("bc") or cond.startswith("bco"):
+            km[cond] = time_to_goal(t, r)  # BC has no experience axis: its success only
         fs = [c["curve"][-1]["success"] for c in rs]
         exp = [c["curve"][-1]["seconds"] for c in rs]
         part = sum(c["partial"] for c in rs)
         print(f"{cond:<14} {len(rs):>5} {min(exp):>11,.0f}-{max(exp):<11,.0f} "
-              f"{np.mean(fs):>10.2f} ({min(fs):.2f}-{max(fs):.2f}) {str(km[cond]):>44}"
-              + (f"  ({part} unfinished)" if part else ""))
+              f"{np.mean(fs):>10.2f} ({min(fs):.2f}-{max(fs):.2f}) "
+              f"{str(km.get(cond, 'n/a')):>44}" + (f"  ({part} unfinished)" if part else ""))
 
     # the figure: success against own experience, log axis, 95 % bands over seeds
     fig, ax = plt.subplots(figsize=(8, 5))
@@ -196,7 +202,8 @@ def report(args: argparse.Namespace) -> None:
                         capsize=3, label=f"{LABELS[cond]} (n={len(cs)})",
                         mfc="none" if cond == "bco1x" else COLOURS[cond])
             continue
-        gx, m, lo, hi = _band(cs, grid)
+        gx, m, lo, hi = _band(cs, grid, hold_to=args.guided_cap if cond in ("guided", "unguided")
+                              else None)
         ax.plot(gx, m, color=COLOURS[cond], label=f"{LABELS[cond]} (n={len(cs)})")
         ax.fill_between(gx, lo, hi, color=COLOURS[cond], alpha=0.15)
     for k, cond in enumerate(("bc1", "bc10", "bc100")):
@@ -249,7 +256,7 @@ def report(args: argparse.Namespace) -> None:
           f"bc10_success={bc(10)} best_peer_success_at_guided_budget={best[1]:.2f}")
 
 
-def throughput(seconds: float = 20.0) -> None:
+def throughput(seconds: float = 10.0) -> None:
     """Control steps per second: World.step, the env, SB3 PPO / SAC on 1 and 2 envs."""
     import stable_baselines3 as sb3
     from stable_baselines3.common.env_util import make_vec_env
@@ -305,6 +312,8 @@ def main() -> None:
     ap.add_argument("--out", default=str(REPO / "runs" / "bench-peers"))
     ap.add_argument("--guided", default=str(REPO / "runs" / "bench-guided-3000" / "sweep"),
                     help="sweep directory of benchmarks/guided.py (guided, unguided arms)")
+    ap.add_argument("--guided-cap", type=float, default=4000.0,
+                    help="the guided sweep's budget (its curves hold to there)")
     ap.add_argument("--report", action="store_true", help="only report what is there")
     ap.add_argument("--throughput", action="store_true", help="measure steps per second")
     ap.add_argument("--figure", default=str(REPO / "docs" / "figures" / "peers.png"))
