@@ -36,13 +36,14 @@ from sporadic.skills.handcrafted import (
     pose_from_landmarks,
 )
 from sporadic.strategy import ball_edge_gaps
-from sporadic.world import Observation, World
-from sporadic.world._mjcf import (
+from sporadic.world import (
     BALL_RADIUS,
     CHARGER_CENTER,
     FIELD_SIZE,
     PLATFORM_CENTER,
     PLATFORM_HEIGHT,
+    Observation,
+    World,
 )
 
 

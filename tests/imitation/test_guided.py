@@ -359,8 +359,7 @@ def test_guided_lift_learned_on_a_tiny_budget_lifts_the_ball():
     from sporadic.skills.explore import execute
     from sporadic.skills.handcrafted import ApproachBall
     from sporadic.skills.traces import Traces
-    from sporadic.world import World
-    from sporadic.world._mjcf import PLATFORM_HEIGHT
+    from sporadic.world import PLATFORM_HEIGHT, World
 
     obs, link = _scripted_lift_link()
     goal = exploration_goal(link, obs, explained=[(0, link.t_start)])

@@ -163,7 +163,7 @@ def _crosses(p, q, c, half, k=400):
 
 
 def test_starts_near_the_platform_lie_in_the_gap_and_behind_it_when_asked(world):
-    from sporadic.skills.explore import _platform_gap, place_near_platform
+    from sporadic.skills.explore import place_near_platform
 
     rng = np.random.default_rng(4)
     c = np.asarray(world.platform_center, dtype=float)
@@ -174,7 +174,7 @@ def test_starts_near_the_platform_lie_in_the_gap_and_behind_it_when_asked(world)
         kw = {"behind_from": charger} if k % 2 else {}
         place_near_platform(world, rng, gap=(0.45, 0.9), **kw)
         xy = world.robot_pose(0)[:2]
-        assert 0.45 - 1e-9 <= _platform_gap(world, xy) <= 0.9 + 1e-9
+        assert 0.45 - 1e-9 <= world.arena.platform_gap(xy) <= 0.9 + 1e-9
         if kw:
             assert _crosses(xy, charger, c, half)  # the platform is in the way
         behind += _crosses(xy, charger, c, half)

@@ -11,8 +11,7 @@ import pytest
 
 from sporadic.skills.handcrafted import ApproachBall, PushBall
 from sporadic.strategy import ball_edge_gaps
-from sporadic.world import World
-from sporadic.world._mjcf import FIELD_SIZE, PLATFORM_CENTER
+from sporadic.world import FIELD_SIZE, PLATFORM_CENTER, World
 
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "push_wall.py"
 

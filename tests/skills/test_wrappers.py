@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from sporadic.skills import ApproachBall, PushBall, SearchFirst, Unstick
-from sporadic.world import CONTROL_DT, World
-from sporadic.world._mjcf import PLATFORM_CENTER, PLATFORM_SIZE
+from sporadic.world import CONTROL_DT, PLATFORM_CENTER, PLATFORM_SIZE, World
 
 
 class Forward:

@@ -19,8 +19,7 @@ from sporadic.society import (
     right_robot,
     sight_matrix,
 )
-from sporadic.world import ObserverConfig, World, WorldConfig, target_visible
-from sporadic.world._mjcf import BALL_RADIUS
+from sporadic.world import BALL_RADIUS, ObserverConfig, World, WorldConfig, target_visible
 
 
 def test_sight_matrix_equals_target_visible_for_every_pair():

@@ -106,8 +106,8 @@ def test_random_starts_are_apart_and_off_the_platform(world3):
                 assert np.hypot(*(poses[a, :2] - poses[b, :2])) >= 1.0
                 assert np.hypot(*(balls[a, :2] - balls[b, :2])) >= 3 * BALL_RADIUS
             assert np.min(np.hypot(*(poses[:, :2] - balls[a, :2]).T)) >= 0.7
-            assert world3._platform_dist(balls[a, :2]) >= 0.35
-            assert world3._platform_dist(poses[a, :2]) >= 0.7
+            assert world3.arena.platform_gap(balls[a, :2]) >= 0.35
+            assert world3.arena.platform_gap(poses[a, :2]) >= 0.7
         assert np.all(np.abs(poses[:, :2]) <= 4.5)
 
 

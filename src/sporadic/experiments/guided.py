@@ -56,8 +56,7 @@ from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
 from sporadic.skills.handcrafted import IDLE, LIFT_COMMAND, ApproachGoal, ScriptedDemonstrator
 from sporadic.strategy.agent import Agent
-from sporadic.world import CONTROL_DT, Observation
-from sporadic.world._mjcf import LIFT_TRAVEL, PLATFORM_HEIGHT
+from sporadic.world import CONTROL_DT, LIFT_TRAVEL, PLATFORM_HEIGHT, Observation
 
 __all__ = [
     "CONDITIONS",

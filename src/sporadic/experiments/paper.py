@@ -79,7 +79,6 @@ from sporadic.imitation.build import (
 from sporadic.imitation.perspective import (
     SubjectiveEpisode,
     perspective_transform,
-    platform_occludes,
 )
 from sporadic.imitation.recognize import Recognition, RecognitionModel
 from sporadic.imitation.smoothing import MotionModel
@@ -594,48 +593,36 @@ class Demonstration:
     delivered: bool
 
 
-def _platform_gap(xy: np.ndarray, cfg: WorldConfig) -> float:
-    q = np.abs(np.asarray(xy, float) - np.asarray(cfg.platform_center)) - 0.5 * cfg.platform_size
-    return float(np.hypot(max(q[0], 0.0), max(q[1], 0.0)))
-
-
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     ab = b - a
     t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
     return float(np.linalg.norm(p - (a + t * ab)))
 
 
-def _sight_clear(frm: np.ndarray, to: np.ndarray, wcfg: WorldConfig, z: float) -> bool:
-    cam = np.array([frm[0], frm[1], 0.27])
-    tgt = np.array([[to[0], to[1], z]])
-    return not bool(platform_occludes(cam, tgt, wcfg.platform_center, wcfg.platform_size,
-                                      wcfg.platform_height)[0])
-
-
 def _scenario(cfg: PaperConfig, wcfg: WorldConfig, rng: np.random.Generator):
     """(demonstrator pose, ball xy, imitator pose) of a demonstration start."""
+    arena = wcfg.arena
     half = 0.5 * wcfg.field_size
     platform = np.asarray(wcfg.platform_center, dtype=float)
     for _ in range(10000):
         d = np.array([rng.uniform(-half + 0.6, half - 0.6), rng.uniform(-half + 0.6, half - 0.6),
                       rng.uniform(-math.pi, math.pi)])
-        if _platform_gap(d[:2], wcfg) < 1.0:
+        if arena.platform_gap(d[:2]) < 1.0:
             continue
         r = rng.uniform(*cfg.ball_distance)
         bearing = d[2] + math.radians(rng.uniform(-20.0, 20.0))
         ball = d[:2] + r * np.array([math.cos(bearing), math.sin(bearing)])
-        if np.any(np.abs(ball) > half - 0.5) or _platform_gap(ball, wcfg) < cfg.ball_clearance:
+        if np.any(np.abs(ball) > half - 0.5) or arena.platform_gap(ball) < cfg.ball_clearance:
             continue
         cam = robot_camera_pose(d)[0]
-        if platform_occludes(cam, np.array([[ball[0], ball[1], 0.11]]), wcfg.platform_center,
-                             wcfg.platform_size, wcfg.platform_height)[0]:
+        if arena.platform_occludes(cam, np.array([[ball[0], ball[1], 0.11]]))[0]:
             continue
         for _ in range(200):
             xy = rng.uniform(-half + 0.6, half - 0.6, size=2)
             dist = float(np.linalg.norm(xy - ball))
             if not cfg.vantage_distance[0] <= dist <= cfg.vantage_distance[1]:
                 continue
-            if np.linalg.norm(xy - d[:2]) < 1.2 or _platform_gap(xy, wcfg) < 1.0:
+            if np.linalg.norm(xy - d[:2]) < 1.2 or arena.platform_gap(xy) < 1.0:
                 continue
             if np.linalg.norm(xy - platform) > 7.0:
                 continue
@@ -650,7 +637,7 @@ def _scenario(cfg: PaperConfig, wcfg: WorldConfig, rng: np.random.Generator):
                 continue
             if np.linalg.norm(xy - d[:2]) > 6.5:
                 continue
-            if not (_sight_clear(xy, ball, wcfg, 0.11) and _sight_clear(xy, d[:2], wcfg, 0.11)):
+            if not (arena.sight_clear(xy, ball, 0.11) and arena.sight_clear(xy, d[:2], 0.11)):
                 continue
             yaw = math.atan2(d[1] - xy[1], d[0] - xy[0])
             return d, ball, np.array([xy[0], xy[1], yaw])

@@ -63,8 +63,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from sporadic.imitation.smoothing import MotionModel, rts_smooth
-from sporadic.world import ObservedEpisode, PinholeCamera, WorldConfig
-from sporadic.world._mjcf import BALL_RADIUS
+from sporadic.world import BALL_RADIUS, ObservedEpisode, PinholeCamera, WorldConfig
+from sporadic.world.arena import platform_occludes
+from sporadic.world.arena import platform_occludes_many as _occluded
 from sporadic.world.perception import (
     OBS_FIELDS,
     gripper_height,
@@ -156,66 +157,6 @@ class SubjectiveEpisode:
             f"field {name!r} cannot be seen from outside; observable fields are "
             f"{OBS_FIELDS + ('ball_in_view', 'd_c', 'theta_c')}"
         )
-
-
-def platform_occludes(
-    cam_pos: np.ndarray,
-    targets: np.ndarray,
-    platform_center: tuple[float, float] | np.ndarray,
-    platform_size: float,
-    platform_height: float,
-) -> np.ndarray:
-    """Whether the segment from ``cam_pos`` to each target crosses the platform box.
-
-    The platform is the axis-aligned box ``|x - cx|, |y - cy| <= size / 2``,
-    ``0 <= z <= height`` (slab test).
-
-    Parameters
-    ----------
-    cam_pos : array-like of shape (3,)
-        Start of the line of sight (the camera).
-    targets : ndarray of shape (N, 3)
-        Its ends (ball centres).
-    platform_center : (2,)
-        Centre (x, y) of the platform.
-    platform_size : float
-        Side of the square platform (m).
-    platform_height : float
-        Height of its top (m).
-
-    Returns
-    -------
-    ndarray of shape (N,), dtype bool
-
-    Examples
-    --------
-    >>> platform_occludes([0.0, 0.0, 0.27], np.array([[3.0, 0.0, 0.11], [0.0, 3.0, 0.11]]),
-    ...                   (1.5, 0.0), 1.0, 0.3).tolist()
-    [True, False]
-    """
-    p = np.asarray(cam_pos, dtype=float).reshape(3)
-    q = np.asarray(targets, dtype=float).reshape(-1, 3)
-    return _occluded(p[None, :], q[None], platform_center, platform_size, platform_height)[0]
-
-
-def _occluded(p, q, platform_center, platform_size, platform_height):
-    """:func:`platform_occludes` for many cameras at once: p (F, 3), q (F, N, 3) -> (F, N)."""
-    h = 0.5 * float(platform_size)
-    lo = np.array([platform_center[0] - h, platform_center[1] - h, 0.0])
-    hi = np.array([platform_center[0] + h, platform_center[1] + h, float(platform_height)])
-    p = p[:, None, :]
-    d = q - p
-    par = np.abs(d) < 1e-12
-    inside = (p >= lo) & (p <= hi)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = (lo - p) / d
-        b = (hi - p) / d
-    near = np.where(par, -np.inf, np.minimum(a, b))
-    far = np.where(par, np.inf, np.maximum(a, b))
-    t0 = np.maximum(near.max(axis=-1), 0.0)
-    t1 = np.minimum(far.min(axis=-1), 1.0)
-    hit = (~par | inside).all(axis=-1)
-    return hit & (t0 <= t1)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sporadic.world import OBS_FIELDS, Observation
-from sporadic.world._mjcf import CHASSIS_FRONT, PLATFORM_HEIGHT, PLATFORM_SIZE
+from sporadic.world import CHASSIS_FRONT, OBS_FIELDS, PLATFORM_HEIGHT, PLATFORM_SIZE, Observation
 from sporadic.world.perception import OBS_ALL_FIELDS, grip_image_target, wrap_angle
 
 GRIP_TARGET = tuple(float(v) for v in grip_image_target())

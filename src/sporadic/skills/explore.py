@@ -81,12 +81,6 @@ def _rng(seed: int | np.random.Generator | None) -> np.random.Generator:
 
 
 # ---------------------------------------------------------------- starting situations
-def _platform_gap(world: World, xy: np.ndarray) -> float:
-    c = np.asarray(world.config.platform_center, dtype=float)
-    q = np.abs(np.asarray(xy, dtype=float) - c) - 0.5 * world.config.platform_size
-    return float(np.hypot(max(q[0], 0.0), max(q[1], 0.0)))
-
-
 def place_ball_in_view(
     world: World,
     rng: np.random.Generator,
@@ -109,7 +103,7 @@ def place_ball_in_view(
         r = rng.uniform(*distance)
         b = yaw + math.radians(rng.uniform(-bearing_deg, bearing_deg))
         ball = np.array([x + r * math.cos(b), y + r * math.sin(b)])
-        if np.any(np.abs(ball) > half - 0.4) or _platform_gap(world, ball) < 0.4:
+        if np.any(np.abs(ball) > half - 0.4) or world.arena.platform_gap(ball) < 0.4:
             continue
         world.reset(seed=rng, robot_poses=[[x, y, yaw]], ball_positions=[ball])
         if world.perceive(0).ball_in_view:
@@ -145,30 +139,15 @@ def place_near_platform(
     lim = 0.5 * world.config.field_size - 0.3
     for _ in range(max_tries):
         xy = c + rng.uniform(-(half + hi), half + hi, size=2)
-        if np.any(np.abs(xy) > lim) or not lo <= _platform_gap(world, xy) <= hi:
+        if np.any(np.abs(xy) > lim) or not lo <= world.arena.platform_gap(xy) <= hi:
             continue
-        if behind_from is not None and not _crosses_square(
-            xy, np.asarray(behind_from, dtype=float), c, half
+        if behind_from is not None and not world.arena.segment_crosses_platform(
+            xy, np.asarray(behind_from, dtype=float)
         ):
             continue
         world.reset(seed=rng, robot_poses=[[xy[0], xy[1], rng.uniform(-math.pi, math.pi)]])
         return
     raise RuntimeError(f"no place near the platform found in {max_tries} tries; widen gap")
-
-
-def _crosses_square(p: np.ndarray, q: np.ndarray, c: np.ndarray, half: float) -> bool:
-    """Whether the segment p-q meets the open square of half-side ``half`` round ``c``."""
-    d = q - p
-    t0, t1 = 0.0, 1.0
-    for k in range(2):
-        lo, hi = c[k] - half, c[k] + half
-        if abs(d[k]) < 1e-12:
-            if not lo < p[k] < hi:
-                return False
-            continue
-        ta, tb = (lo - p[k]) / d[k], (hi - p[k]) / d[k]
-        t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-    return t0 < t1
 
 
 # ------------------------------------------------------------------------ exploration

@@ -42,17 +42,19 @@ from sporadic.skills.errors import (
     approach_goal_error,
     lift_error,
 )
-from sporadic.world import CONTROL_DT, Observation
-from sporadic.world._mjcf import (
+from sporadic.world import (
     BALL_RADIUS,
     CAMERA_FOVX,
     CAMERA_POS,
     CHARGER_CENTER,
+    CONTROL_DT,
     FIELD_SIZE,
     PLATFORM_CENTER,
     PLATFORM_HEIGHT,
     PLATFORM_SIZE,
+    Observation,
 )
+from sporadic.world.arena import segment_samples_in_square as _segment_hits_square
 from sporadic.world.perception import GRIP_POINT
 
 _TAN_HALF_X = math.tan(math.radians(CAMERA_FOVX) / 2.0)
@@ -108,13 +110,6 @@ def pose_from_landmarks(
     yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
     p = a - obs.d_z * np.array([math.cos(yaw + obs.theta_z), math.sin(yaw + obs.theta_z)])
     return np.array([p[0], p[1], yaw])
-
-
-def _segment_hits_square(p: np.ndarray, q: np.ndarray, c: np.ndarray, half: float) -> bool:
-    """Whether the segment p-q passes through the axis-aligned square (centre c, half side)."""
-    t = np.linspace(0.0, 1.0, 41)[:, None]
-    pts = p[None, :] + t * (q - p)[None, :]
-    return bool(np.any(np.all(np.abs(pts - c[None, :]) < half, axis=1)))
 
 
 def _steer_to(pose: np.ndarray, target: Sequence[float], v_max: float = 0.5):

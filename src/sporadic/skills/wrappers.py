@@ -32,8 +32,7 @@ import numpy as np
 
 from sporadic.skills.base import Skill
 from sporadic.skills.handcrafted import ApproachBall, pose_from_landmarks
-from sporadic.world import CONTROL_DT, Observation
-from sporadic.world._mjcf import CHARGER_CENTER, PLATFORM_CENTER
+from sporadic.world import CHARGER_CENTER, CONTROL_DT, PLATFORM_CENTER, Observation
 
 __all__ = ["SearchFirst", "Unstick"]
 

@@ -28,8 +28,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from sporadic.world import World
-from sporadic.world._mjcf import BALL_RADIUS
+from sporadic.world import BALL_RADIUS, World
 
 __all__ = ["ArenaConfig", "BallReturn", "free_floor_spot", "park_robot", "right_robot"]
 
@@ -49,12 +48,6 @@ class ArenaConfig:
                              f"{self.return_delay}, {self.clearance}")
 
 
-def _platform_gap(world: World, xy: np.ndarray) -> float:
-    h = 0.5 * world.config.platform_size
-    q = np.abs(np.asarray(xy) - world.platform_center) - h
-    return float(np.hypot(max(q[0], 0.0), max(q[1], 0.0)))
-
-
 def free_floor_spot(world: World, rng: np.random.Generator, *, ball: int | None = None,
                     clearance: float = 1.0, max_tries: int = 10000) -> np.ndarray:
     """A random (x, y) on the floor clear of robots, balls (but ``ball``), walls, platform."""
@@ -64,7 +57,7 @@ def free_floor_spot(world: World, rng: np.random.Generator, *, ball: int | None 
     others = np.delete(balls, ball, axis=0) if ball is not None else balls
     for _ in range(max_tries):
         xy = rng.uniform(-half, half, size=2)
-        if _platform_gap(world, xy) < 0.35:
+        if world.arena.platform_gap(xy) < 0.35:
             continue
         if robots.size and np.min(np.hypot(*(robots - xy).T)) < clearance:
             continue

@@ -18,8 +18,8 @@ from sporadic.skills.base import Skill
 from sporadic.skills.errors import approach_charger_error
 from sporadic.skills.handcrafted import ApproachBall, PushBall, pose_from_landmarks
 from sporadic.skills.wrappers import SearchFirst, Unstick
-from sporadic.world import CONTROL_DT, Observation
-from sporadic.world._mjcf import CHARGER_CENTER, PLATFORM_CENTER, PLATFORM_SIZE
+from sporadic.world import CHARGER_CENTER, CONTROL_DT, PLATFORM_CENTER, PLATFORM_SIZE, Observation
+from sporadic.world.arena import segment_samples_in_square as _segment_hits_square
 
 __all__ = [
     "CHARGER_SEED",
@@ -31,12 +31,6 @@ __all__ = [
 ]
 
 # ---------------------------------------------------------------------- the charger stand-in
-def _segment_hits_square(p: np.ndarray, q: np.ndarray, c: np.ndarray, half: float) -> bool:
-    t = np.linspace(0.0, 1.0, 41)[:, None]
-    pts = p[None, :] + t * (q - p)[None, :]
-    return bool(np.any(np.all(np.abs(pts - c[None, :]) < half, axis=1)))
-
-
 class ApproachCharger:
     """Drive to the charging spot and stay on it until the battery is full (stand-in).
 

@@ -36,8 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sporadic.world import Observation, World
-from sporadic.world._mjcf import BALL_RADIUS
+from sporadic.world import BALL_RADIUS, Observation, World
 
 __all__ = [
     "CHOICE_KINDS",
@@ -104,11 +103,7 @@ def ball_edge_gaps(world: World) -> np.ndarray:
     ``max(0, dist(ball centre, footprint square) - ball radius)``: 0 for a ball touching
     the platform's side (or over the platform), shape (n_balls,).
     """
-    h = 0.5 * world.config.platform_size
-    c = world.platform_center
-    xy = world.ball_positions()[:, :2]
-    q = np.maximum(np.abs(xy - c) - h, 0.0)
-    return np.maximum(np.hypot(q[:, 0], q[:, 1]) - BALL_RADIUS, 0.0)
+    return np.maximum(world.arena.platform_gaps(world.ball_positions()[:, :2]) - BALL_RADIUS, 0.0)
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,24 @@
 """world layer: the MuJoCo arena, Pioneer-like robots, perception and drives."""
 
+from sporadic.world._mjcf import (
+    BALL_RADIUS,
+    CAMERA_FOVX,
+    CAMERA_HEIGHT,
+    CAMERA_PITCH,
+    CAMERA_POS,
+    CAMERA_WIDTH,
+    CHASSIS_FRONT,
+    LIFT_TRAVEL,
+)
+from sporadic.world.arena import (
+    CHARGER_CENTER,
+    CHARGER_RADIUS,
+    FIELD_SIZE,
+    PLATFORM_CENTER,
+    PLATFORM_HEIGHT,
+    PLATFORM_SIZE,
+    Arena,
+)
 from sporadic.world.drives import DRIVE_NAMES, EnergyDrive, TaskDrive, WellBeing
 from sporadic.world.perception import (
     OBS_FIELDS,
@@ -24,7 +43,22 @@ __all__ = [
     "ACTUATOR_HIGH",
     "ACTUATOR_LOW",
     "ACTUATOR_NAMES",
+    "BALL_RADIUS",
+    "CAMERA_FOVX",
+    "CAMERA_HEIGHT",
+    "CAMERA_PITCH",
+    "CAMERA_POS",
+    "CAMERA_WIDTH",
+    "CHARGER_CENTER",
+    "CHARGER_RADIUS",
+    "CHASSIS_FRONT",
     "CONTROL_DT",
+    "FIELD_SIZE",
+    "LIFT_TRAVEL",
+    "PLATFORM_CENTER",
+    "PLATFORM_HEIGHT",
+    "PLATFORM_SIZE",
+    "Arena",
     "DRIVE_NAMES",
     "EnergyDrive",
     "OBS_FIELDS",

@@ -49,6 +49,7 @@ from sporadic.world._mjcf import (
     WHEEL_SPEED_MAX,
     build_mjcf,
 )
+from sporadic.world.arena import Arena
 from sporadic.world.drives import EnergyDrive, TaskDrive, WellBeing
 from sporadic.world.observer import ObserverConfig
 from sporadic.world.perception import (
@@ -154,6 +155,40 @@ class WorldConfig:
         """Physics steps per control step."""
         return int(round(self.control_dt / self.timestep))
 
+    @property
+    def arena(self) -> Arena:
+        """The field, platform and charger of this world, with their named queries."""
+        return Arena(
+            field_size=self.field_size,
+            platform_center=self.platform_center,
+            platform_size=self.platform_size,
+            platform_height=self.platform_height,
+            charger_center=self.charger_center,
+            charger_radius=self.charger_radius,
+        )
+
+    @classmethod
+    def in_arena(cls, arena: Arena | None, **kwargs) -> WorldConfig:
+        """A config with the geometry of ``arena`` (None: the default) and ``kwargs``.
+
+        Examples
+        --------
+        >>> WorldConfig.in_arena(Arena(platform_center=(-2.0, 1.0)), n_robots=2).platform_center
+        (-2.0, 1.0)
+        """
+        a = arena if arena is not None else Arena()
+        if not isinstance(a, Arena):
+            raise TypeError(f"arena must be an Arena or None, got {type(a).__name__}")
+        return cls(
+            field_size=a.field_size,
+            platform_center=a.platform_center,
+            platform_size=a.platform_size,
+            platform_height=a.platform_height,
+            charger_center=a.charger_center,
+            charger_radius=a.charger_radius,
+            **kwargs,
+        )
+
 
 @dataclass(frozen=True)
 class StepReport:
@@ -213,6 +248,8 @@ class World:
     data : mujoco.MjData
     camera : PinholeCamera
         The analytic camera shared by every robot.
+    arena : Arena
+        The field, platform and charger (``config.arena``) and their geometric queries.
 
     Notes
     -----
@@ -255,6 +292,7 @@ class World:
         self.n_chunks = max(k for k in range(1, 6) if self.n_substeps % k == 0)
         self._chunk = self.n_substeps // self.n_chunks
         self._dmax = _mjcf.ACCEL_MAX / WHEEL_RADIUS * self._chunk * self.model.opt.timestep
+        self.arena = config.arena
         self._platform_xy = np.asarray(config.platform_center, dtype=float)
         self._charger_xy = np.asarray(config.charger_center, dtype=float)
         self._platform_floats = (float(self._platform_xy[0]), float(self._platform_xy[1]))
@@ -387,19 +425,13 @@ class World:
             b = np.column_stack([b, np.full(self.n_balls, BALL_RADIUS)])
         return b
 
-    def _platform_dist(self, xy: np.ndarray) -> float:
-        """Distance from a point to the platform's square footprint (0 inside)."""
-        h = 0.5 * self.config.platform_size
-        q = np.abs(np.asarray(xy) - self._platform_xy) - h
-        return float(np.hypot(max(q[0], 0.0), max(q[1], 0.0)))
-
     def _sample_robots(self, rng: np.random.Generator) -> np.ndarray:
         half = 0.5 * self.config.field_size - WALL_MARGIN[0]
         out: list[np.ndarray] = []
         for _ in range(100000):
             xy = rng.uniform(-half, half, size=2)
             yaw = rng.uniform(-math.pi, math.pi)
-            if self._platform_dist(xy) < PLATFORM_MARGIN[0]:
+            if self.arena.platform_gap(xy) < PLATFORM_MARGIN[0]:
                 continue
             if any(np.hypot(*(xy - o[:2])) < ROBOT_CLEARANCE for o in out):
                 continue
@@ -415,7 +447,7 @@ class World:
             return np.zeros((0, 3))
         for _ in range(100000):
             xy = rng.uniform(-half, half, size=2)
-            if self._platform_dist(xy) < PLATFORM_MARGIN[1]:
+            if self.arena.platform_gap(xy) < PLATFORM_MARGIN[1]:
                 continue
             if np.any(np.hypot(*(poses[:, :2] - xy).T) < BALL_CLEARANCE):
                 continue
