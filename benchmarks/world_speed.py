@@ -5,11 +5,12 @@ control step, in the same process. The World loop draws random commands, steps, 
 perceives for every robot; the raw loop replays the actuator controls the World loop
 ended its steps with, calling ``mujoco.mj_step(model, data, nstep=50)`` only.
 
-Each loop runs ``--repeats`` times from the same state. Every run is timed in blocks of
-``--block`` control steps; a block does the same work in every run (the loops are
-deterministic), so the fastest time of each block over the runs is the least disturbed
-one. The ratio is the sum of those minima for the World over the same for raw; the
-whole-run ratio (best run against best run) is printed beside it.
+Each loop runs ``--repeats`` times from the same state; the overhead ratio is the best
+World run's time over the best raw run's (as when this benchmark landed). Every run is
+also timed in blocks of ``--block`` control steps; a block does the same work in every
+run (the loops are deterministic), and the sum of each block's fastest time, World over
+raw, is printed beside it as ``block_ratio`` (another estimate of the same ratio, less
+sensitive to one disturbed stretch of a run on a loaded machine).
 
 Then, on the same random walk: the cost per call of ``World.perceive`` and the parts of a
 control step, and the cost of ``World.sight_matrix`` (every ordered pair of robots: who
@@ -17,9 +18,11 @@ sees whom) at 10 and 20 robots.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/world_speed.py [--steps 600]
 
-Ends with ``overhead_ratio=… rtf_1=… rtf_10=… perceive_us=… sight_10_us=… sight_20_us=…``
-(overhead ratio of the 1-robot world, the worst case: the least physics per Python call;
-perceive per call in that world; sight_matrix per call).
+Ends with ``overhead_ratio=… block_ratio=… rtf_1=… rtf_10=… perceive_us=… perceive_rel=…
+sight_10_us=… sight_10_rel=… sight_20_us=… sight_20_rel=…`` (overhead ratio of the
+1-robot world, the worst case: the least physics per Python call; perceive per call in
+that world; sight_matrix per call; ``*_rel``: the same as a fraction of one control
+step's raw physics in that world, measured in the same run).
 """
 
 from __future__ import annotations
@@ -68,29 +71,36 @@ def measure(n_robots: int, n_balls: int, steps: int, repeats: int, block: int) -
                 d.ctrl[:] = ctrls[k]
                 mujoco.mj_step(m, d, nstep=n_sub)
             t_raw[r, b] = time.perf_counter() - t
-    best_world = t_world.min(axis=0).sum()
-    best_raw = t_raw.min(axis=0).sum()
+    best_world = t_world.sum(axis=1).min()
+    best_raw = t_raw.sum(axis=1).min()
     sim = steps * world.config.control_dt
     return {
         "world_steps_per_s": steps / best_world,
         "raw_steps_per_s": steps / best_raw,
         "overhead_ratio": best_world / best_raw,
-        "whole_run_ratio": t_world.sum(axis=1).min() / t_raw.sum(axis=1).min(),
+        "block_ratio": t_world.min(axis=0).sum() / t_raw.min(axis=0).sum(),
         "rtf": sim / best_world,
         "raw_rtf": sim / best_raw,
         "physics_steps_per_s": steps * world.n_substeps / best_world,
-        "raw_us_per_step": 1e6 * best_raw / steps,
     }
 
 
 def per_call(n_robots: int, n_balls: int, steps: int, repeats: int) -> dict:
-    """Per-call costs on the random walk (us): perceive, sight_matrix, and step's parts."""
+    """Per-call costs on the random walk (us): step, perceive, sight_matrix, raw physics.
+
+    The raw physics replays the controls the World loop ended its steps with, from the
+    same state (as in :func:`measure`).
+    """
     world = World(WorldConfig(n_robots=n_robots, n_balls=n_balls))
     commands = _walk(n_robots, steps)
-    t_step = t_perceive = t_sight = np.inf
+    t_step = t_perceive = t_sight = t_raw = np.inf
     seen = 0
+    m = world.model
+    ctrls = np.empty((steps, m.nu))
     for _ in range(repeats):
         world.reset(seed=1)
+        d = mujoco.MjData(m)
+        mujoco.mj_copyData(d, m, world.data)
         a = b = c = 0.0
         for k in range(steps):
             t = time.perf_counter()
@@ -104,12 +114,19 @@ def per_call(n_robots: int, n_balls: int, steps: int, repeats: int) -> dict:
             s = world.sight_matrix()
             c += time.perf_counter() - t
             seen += int(s.sum())
+            ctrls[k] = world.data.ctrl
+        t = time.perf_counter()
+        for k in range(steps):
+            d.ctrl[:] = ctrls[k]
+            mujoco.mj_step(m, d, nstep=world.n_substeps)
+        t_raw = min(t_raw, time.perf_counter() - t)
         t_step, t_perceive, t_sight = min(t_step, a), min(t_perceive, b), min(t_sight, c)
     return {
         "step_us": 1e6 * t_step / steps,
         "perceive_us": 1e6 * t_perceive / (steps * n_robots),
         "sight_us": 1e6 * t_sight / steps,
         "pairs_seen": seen / (repeats * steps),
+        "raw_us": 1e6 * t_raw / steps,
     }
 
 
@@ -124,27 +141,29 @@ def main() -> None:
         10: measure(10, 10, max(60, args.steps // 5), args.repeats, args.block),
     }
     print(f"{'world':>16} {'ctrl steps/s':>13} {'raw steps/s':>12} {'overhead':>9} "
-          f"{'whole-run':>10} {'RTF':>7} {'raw RTF':>8} {'phys steps/s':>13}")
+          f"{'block':>7} {'RTF':>7} {'raw RTF':>8} {'phys steps/s':>13}")
     for n, r in rows.items():
         print(f"{f'{n} robots+{n} balls':>16} {r['world_steps_per_s']:13.1f} "
               f"{r['raw_steps_per_s']:12.1f} {r['overhead_ratio']:9.3f} "
-              f"{r['whole_run_ratio']:10.3f} {r['rtf']:7.1f} "
+              f"{r['block_ratio']:7.3f} {r['rtf']:7.1f} "
               f"{r['raw_rtf']:8.1f} {r['physics_steps_per_s']:13.0f}")
     calls = {
         1: per_call(1, 1, args.steps // 2, 3),
         10: per_call(10, 10, max(60, args.steps // 10), 3),
         20: per_call(20, 20, max(30, args.steps // 20), 3),
     }
-    print(f"\n{'world':>18} {'step us':>9} {'perceive us/robot':>18} {'sight_matrix us':>16} "
-          f"{'pairs seen':>11} {'raw physics us':>15}")
+    print(f"\n{'world':>18} {'raw physics us':>15} {'step us':>9} {'perceive us/robot':>18} "
+          f"{'sight_matrix us':>16} {'pairs seen':>11}")
     for n, c in calls.items():
-        raw = rows[n]["raw_us_per_step"] if n in rows else float("nan")
-        print(f"{f'{n} robots+{n} balls':>18} {c['step_us']:9.0f} {c['perceive_us']:18.1f} "
-              f"{c['sight_us']:16.1f} {c['pairs_seen']:11.1f} {raw:15.0f}")
+        print(f"{f'{n} robots+{n} balls':>18} {c['raw_us']:15.0f} {c['step_us']:9.0f} "
+              f"{c['perceive_us']:18.1f} {c['sight_us']:16.1f} {c['pairs_seen']:11.1f}")
+    rel = {n: c["sight_us"] / c["raw_us"] for n, c in calls.items()}
     print(f"overhead_ratio={rows[1]['overhead_ratio']:.3f} "
-          f"whole_run_ratio={rows[1]['whole_run_ratio']:.3f} rtf_1={rows[1]['rtf']:.1f} "
+          f"block_ratio={rows[1]['block_ratio']:.3f} rtf_1={rows[1]['rtf']:.1f} "
           f"rtf_10={rows[10]['rtf']:.1f} perceive_us={calls[1]['perceive_us']:.1f} "
-          f"sight_10_us={calls[10]['sight_us']:.1f} sight_20_us={calls[20]['sight_us']:.1f}")
+          f"perceive_rel={calls[1]['perceive_us'] / calls[1]['raw_us']:.3f} "
+          f"sight_10_us={calls[10]['sight_us']:.1f} sight_10_rel={rel[10]:.3f} "
+          f"sight_20_us={calls[20]['sight_us']:.1f} sight_20_rel={rel[20]:.3f}")
 
 
 if __name__ == "__main__":
