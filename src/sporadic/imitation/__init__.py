@@ -6,6 +6,8 @@ Public API::
     RecognitionModel(...)                  # the validated input arrays
     recognize(model, decoding="viterbi")   # -> Recognition (Gamma, Psi, labels, regions)
     worth_imitating(wellbeing)             # Alg. 1's input condition e_1 < e_T
+    rise_test(wellbeing, seen, noise_std)  # ... as a one-sided test against the noise
+    rts_smooth(times, values, seen, ...)   # the track smoother that knows the sensor
     explained_segments(step_votes, theta)  # where the missing links are
     homogeneous_subgaps(deltas, epsilon, min_len)   # Sec. 6: a gap needing several skills
     recognize_argmax(model), recognize_greedy(model, greedy)   # evaluation baselines
@@ -65,8 +67,15 @@ from sporadic.imitation.perspective import (  # noqa: E402
     SubjectiveEpisode,
     perspective_transform,
 )
+from sporadic.imitation.rise import RiseTest, rise_test  # noqa: E402
+from sporadic.imitation.smoothing import MotionModel, TrackEstimate, rts_smooth  # noqa: E402
 
 __all__ += [
+    "MotionModel",
+    "RiseTest",
+    "TrackEstimate",
+    "rise_test",
+    "rts_smooth",
     "ImitatorKnowledge",
     "SkillVotes",
     "SubjectiveEpisode",
