@@ -46,7 +46,7 @@ import dataclasses  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from seed_split import DEVELOPMENT, FRESH, ROBUSTNESS  # noqa: E402
+from seed_split import DEVELOPMENT, FRESH, RECOGNITION, ROBUSTNESS  # noqa: E402
 from sporadic.experiments.paper import (  # noqa: E402
     DECODERS,
     VARIANTS,
@@ -188,13 +188,16 @@ def main(argv: list[str] | None = None) -> int:
                    "runs/robustness-dev with --dev)")
     p.add_argument("--figure", default="docs/figures/robustness.png")
     p.add_argument("--dev", action="store_true", help="run on development seeds (tuning)")
+    p.add_argument("--own", choices=("robustness", "recognition"), default="robustness",
+                   help="own seed range: ROBUSTNESS, or RECOGNITION (recognition.py's seeds, "
+                   "e.g. with --points noise1 to check them without the push control)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a PaperConfig field (repeatable)")
     a = p.parse_args(argv)
     points = tuple(x for x in a.points.split(",") if x)
     if bad := [x for x in points if x not in POINTS]:
         p.error(f"unknown points {bad}; choose from {POINTS}")
-    own = DEVELOPMENT if a.dev else ROBUSTNESS
+    own = DEVELOPMENT if a.dev else {"robustness": ROBUSTNESS, "recognition": RECOGNITION}[a.own]
     fresh = DEVELOPMENT[500:] if a.dev else FRESH
     if a.seeds > min(len(own), len(fresh)) or a.wander > len(own):
         p.error("not enough seeds in the split for --seeds / --wander")
