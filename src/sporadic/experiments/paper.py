@@ -174,6 +174,10 @@ class PaperConfig:
     """``"rts"``: acceleration density (rad²/s³) of its yaw."""
     motion_ball: float = 0.5
     """``"rts"``: acceleration density (m²/s³) of every ball coordinate."""
+    vote_posterior: bool = True
+    """``"rts"``: the vote noise from posterior draws of the track; False: from adding the
+    sensor noise once more to what was seen and smoothing again (the spread of the
+    estimate, without the motion model's own uncertainty)."""
     evidence_posterior: bool = True
     """``"rts"``: the noise of the missing-link evidence from posterior draws of the track
     (like the votes'); False: from adding the sensor noise once more to what was seen, so
@@ -784,7 +788,7 @@ def prepare_model(
     k = imitator.knowledge
     noise = change_noise(demo.observed, transform, k.error_fns, window=cfg.vote_window,
                          n_draws=cfg.noise_draws, rng=np.random.default_rng([demo.seed, 7]),
-                         posterior=cfg.smoother == "rts")
+                         posterior=cfg.smoother == "rts" and cfg.vote_posterior)
     step_noise = None
     if cfg.link_evidence:
         step_noise = change_noise(demo.observed, transform, k.error_fns,
