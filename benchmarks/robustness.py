@@ -24,6 +24,9 @@ Usage::
     python benchmarks/robustness.py [--seeds 20] [--wander 50] [--workers 1]
         [--out runs/robustness] [--set KEY=VALUE ...] [--dev] [--points noise1,noise3]
 
+The figures in docs/results.md were measured with ``--set smoother=rts`` (the RTS
+smoother; ``PaperConfig``'s default is the moving average).
+
 Per-episode results are appended to ``<out>/episodes.jsonl`` and reused when the command
 is run again (a stopped run resumes). Writes ``docs/figures/robustness.png`` (``--figure``)
 and ends with one line: ``agreement_fresh=... noise3_agreement=... noise3_link_found=...

@@ -164,10 +164,12 @@ class PaperConfig:
     """Simulated seconds after which one of the imitator's skill runs is stopped."""
     region_radius: float = 0.35
     """Novelty radius of the imitator's regions (normalised units of its region vector)."""
-    smoother: str = "rts"
+    smoother: str = "average"
     """Track smoother of the perspective transform: ``"rts"`` (the observer's noise model
     and a constant-velocity motion model, :mod:`sporadic.imitation.smoothing`) or
-    ``"average"`` (the moving average of ``smooth`` frames, gaps of ``max_gap`` bridged)."""
+    ``"average"`` (the moving average of ``smooth`` frames, gaps of ``max_gap`` bridged).
+    ``"average"`` stays the default: on the recognition benchmark's seeds the RTS lost the
+    approach ball to approach goal more often (docs/results.md, "Robustness")."""
     motion_xy: float = 0.5
     """``"rts"``: acceleration density (m²/s³) of the demonstrator's x and y."""
     motion_yaw: float = 2.0
