@@ -82,7 +82,12 @@ from sporadic.imitation.perspective import (
 )
 from sporadic.imitation.recognize import Recognition, RecognitionModel
 from sporadic.imitation.smoothing import MotionModel
-from sporadic.skills.errors import LIFT_TARGET, approach_ball_error, approach_goal_error
+from sporadic.skills.errors import (
+    LIFT_TARGET,
+    approach_ball_error,
+    approach_goal_error,
+    arena_errors,
+)
 from sporadic.skills.handcrafted import (
     IDLE,
     ApproachGoal,
@@ -92,6 +97,8 @@ from sporadic.skills.handcrafted import (
 from sporadic.skills.learned import LearnedSkill
 from sporadic.strategy import load_strategy, save_strategy
 from sporadic.world import (
+    PLATFORM_HEIGHT,
+    Arena,
     Episode,
     EpisodeRecorder,
     ObservedEpisode,
@@ -227,6 +234,9 @@ class PaperConfig:
     """Range (s) of the length of each lost burst (uniform)."""
     wander_seconds: float = 60.0
     """Length of a ``"wander"`` demonstration (random drive commands, no task)."""
+    arena: Arena = field(default_factory=Arena)
+    """Field, platform and charger of every world of the experiment (the imitator's life,
+    the demonstrations, the perspective transform; e.g. ``arena.platform_center=-2,2``)."""
 
 
 IMITATOR_VERSION = 4
@@ -236,8 +246,10 @@ IMITATOR_VERSION = 4
 def _training_key(cfg: PaperConfig) -> str:
     keys = ("version", "imitator_seed", "approach_ball_traces", "life_seconds", "runs_per_episode",
             "skill_timeout", "region_radius", "vote_window", "vote_prior")
-    blob = json.dumps({k: getattr(cfg, k, IMITATOR_VERSION) for k in keys}, sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+    blob = {k: getattr(cfg, k, IMITATOR_VERSION) for k in keys}
+    if cfg.arena != Arena():  # the default arena keeps the keys of imitators cached before
+        blob["arena"] = dataclasses.asdict(cfg.arena)
+    return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:12]
 
 
 # --------------------------------------------------------------------------- imitator
@@ -255,6 +267,16 @@ class PlatformApproach(ApproachGoal):
     """
 
     name = "approach_goal"
+
+    def __init__(self, *args, platform_height: float = PLATFORM_HEIGHT, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._error = arena_errors(
+            Arena(platform_size=self.platform_size, platform_height=platform_height)
+        )["approach_goal"]
+
+    def error(self, obs) -> float:
+        """The approach-goal error of this platform's size and height (:func:`arena_errors`)."""
+        return self._error(obs)
 
     def act(self, obs, actuators):  # noqa: D102 - see the class docstring
         cmd = super().act(dataclasses.replace(obs, h_b=max(obs.h_b, LIFT_TARGET)), actuators)
@@ -274,6 +296,12 @@ IMITATOR_ERRORS = (approach_ball_error, approach_goal_error)
 """The imitator's error functions, in skill order (approach ball, approach goal)."""
 
 
+def imitator_errors(arena: Arena | None = None) -> tuple:
+    """:data:`IMITATOR_ERRORS` for the platform of ``arena`` (see :func:`arena_errors`)."""
+    e = arena_errors(arena)
+    return (e["approach_ball"], e["approach_goal"])
+
+
 @dataclass
 class TrainedImitator:
     """A trained imitator: its skills and what recognition uses of it.
@@ -288,12 +316,15 @@ class TrainedImitator:
         How it was trained (times, runs, regions, ...).
     path : Path or None
         Where it is saved.
+    arena : Arena
+        The arena it was trained in; its error functions are that arena's.
     """
 
     knowledge: ImitatorKnowledge
     approach_ball: LearnedSkill
     stats: dict
     path: Path | None = None
+    arena: Arena = field(default_factory=Arena)
 
     def save(self, path: str | Path) -> Path:
         """Save into directory ``path`` (skill npz, strategy, votes npz, ``imitator.json``)."""
@@ -310,6 +341,7 @@ class TrainedImitator:
             "change_range": (None if self.knowledge.change_range is None
                              else np.asarray(self.knowledge.change_range).tolist()),
             "stats": self.stats,
+            "arena": dataclasses.asdict(self.arena),
         })
         self.path = d
         return d
@@ -324,12 +356,13 @@ class TrainedImitator:
         votes = tuple(SkillVotes.load(d / f"votes_{n}.npz") for n in names)
         skill = LearnedSkill.load(d / "approach_ball.npz", error=approach_ball_error)
         rng_ = meta.get("change_range")
+        arena = Arena(**meta.get("arena", {}))
         knowledge = ImitatorKnowledge(
             layer=layer, fields=tuple(meta["fields"]), skill_names=names,
-            error_fns=IMITATOR_ERRORS, votes=votes, control_dt=float(meta["control_dt"]),
+            error_fns=imitator_errors(arena), votes=votes, control_dt=float(meta["control_dt"]),
             change_range=None if rng_ is None else np.asarray(rng_, dtype=np.float64),
         )
-        return cls(knowledge, skill, dict(meta["stats"]), d)
+        return cls(knowledge, skill, dict(meta["stats"]), d, arena)
 
 
 def _own_all_error_traces(agent) -> tuple[np.ndarray, np.ndarray]:
@@ -383,13 +416,18 @@ def train_imitator(
             return TrainedImitator.load(target)
     t0 = time.perf_counter()
     rng = np.random.default_rng(cfg.imitator_seed)
-    learned = learn_approach_ball(n_traces=cfg.approach_ball_traces, rng=rng)
+    arena = cfg.arena
+    learned = learn_approach_ball(
+        World(WorldConfig.in_arena(arena)), n_traces=cfg.approach_ball_traces, rng=rng
+    )
     t1 = time.perf_counter()
     if log:
         log.info("imitator: approach ball learned from %d traces in %.1f s wall (%s)",
                  cfg.approach_ball_traces, t1 - t0, learned.skill)
-    world = World(WorldConfig())
-    agent = Agent(world, [learned.skill, PlatformApproach()], skill_timeout=cfg.skill_timeout,
+    world = World(WorldConfig.in_arena(arena))
+    goal = PlatformApproach(arena.platform_center, arena.charger_center, arena.platform_size,
+                            platform_height=arena.platform_height)
+    agent = Agent(world, [learned.skill, goal], skill_timeout=cfg.skill_timeout,
                   novelty_radius=cfg.region_radius, seed=rng)
     episodes = 0
     while agent.age < cfg.life_seconds:
@@ -425,10 +463,10 @@ def train_imitator(
     }
     knowledge = ImitatorKnowledge(
         layer=agent.layer, fields=tuple(agent.fields), skill_names=tuple(agent.skill_names),
-        error_fns=IMITATOR_ERRORS, votes=tuple(votes), control_dt=agent.dt,
+        error_fns=imitator_errors(arena), votes=tuple(votes), control_dt=agent.dt,
         change_range=own_range,
     )
-    imitator = TrainedImitator(knowledge, learned.skill, stats)
+    imitator = TrainedImitator(knowledge, learned.skill, stats, arena=arena)
     if log:
         log.info("imitator: lived %.0f s simulated (%d runs, %d regions) in %.1f s wall",
                  agent.age, len(agent.runs), stats["regions"], t2 - t1)
@@ -455,13 +493,15 @@ class SkillsetDemonstrator:
 
     labels = ("approach_ball", "approach_goal")
 
-    def __init__(self, platform_center, charger_center, platform_size, *, approach_ball=None):
+    def __init__(self, platform_center, charger_center, platform_size, *, approach_ball=None,
+                 platform_height: float = PLATFORM_HEIGHT):
         from sporadic.skills.handcrafted import ApproachBall
 
         self.skills = {
             "approach_ball": (ApproachBall(platform_center, charger_center, platform_size)
                               if approach_ball is None else approach_ball),
-            "approach_goal": PlatformApproach(platform_center, charger_center, platform_size),
+            "approach_goal": PlatformApproach(platform_center, charger_center, platform_size,
+                                              platform_height=platform_height),
         }
         self.reset(None)
 
@@ -470,7 +510,7 @@ class SkillsetDemonstrator:
         """The demonstrator for a world's map (``approach_ball``: see the class docstring)."""
         c = world.config
         return cls(c.platform_center, c.charger_center, c.platform_size,
-                   approach_ball=approach_ball)
+                   approach_ball=approach_ball, platform_height=c.platform_height)
 
     def reset(self, obs) -> None:
         """Start with approach ball."""
@@ -672,7 +712,7 @@ def observe_demonstration(
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}; got {variant!r}")
     cfg = cfg or PaperConfig()
-    wcfg = WorldConfig(n_robots=2, n_balls=1)
+    wcfg = WorldConfig.in_arena(cfg.arena, n_robots=2, n_balls=1)
     world = World(wcfg)
     rng = np.random.default_rng([int(seed), VARIANTS.index(variant)])
     demo_pose, ball, imit_pose = _scenario(cfg, wcfg, rng)
@@ -767,7 +807,7 @@ class EpisodeRecognition:
 
 
 def _transform(cfg: PaperConfig):
-    wcfg = WorldConfig()
+    wcfg = WorldConfig.in_arena(cfg.arena)
     motion = MotionModel(cfg.motion_xy, cfg.motion_yaw, cfg.motion_ball)
     return lambda ep, rng=None: perspective_transform(
         ep, wcfg, max_gap=cfg.max_gap, smooth=cfg.smooth, floor_tolerance=cfg.floor_tolerance,

@@ -13,9 +13,19 @@ visible ball always has ``w_b > 0``, so ``w_b <= 0`` means "not in view" here.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
+
 import numpy as np
 
-from sporadic.world import CHASSIS_FRONT, OBS_FIELDS, PLATFORM_HEIGHT, PLATFORM_SIZE, Observation
+from sporadic.world import (
+    CHASSIS_FRONT,
+    OBS_FIELDS,
+    PLATFORM_HEIGHT,
+    PLATFORM_SIZE,
+    Arena,
+    Observation,
+)
 from sporadic.world.perception import OBS_ALL_FIELDS, grip_image_target, wrap_angle
 
 GRIP_TARGET = tuple(float(v) for v in grip_image_target())
@@ -273,4 +283,41 @@ ERROR_FUNCTIONS = {
     "approach_goal": approach_goal_error,
     "approach_charger": approach_charger_error,
 }
-"""Error function of each skill, by skill name."""
+"""Error function of each skill, by skill name (the default arena's)."""
+
+
+def goal_distance(platform_size: float) -> float:
+    """:data:`GOAL_DISTANCE` of a platform of side ``platform_size`` (m)."""
+    return 0.5 * platform_size + CHASSIS_FRONT + 0.05
+
+
+def arena_errors(arena: Arena | None = None) -> dict[str, Callable]:
+    """:data:`ERROR_FUNCTIONS` for the platform of ``arena``.
+
+    The approach-goal error takes its goal distance from the platform's size and its
+    held-ball test from its height, the lift error its target from the height; the other
+    errors do not depend on the arena. For the default arena (or None) these are the very
+    functions of :data:`ERROR_FUNCTIONS`.
+
+    Examples
+    --------
+    >>> arena_errors()["approach_goal"] is approach_goal_error
+    True
+    >>> e = arena_errors(Arena(platform_height=0.2))["lift_ball"]
+    >>> round(float(e(np.array([[0, 0, 0, 0.28, 1, 0]]))[0]), 6)
+    0.0
+    """
+    if arena is None or (
+        arena.platform_size == PLATFORM_SIZE and arena.platform_height == PLATFORM_HEIGHT
+    ):
+        return dict(ERROR_FUNCTIONS)
+    return {
+        "approach_ball": approach_ball_error,
+        "lift_ball": partial(lift_error, target=arena.platform_height + LIFT_CLEARANCE),
+        "approach_goal": partial(
+            approach_goal_error,
+            goal_distance=goal_distance(arena.platform_size),
+            platform_height=arena.platform_height,
+        ),
+        "approach_charger": approach_charger_error,
+    }
