@@ -65,6 +65,10 @@ from dataclasses import dataclass
 from pathlib import Path, PurePath
 from typing import Any, Literal, TypeVar
 
+import tomli_w
+
+from sporadic.experiments.limits import check_value, limit_of
+
 __all__ = [
     "ConfigError",
     "FieldInfo",
@@ -85,7 +89,6 @@ _TRUE = frozenset({"true", "yes", "on", "1"})
 _FALSE = frozenset({"false", "no", "off", "0"})
 _NONE = frozenset({"none", "null"})
 _INT_RE = re.compile(r"[+-]?\d(?:_?\d)*")
-_BARE_KEY_RE = re.compile(r"[A-Za-z0-9_-]+")
 
 
 class ConfigError(ValueError):
@@ -261,6 +264,10 @@ def _coerce(value: Any, tp: Any, key: str, source: str) -> Any:
         fail()
     if tp is float:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise ConfigError(
+                    f"{key} must be a finite number, got {value!r}", key=key, source=source
+                )
             return float(value)
         fail()
     if tp is str:
@@ -463,9 +470,16 @@ def _build(cls: type[C], raw: Mapping[str, Any], prefix: str, source: str) -> C:
             )
     try:
         return cls(**kwargs)
-    except (ValueError, TypeError) as err:
-        if isinstance(err, ConfigError):
+    except ConfigError as err:
+        if err.source:
             raise
+        # raised by the class's own checks (check_limits): name the field by its full key
+        key = err.key
+        message = str(err)
+        if key is not None and prefix and message.startswith(key):
+            message, key = prefix + message, prefix + key
+        raise ConfigError(message, key=key, source=source) from None
+    except (ValueError, TypeError) as err:
         raise ConfigError(f"invalid {cls.__name__}: {err}", source=source) from err
 
 
@@ -529,6 +543,18 @@ def _plain(value: Any) -> Any:
 # ----------------------------------------------------------------------------- overrides
 
 
+def _checked(cls: type, key: str, value: Any, source: str) -> Any:
+    """``value`` of dotted field ``key`` of ``cls``, checked against its declared limit."""
+    *sections, name = key.split(".")
+    owner = cls
+    for part in sections:
+        owner = _fields(owner)[part][1]
+    why = check_value(value, limit_of(owner, name), _fields(owner)[name][1], key)
+    if why is not None:
+        raise ConfigError(why, key=key, source=source)
+    return value
+
+
 def _field_type(cls: type, key: str, source: str) -> Any:
     """Type of the field at dotted ``key`` inside ``cls`` (raises ConfigError if unknown)."""
     parts = key.split(".")
@@ -580,7 +606,7 @@ def parse_override(cls: type, text: str) -> tuple[str, Any]:
     if not sep or not key:
         raise ConfigError(f"expected KEY=VALUE (e.g. train.lr=0.1), got {text!r}", source="--set")
     tp = _field_type(cls, key, source)
-    return key, _parse_text(value, tp, key, source)
+    return key, _checked(cls, key, _parse_text(value, tp, key, source), source)
 
 
 def _nest(key: str, value: Any) -> dict[str, Any]:
@@ -610,7 +636,9 @@ def _check_raw(cls: type, raw: Mapping[str, Any], prefix: str, source: str) -> N
                 )
             _check_raw(tp, value, key + ".", source)
         else:
-            _coerce(value, tp, key, source)
+            why = check_value(_coerce(value, tp, key, source), limit_of(cls, name), tp, key)
+            if why is not None:
+                raise ConfigError(why, key=key, source=source)
 
 
 def _raw_overrides(
@@ -625,7 +653,8 @@ def _raw_overrides(
     if isinstance(overrides, Mapping):
         for key, value in overrides.items():
             tp = _field_type(cls, key, source)
-            raw = _deep_merge(raw, _nest(key, _coerce(value, tp, key, source)))
+            value = _checked(cls, key, _coerce(value, tp, key, source), source)
+            raw = _deep_merge(raw, _nest(key, value))
     else:
         for text in overrides:
             key, value = parse_override(cls, text)
@@ -758,57 +787,16 @@ def _describe(
         if _is_config(tp):
             _describe(tp, key + ".", default if has else None, out)
         else:
-            out.append(FieldInfo(key, _type_name(tp), default, has, field_help(cls, name)))
+            limit = limit_of(cls, name)
+            kind = _type_name(tp)
+            if limit is not None:
+                item = int if "int" in kind else float
+                kind = f"{kind}: {limit.describe(item)}" if typing.get_origin(tp) else (
+                    limit.describe(item) + (" or none" if "none" in kind else ""))
+            out.append(FieldInfo(key, kind, default, has, field_help(cls, name)))
 
 
 # ----------------------------------------------------------------------------- TOML output
-
-
-def _toml_str(s: str) -> str:
-    out = ['"']
-    for ch in s:
-        code = ord(ch)
-        if ch == '"':
-            out.append('\\"')
-        elif ch == "\\":
-            out.append("\\\\")
-        elif ch == "\n":
-            out.append("\\n")
-        elif ch == "\t":
-            out.append("\\t")
-        elif code < 0x20 or code == 0x7F:
-            out.append(f"\\u{code:04x}")
-        else:
-            out.append(ch)
-    out.append('"')
-    return "".join(out)
-
-
-def _toml_key(k: str) -> str:
-    return k if _BARE_KEY_RE.fullmatch(k) else _toml_str(k)
-
-
-def _toml_value(v: Any, key: str) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return _toml_str(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x, key) for x in v) + "]"
-    if isinstance(v, Mapping):
-        items = ", ".join(f"{_toml_key(str(k))} = {_toml_value(x, key)}" for k, x in v.items())
-        return "{" + (f" {items} " if items else "") + "}"
-    if v is None:
-        raise ValueError(f"{key}: TOML has no null; a None inside a list or table cannot be saved")
-    raise TypeError(f"{key}: cannot write {_got(v)} as TOML")
 
 
 def to_toml(config: Any) -> str:
@@ -834,24 +822,22 @@ def to_toml(config: Any) -> str:
     lr = 0.01
     <BLANKLINE>
     """
-    lines: list[str] = []
-    _toml_table(config, "", lines)
-    while lines and lines[0] == "":
-        lines.pop(0)
-    return "\n".join(lines) + "\n"
+    if not (dataclasses.is_dataclass(config) and not isinstance(config, type)):
+        raise TypeError(f"config must be a dataclass instance, got {_got(config)}")
+    unset: list[str] = []
+    text = tomli_w.dumps(_without_none(to_dict(config), "", unset))
+    head = "".join(f"# {key} = none  (unset; TOML has no null)\n" for key in unset)
+    return head + text
 
 
-def _toml_table(config: Any, prefix: str, lines: list[str]) -> None:
-    sections = []
-    for name in _fields(type(config)):
-        value = getattr(config, name)
-        if dataclasses.is_dataclass(value) and not isinstance(value, type):
-            sections.append((name, value))
-        elif value is None:
-            lines.append(f"# {name} = none  (unset; TOML has no null)")
+def _without_none(table: Mapping[str, Any], prefix: str, unset: list[str]) -> dict[str, Any]:
+    """``table`` without its None values (their dotted keys go to ``unset``)."""
+    out: dict[str, Any] = {}
+    for k, v in table.items():
+        if v is None:
+            unset.append(prefix + k)
+        elif isinstance(v, Mapping):
+            out[k] = _without_none(v, f"{prefix}{k}.", unset)
         else:
-            lines.append(f"{_toml_key(name)} = {_toml_value(_plain(value), prefix + name)}")
-    for name, value in sections:
-        lines.append("")
-        lines.append(f"[{prefix}{name}]")
-        _toml_table(value, f"{prefix}{name}.", lines)
+            out[k] = v
+    return out

@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import shutil
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
+from sporadic.experiments.limits import Limits, at_least, check_limits, even, greater_than, in_range
 from sporadic.experiments.registry import register
 from sporadic.experiments.rundir import RunDir
 
@@ -53,6 +54,16 @@ class DemoConfig:
     """Longest observed demonstration (lift, push and control episodes), in 0.1 s steps."""
     noise_draws: int = 8
     """Draws of the bootstrap of the observation noise per observed episode."""
+
+    LIMITS: ClassVar[Limits] = {
+        "seed": at_least(0), "video_width": even(in_range(16, 4096)),
+        "video_height": even(in_range(16, 4096)), "max_steps": at_least(2),
+        "approach_ball_traces": at_least(1), "life_seconds": greater_than(0),
+        "guided_budget": greater_than(0), "guided_tests": at_least(1),
+    }
+
+    def __post_init__(self) -> None:
+        check_limits(self)
 
 
 @register("demo", config=DemoConfig)

@@ -61,10 +61,19 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from sporadic.experiments.limits import (
+    PROBABILITY,
+    Limits,
+    at_least,
+    check_limits,
+    greater_than,
+    in_range,
+    odd,
+)
 from sporadic.experiments.registry import register
 from sporadic.experiments.rundir import RunDir, atomic_write_json
 from sporadic.imitation import recognize, recognize_argmax, recognize_greedy
@@ -228,6 +237,23 @@ class PaperConfig:
     """Range (s) of the length of each lost burst (uniform)."""
     wander_seconds: float = 60.0
     """Length of a ``"wander"`` demonstration (random drive commands, no task)."""
+
+    LIMITS: ClassVar[Limits] = {
+        "seed": at_least(0), "imitator_seed": at_least(0), "approach_ball_traces": at_least(1),
+        "life_seconds": greater_than(0), "runs_per_episode": at_least(1),
+        "skill_timeout": greater_than(0), "region_radius": greater_than(0),
+        "smooth": at_least(1), "max_gap": at_least(0), "floor_tolerance": at_least(0),
+        "vote_window": odd(at_least(1)), "vote_prior": in_range(0, 1, low_open=True,
+                                                                 high_open=True),
+        "noise_draws": at_least(2), "theta": PROBABILITY, "min_gap": at_least(1),
+        "min_explained": at_least(0), "evidence_tolerance": at_least(0),
+        "max_steps": at_least(2), "ball_distance": in_range(0, 1e3, low_open=True, ordered=True),
+        "ball_clearance": at_least(0),
+        "vantage_distance": in_range(0, 1e3, low_open=True, ordered=True),
+    }
+
+    def __post_init__(self) -> None:
+        check_limits(self)
 
 
 IMITATOR_VERSION = 4

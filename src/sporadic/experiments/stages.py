@@ -41,7 +41,6 @@ own gives the skills of :func:`~sporadic.skills.explore.learn_approach_ball` /
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import sys
@@ -50,10 +49,18 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from sporadic.experiments.config import ConfigError
+from sporadic.experiments.limits import (
+    Limits,
+    at_least,
+    check_limits,
+    greater_than,
+    in_range,
+)
 from sporadic.experiments.registry import register
 from sporadic.experiments.rundir import RunDir
 
@@ -132,18 +139,6 @@ _TRACE_FILES = {g: f"{n[:-4]}_traces.npz" for g, n in SKILL_FILES.items()}
 
 
 # ----------------------------------------------------------------------------- helpers
-
-
-def _check_int(name: str, value: int, low: int) -> None:
-    if value < low:
-        raise ValueError(f"{name}: expected an int >= {low}; got {value}")
-
-
-def _check_seconds(name: str, value: float, *, zero_ok: bool = False) -> None:
-    ok = math.isfinite(value) and (value >= 0 if zero_ok else value > 0)
-    if not ok:
-        bound = ">= 0" if zero_ok else "> 0"
-        raise ValueError(f"{name}: expected simulated seconds {bound}; got {value}")
 
 
 def _figure(width: float, height: float) -> Any:
@@ -250,8 +245,10 @@ class ExploreConfig:
     progress: bool = True
     """Show a progress bar (on a terminal)."""
 
+    LIMITS: ClassVar[Limits] = {"seed": at_least(0), "n_traces": at_least(1)}
+
     def __post_init__(self) -> None:
-        _check_int("n_traces", self.n_traces, 1)
+        check_limits(self)
 
 
 def _trace_errors(traces: Any, spec: _GoalSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -421,10 +418,13 @@ class LearnSkillsConfig:
     progress: bool = True
     """Show progress bars (on a terminal)."""
 
+    LIMITS: ClassVar[Limits] = {
+        "seed": at_least(0), "approach_ball_traces": at_least(1),
+        "approach_charger_traces": at_least(1), "eval_situations": at_least(0),
+    }
+
     def __post_init__(self) -> None:
-        _check_int("approach_ball_traces", self.approach_ball_traces, 1)
-        _check_int("approach_charger_traces", self.approach_charger_traces, 1)
-        _check_int("eval_situations", self.eval_situations, 0)
+        check_limits(self)
         if self.traces:
             find_traces(self.traces)
 
@@ -697,27 +697,22 @@ class LearnStrategyConfig:
     progress: bool = True
     """Show progress bars (on a terminal)."""
 
+    LIMITS: ClassVar[Limits] = {
+        "seed": at_least(0), "approach_ball_traces": at_least(1),
+        "approach_charger_traces": at_least(1), "adapt_every": at_least(0),
+        "eval_episodes": at_least(0), "life_seconds": greater_than(0),
+        "episode_seconds": greater_than(0), "skill_timeout": greater_than(0),
+        "eval_time_limit": greater_than(0), "drive_trace_seconds": at_least(0),
+        "region_radius": greater_than(0),
+        "battery_range": in_range(0, 1, low_open=True, ordered=True),
+        "drive_trace_battery": in_range(0, 1, low_open=True),
+    }
+
     def __post_init__(self) -> None:
-        _check_int("approach_ball_traces", self.approach_ball_traces, 1)
-        _check_int("approach_charger_traces", self.approach_charger_traces, 1)
-        _check_int("adapt_every", self.adapt_every, 0)
-        _check_int("eval_episodes", self.eval_episodes, 0)
-        _check_seconds("life_seconds", self.life_seconds)
-        _check_seconds("episode_seconds", self.episode_seconds)
-        _check_seconds("skill_timeout", self.skill_timeout)
-        _check_seconds("eval_time_limit", self.eval_time_limit)
-        _check_seconds("drive_trace_seconds", self.drive_trace_seconds, zero_ok=True)
-        if not self.region_radius > 0:
-            raise ValueError(f"region_radius: expected > 0; got {self.region_radius}")
-        lo, hi = self.battery_range
-        if not 0.0 < lo <= hi <= 1.0:
-            raise ValueError(
-                f"battery_range: expected 0 < low <= high <= 1; got {self.battery_range}")
-        if not 0.0 < self.drive_trace_battery <= 1.0:
-            raise ValueError(
-                f"drive_trace_battery: expected a level in (0, 1]; got {self.drive_trace_battery}")
+        check_limits(self)
         if self.handcrafted_skills and self.skills is not None:
-            raise ValueError("handcrafted_skills=true and skills are both set; unset one")
+            raise ConfigError("handcrafted_skills=true and skills are both set; unset one",
+                              key="skills")
         if self.skills is not None:
             if not Path(self.skills).exists():
                 raise ValueError(f"skills: {str(self.skills)!r} does not exist")
