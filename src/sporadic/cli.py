@@ -12,11 +12,12 @@ no traceback. A failing experiment is a bug and shows its traceback (exit code 1
 The entry point ``sporadic = "sporadic.cli:app"`` calls :func:`main`.
 """
 
+import contextlib
 import json
 import re
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -24,6 +25,7 @@ import typer
 
 from sporadic.experiments import registry
 from sporadic.experiments.config import ConfigError, describe, resolve_config
+from sporadic.experiments.rundir import RunDirError
 from sporadic.experiments.sweep import BACKENDS, SweepError
 
 __all__ = ["app", "main", "parse_seeds"]
@@ -92,10 +94,21 @@ JsonOpt = Annotated[
     bool,
     typer.Option("--json", help="Print metrics.json instead of the summary (for scripts)."),
 ]
+ForceOpt = Annotated[
+    bool,
+    typer.Option(
+        "--force",
+        help="Write into OUT even if it holds files no sporadic run wrote (they are kept).",
+    ),
+]
 SetOpt = Annotated[
     list[str] | None,
     typer.Option("--set", "-s", help=_SET_HELP, metavar="KEY=VALUE", show_default=False),
 ]
+
+
+MAX_SEEDS = 100_000
+"""Most seeds one sweep takes (a longer list is a typo, not a sweep)."""
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -107,18 +120,30 @@ def parse_seeds(text: str) -> list[int]:
     ([0, 1, 2], [2, 3, 4], [7], [1, 9])
     """
     t = text.strip()
+
+    def too_many(n: int) -> typer.BadParameter:
+        return typer.BadParameter(
+            f"{text!r} names {n} seeds; a sweep takes at most {MAX_SEEDS}", param_hint="--seeds"
+        )
+
     try:
         if "," in t:
+            if t.count(",") > MAX_SEEDS:
+                raise too_many(t.count(","))
             seeds = [int(p) for p in t.split(",") if p.strip()]
         elif m := re.fullmatch(r"(\d+)\s*[-:]\s*(\d+)", t):
             lo, hi = int(m.group(1)), int(m.group(2))
             if hi < lo:
                 raise ValueError
+            if hi - lo + 1 > MAX_SEEDS:
+                raise too_many(hi - lo + 1)
             seeds = list(range(lo, hi + 1))
         else:
             n = int(t)
             if n < 1:
                 raise ValueError
+            if n > MAX_SEEDS:
+                raise too_many(n)
             seeds = list(range(n))
     except ValueError:
         raise typer.BadParameter(
@@ -129,6 +154,23 @@ def parse_seeds(text: str) -> list[int]:
     if len(set(seeds)) != len(seeds):
         raise typer.BadParameter(f"a seed is repeated in {text!r}", param_hint="--seeds")
     return seeds
+
+
+class _Interrupted(Exception):
+    """Ctrl-C inside a command, carried past Typer (which turns it into a silent exit 130)."""
+
+
+@contextlib.contextmanager
+def _interruptible(out: Path, sweep: bool) -> Iterator[None]:
+    try:
+        yield
+    except KeyboardInterrupt:
+        if sweep:
+            done = len(list((out / "trials").glob("*.json"))) if (out / "trials").is_dir() else 0
+            what = f"{done} finished trials are saved in {out}; rerun the same command to resume"
+        else:
+            what = f"the run in {out} is incomplete (no COMPLETE); rerun to start it again"
+        raise _Interrupted(f"sporadic: interrupted; {what}") from None
 
 
 def _experiment(name: str) -> registry.Experiment:
@@ -156,13 +198,20 @@ def _show_config(exp: registry.Experiment) -> None:
 
 
 def _report(out: Path, title: str | None, exp: registry.Experiment | None = None) -> Path:
+    import warnings
+
     from sporadic.report.html import build_report
     from sporadic.report.terminal import KEY_METRICS
 
-    if exp is None:
-        return build_report(out, title=title)
-    return build_report(out, title=title, what=exp.help,
-                        key_metrics=KEY_METRICS.get(exp.name, ()))
+    kw: dict[str, Any] = {}
+    if exp is not None:
+        kw = {"what": exp.help, "key_metrics": KEY_METRICS.get(exp.name, ())}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        path = build_report(out, title=title, **kw)
+    for w in caught:
+        _error_line(f"sporadic: warning: {w.message}")
+    return path
 
 
 @app.command("report")
@@ -250,6 +299,7 @@ def sweep_cmd(
     overrides: SetOpt = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
     report: Annotated[bool, typer.Option(help="Write OUT/report.html at the end.")] = True,
+    force: ForceOpt = False,
 ) -> None:
     """Run experiment NAME over seeds x conditions; finished trials are kept on restart.
 
@@ -277,18 +327,20 @@ def sweep_cmd(
             )
     cfg = resolve_config(exp.config_cls, config, overrides or ())
     out_dir = out if out is not None else Path("runs") / f"sweep-{name}"
-    result = registry.sweep_experiment(
-        exp,
-        cfg,
-        seed_list,
-        out_dir,
-        conditions=cond_list,
-        backend=backend,
-        n_workers=workers,
-        address=address,
-        progress=progress,
-        console=False,
-    )
+    with _interruptible(out_dir, sweep=True):
+        result = registry.sweep_experiment(
+            exp,
+            cfg,
+            seed_list,
+            out_dir,
+            conditions=cond_list,
+            backend=backend,
+            n_workers=workers,
+            address=address,
+            progress=progress,
+            console=False,
+            force=force,
+        )
     typer.echo(
         f"{len(result.records)} trials in {out_dir} ({result.n_run} run, "
         f"{result.n_skipped} already finished)"
@@ -314,13 +366,15 @@ def _add_experiment_command(exp: registry.Experiment) -> None:
         ] = False,
         report: Annotated[bool, typer.Option(help="Write OUT/report.html at the end.")] = True,
         json_out: JsonOpt = False,
+        force: ForceOpt = False,
     ) -> None:
         if show_config:
             _show_config(exp)
             return
         cfg = resolve_config(exp.config_cls, config, overrides or ())
         t0 = time.perf_counter()
-        metrics = registry.run_experiment(exp, cfg, out)
+        with _interruptible(out, sweep=False):
+            metrics = registry.run_experiment(exp, cfg, out, force=force)
         wall = time.perf_counter() - t0
         page = _report(out, f"sporadic {exp.name}", exp) if report else None
         if json_out:
@@ -371,7 +425,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         _error_line(f"{path}: error: {err.format_message()} (see '{path} --help')")
         return 2
-    except ConfigError as err:
+    except (ConfigError, RunDirError) as err:
         _error_line(f"sporadic: error: {err}")
         return 2
     except SweepError as err:
@@ -379,8 +433,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         for trial_id, tb in list(err.failures.items())[:1]:
             typer.echo(f"--- first failure, {trial_id}:\n{tb}", err=True)
         return 1
-    except typer.Abort:
-        _error_line("sporadic: aborted")
+    except _Interrupted as err:
+        _error_line(str(err))
+        return 130
+    except (typer.Abort, KeyboardInterrupt):
+        _error_line("sporadic: interrupted")
         return 130
     except _CLICK_EXCEPTION as err:
         _error_line(f"sporadic: error: {err.format_message()}")

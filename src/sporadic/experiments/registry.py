@@ -316,13 +316,19 @@ def _as_experiment(exp: Experiment | str) -> Experiment:
 
 
 def run_experiment(
-    exp: Experiment | str, config: Any, out_dir: str | Path, *, console: bool = True
+    exp: Experiment | str,
+    config: Any,
+    out_dir: str | Path,
+    *,
+    console: bool = True,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Run one experiment into run directory ``out_dir`` and return its metrics.
 
     The config is saved first, then ``fn(config, run)`` runs, its metrics go to
     ``metrics.json`` and the run is marked complete. If ``fn`` raises, the run stays
-    incomplete and the exception propagates.
+    incomplete and the exception propagates. ``force``: write into a directory that holds
+    files no sporadic run wrote (see :class:`RunDir`).
     """
     exp = _as_experiment(exp)
     if not isinstance(config, exp.config_cls):
@@ -330,7 +336,7 @@ def run_experiment(
             f"config for {exp.name!r} must be a {exp.config_cls.__name__}, "
             f"got {type(config).__name__}"
         )
-    with RunDir(out_dir, console=console) as run:
+    with RunDir(out_dir, console=console, force=force) as run:
         run.save_config(config)
         run.logger.info("%s: started in %s", exp.name, run.path)
         metrics = exp.fn(config, run)
@@ -423,6 +429,7 @@ def sweep_experiment(
     address: str | None = None,
     progress: bool = True,
     console: bool = True,
+    force: bool = False,
 ) -> SweepResult:
     """Sweep ``exp`` over seeds x conditions into ``out_dir`` (resumable).
 
@@ -431,10 +438,12 @@ def sweep_experiment(
     trials' run directories in ``runs/``, ``results.csv``, ``summary.csv`` and
     ``metrics.json`` holding the per-condition summary; it is marked complete when every
     trial has finished. See :func:`sporadic.experiments.sweep.run_sweep` for the rest.
+    The directory is locked for the sweep (a second sweep into it fails at once) and kept
+    on a rerun, which resumes; ``force`` as in :func:`run_experiment`.
     """
     exp = _as_experiment(exp)
     trials = sweep_trials(exp, config, seeds, conditions)
-    with RunDir(out_dir, console=console) as run:
+    with RunDir(out_dir, console=console, force=force, resume=True) as run:
         run.save_config(config)
         atomic_write_json(
             run.path / "sweep.json",

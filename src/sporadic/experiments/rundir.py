@@ -12,6 +12,21 @@ Layout of a run directory::
       video/           MP4 videos, each with an optional caption sidecar NAME.txt
       models/          learned models
       COMPLETE         written last; a run without it was interrupted and is not trusted
+      .lock            held (an OS file lock) by the run writing the directory
+
+A run directory belongs to one run at a time. :class:`RunDir` takes an exclusive
+``fcntl.flock`` on ``.lock`` before it touches anything, so a second writer (a second run or
+sweep with the same ``--out``) fails at once with :class:`RunDirBusy`; the kernel drops the
+lock when the process ends, however it ends. A directory that holds files no sporadic run
+wrote is refused (:class:`RunDirError`) unless ``force=True`` (``--force``), which writes
+beside them and never deletes them. A rerun into an earlier run's directory starts clean:
+the files that run wrote are removed first (content-keyed caches matching
+:data:`RunDir.KEEP` stay), so nothing stale is taken for the new run's. ``COMPLETE`` lists
+the files the run wrote and is written only by the run that holds the lock.
+
+Nothing follows a link out of a run directory: a directory holding a symbolic link is
+refused, and every path a :class:`RunDir` reads or writes is checked to be a plain path
+inside it (no link on the way, nothing resolving outside).
 
 Every file is written atomically: to a temporary file in the same directory, flushed and
 fsync'ed, then renamed over the target with :func:`os.replace`. A reader therefore sees
@@ -29,6 +44,9 @@ True
 
 import contextlib
 import datetime as _dt
+import errno
+import fcntl
+import fnmatch
 import importlib.metadata
 import json
 import logging
@@ -45,6 +63,8 @@ from typing import IO, Any
 
 __all__ = [
     "RunDir",
+    "RunDirBusy",
+    "RunDirError",
     "atomic_open",
     "atomic_path",
     "atomic_write_bytes",
@@ -55,6 +75,41 @@ __all__ = [
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
+
+
+class RunDirError(ValueError):
+    """A run directory cannot be used as asked; ``str(err)`` is one line fit to print."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(" ".join(message.split()))
+
+
+class RunDirBusy(RunDirError):
+    """Another live process holds the run directory's lock."""
+
+
+def _walk(root: Path) -> tuple[list[str], list[str]]:
+    """Relative paths of the regular files and of the symbolic links under ``root``.
+
+    Links are never followed (``os.walk`` does not descend into linked directories).
+    """
+    files: list[str] = []
+    links: list[str] = []
+    for folder, dirs, names in os.walk(root):
+        base = Path(folder)
+        for name in [*dirs, *names]:
+            p = base / name
+            if p.is_symlink():
+                links.append(str(p.relative_to(root)))
+            elif name in names:
+                files.append(str(p.relative_to(root)))
+    return sorted(files), sorted(links)
+
+
+def _is_ours_hidden(relpath: str) -> bool:
+    """The lock, and the temporary files of atomic writes (``.NAME.xxxx.tmpSUFFIX``)."""
+    name = Path(relpath).name
+    return name == RunDir.LOCK or (name.startswith(".") and ".tmp" in name)
 
 
 def _fsync_dir(path: Path) -> None:
@@ -240,36 +295,190 @@ class RunDir:
     META = "meta.json"
     LOG = "run.log"
     COMPLETE = "COMPLETE"
+    LOCK = ".lock"
     FIGURES = "figures"
     VIDEO = "video"
     MODELS = "models"
 
-    def __init__(self, path: str | Path, *, console: bool = True, level: int = logging.INFO):
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        console: bool = True,
+        level: int = logging.INFO,
+        force: bool = False,
+        resume: bool = False,
+    ):
         self.path = Path(path).absolute()
         self._readonly = False
         self._console = console
         self._level = level
         self._logger: logging.Logger | None = None
+        self._lock_fh: IO[Any] | None = None
+        if self.path.is_symlink():
+            self.path = self.path.resolve()
         if self.path.exists() and not self.path.is_dir():
-            raise ValueError(f"run directory {str(self.path)!r} exists and is not a directory")
-        for sub in (self.FIGURES, self.VIDEO, self.MODELS):
-            (self.path / sub).mkdir(parents=True, exist_ok=True)
-        marker = self.path / self.COMPLETE
-        if marker.exists():
-            marker.unlink()
-            _fsync_dir(self.path)
-        meta = {
-            "started_at": _now(),
-            "host": socket.gethostname(),
-            "pid": os.getpid(),
-            "argv": list(sys.argv),
-            "python": platform.python_version(),
-            "sporadic": _version(),
-            "packages": _package_versions(),
-            # recognize(kernel="auto") reads it; numba (in "packages") decides otherwise
-            "SPORADIC_KERNEL": os.environ.get("SPORADIC_KERNEL"),
-        }
-        self.write_json(self.META, meta)
+            raise RunDirError(f"run directory {str(self.path)!r} exists and is not a directory")
+        created = not self.path.exists()
+        self.path.mkdir(parents=True, exist_ok=True)
+        had_lock = (self.path / self.LOCK).exists()
+        self._lock()
+        try:
+            self._foreign = self._take_over(force=force, resume=resume)
+        except RunDirError:
+            # refused: leave the directory as it was found
+            if not had_lock:
+                with contextlib.suppress(OSError):
+                    (self.path / self.LOCK).unlink()
+            self.release()
+            if created:
+                with contextlib.suppress(OSError):
+                    self.path.rmdir()
+            raise
+        try:
+            for sub in (self.FIGURES, self.VIDEO, self.MODELS):
+                (self.path / sub).mkdir(exist_ok=True)
+            self.run_id = uuid.uuid4().hex
+            meta = {
+                "run_id": self.run_id,
+                "started_at": _now(),
+                "host": socket.gethostname(),
+                "pid": os.getpid(),
+                "argv": list(sys.argv),
+                "python": platform.python_version(),
+                "sporadic": _version(),
+                "packages": _package_versions(),
+                # recognize(kernel="auto") reads it; numba (in "packages") decides otherwise
+                "SPORADIC_KERNEL": os.environ.get("SPORADIC_KERNEL"),
+                # files that were there before this run and are not its own (--force)
+                "foreign": sorted(self._foreign),
+            }
+            self.write_json(self.META, meta)
+        except BaseException:
+            self.release()
+            raise
+
+    # ------------------------------------------------------------------ ownership
+
+    KEEP = ("imitator-*",)
+    """Folder names (glob) a rerun keeps: caches keyed by their content, checked on load."""
+
+    def _lock(self) -> None:
+        lock = self.path / self.LOCK
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+        except OSError as err:
+            if err.errno == errno.ELOOP:
+                raise RunDirError(
+                    f"run directory {str(self.path)!r}: {self.LOCK} is a symbolic link; a run "
+                    "directory may not hold links (remove it)"
+                ) from None
+            raise
+        fh = os.fdopen(fd, "r+")
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.close()
+            raise RunDirBusy(
+                f"run directory {str(self.path)!r} is in use by another run"
+                f"{self._owner()}; wait for it to end or choose another --out"
+            ) from None
+        try:
+            same = os.stat(lock, follow_symlinks=False).st_ino == os.fstat(fh.fileno()).st_ino
+        except FileNotFoundError:
+            same = False
+        if not same:  # a refused run removed the file we locked: lock the new one
+            fh.close()
+            return self._lock()
+        self._lock_fh = fh
+
+    def _owner(self) -> str:
+        try:
+            meta = json.loads((self.path / self.META).read_text(encoding="utf-8"))
+            return f" (pid {meta['pid']} on {meta['host']}, started {meta['started_at']})"
+        except (OSError, ValueError, KeyError, TypeError):
+            return ""
+
+    def release(self) -> None:
+        """Give up the directory's lock (done on exit; the OS does it if the process dies)."""
+        if self._lock_fh is not None:
+            self._lock_fh.close()
+            self._lock_fh = None
+
+    def __del__(self) -> None:
+        # a RunDir dropped without a with-block gives its lock back with it
+        if getattr(self, "_lock_fh", None) is not None:
+            self.release()
+
+    def _kept(self, relpath: str) -> bool:
+        return any(fnmatch.fnmatch(part, pat) for part in Path(relpath).parts[:-1]
+                   for pat in self.KEEP)
+
+    def _take_over(self, *, force: bool, resume: bool) -> set[str]:
+        """Check what the directory holds, clear an earlier run's files; returns the foreign."""
+        files, links = _walk(self.path)
+        if links:
+            target = os.readlink(self.path / links[0])
+            raise RunDirError(
+                f"run directory {str(self.path)!r} holds a symbolic link {links[0]} -> {target}"
+                f"{f' (and {len(links) - 1} more)' if len(links) > 1 else ''}; sporadic neither "
+                "reads nor writes through links in a run directory: remove it"
+            )
+        files = [f for f in files if not _is_ours_hidden(f)]
+        earlier = self._earlier_run()
+        if earlier is None:
+            owned: set[str] = set()
+        else:
+            listed, foreign_then = earlier
+            owned = (set(files) - foreign_then) if listed is None else (set(listed) & set(files))
+            owned |= {f for f in files if f in (self.COMPLETE, self.META, "report.html")}
+            owned |= {f for f in files if self._kept(f)}
+        foreign = set(files) - owned
+        if foreign and not force:
+            shown = ", ".join(sorted(foreign)[:3]) + (", ..." if len(foreign) > 3 else "")
+            what = "a run directory of sporadic that holds" if earlier else "a directory holding"
+            raise RunDirError(
+                f"refusing to write into {str(self.path)!r}: it is {what} {len(foreign)} "
+                f"file(s) no sporadic run wrote ({shown}); choose a new or empty --out, or "
+                "pass --force to write beside them (they are kept; files of the same name are "
+                "replaced)"
+            )
+        if not resume:
+            for rel in sorted(owned):
+                if not self._kept(rel):
+                    (self.path / rel).unlink()
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                (self.path / self.COMPLETE).unlink()
+        for f in files:
+            if _is_ours_hidden(f):
+                with contextlib.suppress(FileNotFoundError):
+                    (self.path / f).unlink()
+        self._prune_empty_dirs()
+        _fsync_dir(self.path)
+        return foreign
+
+    def _earlier_run(self) -> tuple[list[str] | None, set[str]] | None:
+        """(files listed by its COMPLETE or None, files foreign to it) of an earlier run here."""
+        try:
+            meta = json.loads((self.path / self.META).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+        if not (isinstance(meta, dict) and "sporadic" in meta and "started_at" in meta):
+            return None
+        foreign = {str(f) for f in meta.get("foreign", []) if isinstance(f, str)}
+        try:
+            done = json.loads((self.path / self.COMPLETE).read_text(encoding="utf-8"))
+            listed = [str(f) for f in done["files"]]
+        except (OSError, ValueError, KeyError, TypeError):
+            listed = None
+        return listed, foreign
+
+    def _prune_empty_dirs(self) -> None:
+        for folder, dirs, names in os.walk(self.path, topdown=False):
+            if Path(folder) != self.path and not dirs and not names:
+                with contextlib.suppress(OSError):
+                    Path(folder).rmdir()
 
     @classmethod
     def open(cls, path: str | Path) -> "RunDir":
@@ -283,6 +492,8 @@ class RunDir:
         self._console = False
         self._level = logging.INFO
         self._logger = None
+        self._lock_fh = None
+        self._foreign = set()
         return self
 
     def __repr__(self) -> str:
@@ -299,6 +510,7 @@ class RunDir:
                 self._logger.error("run interrupted by %s: %s", exc_type.__name__, exc)
         finally:
             self.close()
+            self.release()
 
     # ------------------------------------------------------------------ paths
 
@@ -333,6 +545,7 @@ class RunDir:
         return self.path / self.CONFIG_TOML
 
     def _child(self, relpath: str | Path) -> Path:
+        """``relpath`` inside the run: no '..', no link on the way, nothing outside."""
         rel = Path(relpath)
         if rel.is_absolute() and rel.is_relative_to(self.path):
             rel = rel.relative_to(self.path)
@@ -340,7 +553,45 @@ class RunDir:
             raise ValueError(
                 f"path must be relative to the run directory without '..', got {str(relpath)!r}"
             )
-        return self.path / rel
+        node = self.path
+        for part in rel.parts:
+            node = node / part
+            if node.is_symlink():
+                raise RunDirError(
+                    f"{str(node)!r} is a symbolic link (to {os.readlink(node)}); sporadic "
+                    "neither reads nor writes through links in a run directory"
+                )
+        if not node.resolve().is_relative_to(self.path.resolve()):
+            raise RunDirError(f"{str(node)!r} resolves outside the run directory {self.path}")
+        return node
+
+    def child(self, relpath: str | Path) -> Path:
+        """The checked path of ``relpath`` inside the run (see the module docstring).
+
+        Raises
+        ------
+        RunDirError
+            If a symbolic link is on the way or the path resolves outside the run.
+        """
+        return self._child(relpath)
+
+    def links(self) -> list[str]:
+        """Relative paths of the symbolic links in the run (which nothing reads or writes)."""
+        return _walk(self.path)[1]
+
+    def read_text(self, relpath: str | Path) -> str:
+        """The UTF-8 text of file ``relpath`` of the run (never through a link)."""
+        fd = os.open(self._child(relpath), os.O_RDONLY | os.O_NOFOLLOW)
+        with os.fdopen(fd, encoding="utf-8") as fh:
+            return fh.read()
+
+    def files(self, relpath: str | Path = ".") -> list[Path]:
+        """The regular files (not links, not hidden) directly in folder ``relpath``."""
+        folder = self.path if str(relpath) in ("", ".") else self._child(relpath)
+        if not folder.is_dir():
+            return []
+        return sorted(p for p in folder.iterdir()
+                      if not p.is_symlink() and p.is_file() and not p.name.startswith("."))
 
     @staticmethod
     def _name(name: str, default_suffix: str, what: str) -> str:
@@ -359,15 +610,15 @@ class RunDir:
 
         Write it with :meth:`save_figure`, or through ``atomic_path(run.figure_path(n))``.
         """
-        return self.figures_dir / self._name(name, ".png", "figure")
+        return self._child(Path(self.FIGURES) / self._name(name, ".png", "figure"))
 
     def video_path(self, name: str) -> Path:
         """Path of video ``name`` in ``video/`` (``.mp4`` added when there is no suffix)."""
-        return self.video_dir / self._name(name, ".mp4", "video")
+        return self._child(Path(self.VIDEO) / self._name(name, ".mp4", "video"))
 
     def model_path(self, name: str) -> Path:
         """Path of model file ``name`` in ``models/`` (no suffix added)."""
-        return self.models_dir / self._name(name, "", "model")
+        return self._child(Path(self.MODELS) / self._name(name, "", "model"))
 
     # ------------------------------------------------------------------ writing
 
@@ -399,9 +650,20 @@ class RunDir:
         return atomic_write_json(target, obj)
 
     def read_json(self, relpath: str | Path) -> Any:
-        """Parse JSON file ``relpath`` of the run."""
-        with self._child(relpath).open(encoding="utf-8") as fh:
-            return json.load(fh)
+        """Parse JSON file ``relpath`` of the run.
+
+        Raises
+        ------
+        RunDirError
+            One line naming the file if it is not valid JSON (truncated, corrupt).
+        """
+        text = self.read_text(relpath)
+        try:
+            return json.loads(text)
+        except ValueError as err:
+            raise RunDirError(
+                f"{str(self._child(relpath))!r} is not valid JSON (truncated or corrupt: {err})"
+            ) from None
 
     @contextlib.contextmanager
     def atomic_path(self, relpath: str | Path) -> Iterator[Path]:
@@ -516,16 +778,34 @@ class RunDir:
     def mark_complete(self) -> Path:
         """Write the ``COMPLETE`` marker; call it last, after every other file is written."""
         self._writable()
-        files = sorted(
-            str(p.relative_to(self.path))
-            for p in self.path.rglob("*")
-            if p.is_file() and p.name != self.COMPLETE and not p.name.startswith(".")
-        )
+        if self._lock_fh is None:
+            raise RunDirError(
+                f"{self!r} no longer holds its lock; only the run that wrote a directory marks "
+                "it complete"
+            )
+        meta = self.read_json(self.META)
+        if not isinstance(meta, dict) or meta.get("run_id") != self.run_id:
+            raise RunDirError(
+                f"{self.path / self.META} was written by another run; not marking "
+                f"{str(self.path)!r} complete"
+            )
+        files = [f for f in _walk(self.path)[0]
+                 if f != self.COMPLETE and not f.startswith(".") and "/." not in f
+                 and f not in self._foreign]
         if self._logger is not None:
             self._logger.info("run complete: %s", self.path)
             for handler in self._logger.handlers:
                 handler.flush()
         return self.write_json(self.COMPLETE, {"completed_at": _now(), "files": files})
+
+    @property
+    def is_run_dir(self) -> bool:
+        """Whether a sporadic run wrote here: its ``meta.json`` is a plain file of a run."""
+        try:
+            meta = self.read_json(self.META)
+        except (OSError, RunDirError):
+            return False
+        return isinstance(meta, dict) and "sporadic" in meta and "started_at" in meta
 
     @property
     def is_complete(self) -> bool:

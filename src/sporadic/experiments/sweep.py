@@ -28,6 +28,12 @@ Backends (``BACKENDS``):
 The trial function alone decides the result from the trial, so the same trials give the
 same metrics on every backend.
 
+Interruptions. Local workers ignore SIGINT: on Ctrl-C the driver records what has finished
+(every finished trial's record is already on disk), terminates its workers and re-raises
+``KeyboardInterrupt`` within a few seconds. A worker watches its parent and exits when the
+driver is gone (killed with SIGKILL, say), so no orphan keeps computing; the trial it was
+running has no record, and the resumed sweep runs it (once).
+
 Examples
 --------
 >>> trials = make_trials(["a", "b"], seeds=2)
@@ -49,6 +55,8 @@ import multiprocessing
 import os
 import pickle
 import re
+import signal
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -225,6 +233,35 @@ def _execute(fn: Callable[[Trial], Mapping[str, Any]], trial: Trial) -> tuple[st
     return "ok", plain, time.perf_counter() - start
 
 
+PARENT_POLL_S = 0.25
+"""How often a local worker checks that the driver is still alive (s)."""
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Initializer of local workers: leave Ctrl-C to the driver, die with the driver."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)  # the driver is gone: nobody will read this trial's result
+
+    threading.Thread(target=watch, name="sporadic-parent-watch", daemon=True).start()
+
+
+def _end_workers(timeout: float = 3.0) -> None:
+    """Terminate this process's multiprocessing children (the pool's workers), then kill."""
+    children = multiprocessing.active_children()
+    for p in children:
+        p.terminate()
+    deadline = time.monotonic() + timeout
+    for p in children:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
+
+
 def _record_path(out_dir: Path, trial: Trial) -> Path:
     return out_dir / TRIALS_DIR / f"{trial.id}.json"
 
@@ -392,7 +429,9 @@ def _run_local(
     advance: Callable[[], None],
 ) -> None:
     ctx = multiprocessing.get_context("spawn")
-    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    pool = cf.ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+    )
     try:
         # Workers are spawned inside submit() and inherit the environment at that moment.
         with _single_threaded_children():
@@ -408,7 +447,10 @@ def _run_local(
             finish(trial, status, payload, elapsed)
             advance()
     except BaseException:
+        # Ctrl-C (or any error): the finished trials are recorded already; end the workers
+        # now rather than wait for the trials they are running
         pool.shutdown(wait=False, cancel_futures=True)
+        _end_workers()
         raise
     pool.shutdown(wait=True)
 

@@ -24,13 +24,15 @@ no external resources.
 import csv
 import datetime as _dt
 import html
+import io
 import json
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
-from sporadic.experiments.rundir import RunDir, atomic_write_text
+from sporadic.experiments.rundir import RunDir, RunDirError, atomic_write_text
 from sporadic.report.markdown import render_markdown
 from sporadic.report.story import Line, Number, is_demo
 from sporadic.report.story import story as _story
@@ -171,8 +173,8 @@ def _table_html(table: Table) -> str:
             f"</table>{note}{notes}</div>")
 
 
-def _read_csv(path: Path) -> tuple[list[dict[str, Any]], int]:
-    with path.open(newline="", encoding="utf-8") as fh:
+def _read_csv(run: RunDir, path: Path) -> tuple[list[dict[str, Any]], int]:
+    with io.StringIO(run.read_text(path), newline="") as fh:
         reader = csv.DictReader(fh)
         rows: list[dict[str, Any]] = []
         total = 0
@@ -196,11 +198,15 @@ def _number(text: str | None) -> Any:
         return text
 
 
-def _read_json(path: Path) -> Any:
+def _read_json(run: RunDir, name: str, problems: list[str] | None = None) -> Any:
+    """JSON file ``name`` of the run; None if missing, or unreadable (noted in ``problems``)."""
+    if not (run.path / name).exists() and not (run.path / name).is_symlink():
+        return None
     try:
-        with path.open(encoding="utf-8") as fh:
-            return json.load(fh)
-    except (OSError, ValueError):
+        return run.read_json(name)
+    except (OSError, RunDirError) as err:
+        if problems is not None:
+            problems.append(str(err))
         return None
 
 
@@ -260,20 +266,14 @@ def _caption(path: Path, captions: Mapping[str, str]) -> str:
         if key in captions:
             return captions[key]
     sidecar = path.with_suffix(".txt")
-    if sidecar.is_file():
+    if sidecar.is_file() and not sidecar.is_symlink():  # never a link's target
         return sidecar.read_text(encoding="utf-8").strip()
     return path.stem.replace("_", " ").replace("-", " ")
 
 
-def _media(folder: Path, suffixes: Iterable[str]) -> list[Path]:
-    if not folder.is_dir():
-        return []
+def _media(run: RunDir, folder: str, suffixes: Iterable[str]) -> list[Path]:
     wanted = tuple(suffixes)
-    return sorted(
-        p
-        for p in folder.iterdir()
-        if p.is_file() and p.suffix.lower() in wanted and not p.name.startswith(".")
-    )
+    return [p for p in run.files(folder) if p.suffix.lower() in wanted]
 
 
 def _lead(paths: list[Path], prefixes: Sequence[str]) -> tuple[list[Path], list[Path]]:
@@ -375,12 +375,18 @@ def build_report(
         ):
             raise TypeError(f"sections must be (heading, text) pairs of strings, got {item!r}")
     opened = RunDir.open(run)
+    if not opened.is_run_dir:
+        raise RunDirError(
+            f"{str(run)!r} is not a run directory (no meta.json written by sporadic); "
+            "the report is written only into run directories"
+        )
     title = title if title is not None else f"Run {run.resolve().name}"
-    meta = _read_json(run / RunDir.META) or {}
-    metrics = _read_json(run / RunDir.METRICS)
+    problems: list[str] = []
+    meta = _read_json(opened, RunDir.META, problems) or {}
+    metrics = _read_json(opened, RunDir.METRICS, problems)
 
     if opened.is_complete:
-        done = _read_json(run / RunDir.COMPLETE) or {}
+        done = _read_json(opened, RunDir.COMPLETE) or {}
         status = (f'<span class="status complete">Complete '
                   f"({html.escape(str(done.get('completed_at', '')))})</span>")
         top_status = ""
@@ -393,8 +399,8 @@ def build_report(
     body = [f"<h1>{html.escape(title)}</h1>",
             _summary_html(metrics, what, top_status, key_metrics)]
 
-    figures = _media(run / RunDir.FIGURES, IMAGE_SUFFIXES)
-    videos = _media(run / RunDir.VIDEO, VIDEO_SUFFIXES)
+    figures = _media(opened, RunDir.FIGURES, IMAGE_SUFFIXES)
+    videos = _media(opened, RunDir.VIDEO, VIDEO_SUFFIXES)
     lead_figs, figures = _lead(figures, LEAD_FIGURES)
     lead_vids, videos = _lead(videos, LEAD_VIDEOS)
     fig5 = [p for p in lead_figs if p.stem.startswith("fig5")]
@@ -420,23 +426,32 @@ def build_report(
         body.append('<section id="metrics"><h2>Numbers in detail</h2><div class=tables>'
                     + "".join(_table_html(t) for t in tables) + "</div></section>")
 
-    for path in sorted(p for p in run.glob("*.csv") if p.is_file()):
-        rows, total = _read_csv(path)
+    for path in (p for p in opened.files() if p.suffix == ".csv"):
+        rows, total = _read_csv(opened, path)
         body.append(
             f'<section class="csv"><h2>{html.escape(path.name)}</h2>'
             f"{_rows_table(rows, total)}</section>"
         )
 
-    config = _read_json(run / RunDir.CONFIG_JSON)
+    config = _read_json(opened, RunDir.CONFIG_JSON, problems)
     if isinstance(config, Mapping) and config:
         body.append(
             '<section id="config"><h2>Config</h2>'
             f"{_kv_table(_flatten(config), ('field', 'value'))}</section>"
         )
-    elif (run / RunDir.CONFIG_TOML).is_file():
-        text = (run / RunDir.CONFIG_TOML).read_text(encoding="utf-8")
+    elif RunDir.CONFIG_TOML in {p.name for p in opened.files()}:
+        text = opened.read_text(RunDir.CONFIG_TOML)
         body.append(f'<section id="config"><h2>Config</h2><pre>{html.escape(text)}</pre></section>')
 
+    problems += [f"skipped the symbolic link {rel} (a run directory's files are never read "
+                 "through links)" for rel in opened.links()]
+    if problems:
+        # never dropped in silence: at the top of the page, and as a warning
+        items = "".join(f"<li>{html.escape(p)}</li>" for p in problems)
+        body.insert(1, f'<section class="status incomplete"><h2>Unreadable files</h2>'
+                       f"<ul>{items}</ul></section>")
+        for p in problems:
+            warnings.warn(f"report of {run}: {p}", RuntimeWarning, stacklevel=2)
     body.append(_provenance_html(run, meta, status))
     page = (
         "<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8>"
@@ -445,4 +460,4 @@ def build_report(
         + "\n".join(body)
         + "\n</body></html>\n"
     )
-    return atomic_write_text(run / filename, page)
+    return atomic_write_text(opened.child(filename), page)
