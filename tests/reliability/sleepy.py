@@ -46,4 +46,5 @@ def sleepy(config: SleepyConfig, run) -> dict:
     return {"slept": config.seconds, "square": config.seed**2}
 
 
-registry.register("sleepy", sleepy, config=SleepyConfig)
+# replace: pytest imports this file as tests.reliability.sleepy, the CLI as sleepy
+registry.register("sleepy", sleepy, config=SleepyConfig, replace=True)

@@ -57,7 +57,10 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
+import shutil
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -75,7 +78,12 @@ from sporadic.experiments.limits import (
     odd,
 )
 from sporadic.experiments.registry import register
-from sporadic.experiments.rundir import RunDir, atomic_write_json
+from sporadic.experiments.rundir import (
+    CORRUPT_ERRORS,
+    RunDir,
+    atomic_write_json,
+    check_archives,
+)
 from sporadic.imitation import recognize, recognize_argmax, recognize_greedy
 from sporadic.imitation.build import (
     ImitatorKnowledge,
@@ -405,9 +413,19 @@ def train_imitator(
     if cache_dir is not None:
         target = Path(cache_dir) / f"imitator-{_training_key(cfg)}"
         if (target / "imitator.json").is_file():
-            if log:
-                log.info("imitator: loaded from %s", target)
-            return TrainedImitator.load(target)
+            try:
+                check_archives(target)
+                cached = TrainedImitator.load(target)
+            except CORRUPT_ERRORS as err:
+                # a cache is only a shortcut: a broken one is dropped and the imitator trained
+                msg = (f"imitator: the cached imitator in {target} is unreadable "
+                       f"({type(err).__name__}: {err}); discarded, training it again")
+                log.warning(msg) if log else warnings.warn(msg, RuntimeWarning, stacklevel=2)
+                shutil.rmtree(target)
+            else:
+                if log:
+                    log.info("imitator: loaded from %s", target)
+                return cached
     t0 = time.perf_counter()
     rng = np.random.default_rng(cfg.imitator_seed)
     learned = learn_approach_ball(n_traces=cfg.approach_ball_traces, rng=rng)
@@ -460,7 +478,13 @@ def train_imitator(
         log.info("imitator: lived %.0f s simulated (%d runs, %d regions) in %.1f s wall",
                  agent.age, len(agent.runs), stats["regions"], t2 - t1)
     if target is not None:
-        imitator.save(target)
+        # saved beside, then renamed into place: a killed save leaves no half cache
+        tmp = target.with_name(f".{target.name}-{os.getpid()}")
+        shutil.rmtree(tmp, ignore_errors=True)
+        imitator.save(tmp)
+        shutil.rmtree(target, ignore_errors=True)
+        os.replace(tmp, target)
+        imitator.path = target
     return imitator
 
 

@@ -62,7 +62,7 @@ from sporadic.experiments.limits import (
     in_range,
 )
 from sporadic.experiments.registry import register
-from sporadic.experiments.rundir import RunDir
+from sporadic.experiments.rundir import RunDir, RunDirError, finished_input, load_checked
 
 __all__ = [
     "GOALS",
@@ -371,6 +371,8 @@ def find_traces(paths: Sequence[str | os.PathLike[str]]) -> dict[str, Path]:
     found: dict[str, Path] = {}
     for raw in paths:
         p = Path(raw)
+        if p.exists():
+            finished_input(p, "traces")
         if p.is_dir():
             files = [q for d in (p, p / RunDir.MODELS) for q in sorted(d.glob("*_traces.npz"))
                      if q.name in by_name]
@@ -395,7 +397,7 @@ def find_traces(paths: Sequence[str | os.PathLike[str]]) -> dict[str, Path]:
                     f"traces: two trace files for {goal}: {str(found[goal])!r} and "
                     f"{str(q)!r}; give one per goal"
                 )
-            found[goal] = q
+            found[goal] = finished_input(q, "traces")
     return found
 
 
@@ -426,7 +428,13 @@ class LearnSkillsConfig:
     def __post_init__(self) -> None:
         check_limits(self)
         if self.traces:
-            find_traces(self.traces)
+            from sporadic.skills.traces import Traces
+
+            try:
+                for path in find_traces(self.traces).values():
+                    load_checked(Traces.load, path, "traces", "run explore again")
+            except RunDirError as err:
+                raise ConfigError(str(err), key="traces") from None
 
 
 def learn_goal(traces: Any, goal: str, rng: np.random.Generator) -> tuple[Any, Any]:
@@ -552,7 +560,7 @@ def _learn_skills(
         rng = np.random.default_rng(seed + spec.seed_offset)
         t0 = time.perf_counter()
         if goal in traces_from:
-            traces = Traces.load(traces_from[goal])
+            traces = load_checked(Traces.load, traces_from[goal], "traces", "run explore again")
             source = str(traces_from[goal])
             log.info("%s: %d traces from %s", spec.name, traces.n_traces, source)
         else:
@@ -636,8 +644,10 @@ def load_learned_skills(path: str | os.PathLike[str]) -> dict[str, Any]:
     """
     from sporadic.skills.learned import LearnedSkill
 
-    folder = _skills_folder(Path(path))
-    return {g: LearnedSkill.load(folder / SKILL_FILES[g], error=_goal_specs()[g].error)
+    folder = _skills_folder(finished_input(path, "skills"))
+    return {g: load_checked(lambda p, g=g: LearnedSkill.load(p, error=_goal_specs()[g].error),
+                            finished_input(folder / SKILL_FILES[g], "skills"), "skills",
+                            "run learn-skills again")
             for g in GOALS}
 
 
@@ -716,7 +726,10 @@ class LearnStrategyConfig:
         if self.skills is not None:
             if not Path(self.skills).exists():
                 raise ValueError(f"skills: {str(self.skills)!r} does not exist")
-            _skills_folder(Path(self.skills))
+            try:
+                load_learned_skills(self.skills)
+            except RunDirError as err:
+                raise ConfigError(str(err), key="skills") from None
 
 
 def _learning_figures_strategy(run: RunDir, log: Any, drive_names: Sequence[str]) -> None:

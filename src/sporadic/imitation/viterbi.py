@@ -16,7 +16,20 @@ def _as_log_vector(name: str, value: object) -> np.ndarray:
         raise ValueError(f"{name} must be a non-empty 1-D array; got shape {arr.shape}")
     if np.isnan(arr).any() or np.isposinf(arr).any():
         raise ValueError(f"{name} must hold log-probabilities (no NaN, no +inf)")
+    _check_not_positive(name, arr)
     return arr
+
+
+_LOG_ONE_TOL = 1e-9
+"""Rounding allowed above log(1) = 0 (a log of a probability computed as 1 + eps)."""
+
+
+def _check_not_positive(name: str, values: np.ndarray) -> None:
+    if values.size and float(values.max()) > _LOG_ONE_TOL:
+        raise ValueError(
+            f"{name} must hold log-probabilities (<= 0), got a largest value of "
+            f"{float(values.max()):.6g}; were probabilities passed? take np.log of them"
+        )
 
 
 def _transition_operator(log_transmat: object, n_states: int) -> MaxPlusOperator:
@@ -31,6 +44,7 @@ def _transition_operator(log_transmat: object, n_states: int) -> MaxPlusOperator
         data = np.asarray(coo.data, dtype=np.float64)
         if np.isnan(data).any() or np.isposinf(data).any():
             raise ValueError("log_transmat must hold log-probabilities (no NaN, no +inf)")
+        _check_not_positive("log_transmat", data)
         return MaxPlusOperator(coo.col, coo.row, data, n_states, n_states)
     dense = np.asarray(log_transmat, dtype=np.float64)
     if dense.shape != (n_states, n_states):
@@ -40,6 +54,7 @@ def _transition_operator(log_transmat: object, n_states: int) -> MaxPlusOperator
         )
     if np.isnan(dense).any() or np.isposinf(dense).any():
         raise ValueError("log_transmat must hold log-probabilities (no NaN, no +inf)")
+    _check_not_positive("log_transmat", dense)
     src, dest = np.nonzero(dense > -np.inf)
     return MaxPlusOperator(dest, src, dense[src, dest], n_states, n_states)
 
@@ -76,7 +91,9 @@ def viterbi(
         an impossible transition. Sparse: the stored entries are log-probabilities (a stored
         ``0.0`` is probability one) and entries that are *not stored* are impossible.
     log_emission : ndarray of shape (T, S)
-        ``log_emission[t, s]`` is :math:`\log P(o_t | s_t = s)`.
+        ``log_emission[t, s]`` is :math:`\log P(o_t | s_t = s)`: a log-likelihood, which may
+        exceed 0 for a density. ``log_startprob`` and ``log_transmat`` are logs of
+        probabilities: a value above 0 (probabilities passed without ``np.log``) is refused.
 
     Returns
     -------

@@ -81,6 +81,10 @@ WALL_MARGIN = (0.5, 0.3)
 """Minimum distance (m) of random robot / ball starts from the walls."""
 PLATFORM_MARGIN = (0.7, 0.35)
 """Minimum distance (m) of random robot / ball starts from the platform's edge."""
+ROBOT_PLATFORM_GAP = 0.15
+"""Least distance (m) of a placed robot's centre from the platform's footprint."""
+PLACE_TOL = 0.005
+"""Tolerance (m) of the placement checks (a ball resting on the floor or the platform)."""
 ON_PLATFORM_TOL = 0.03
 """Height tolerance (m) around the resting height for :meth:`World.ball_on_platform`."""
 
@@ -128,6 +132,12 @@ class WorldConfig:
     """Control step (s); must be an integer multiple of ``timestep``."""
 
     def __post_init__(self):
+        for name in ("field_size", "platform_center", "platform_size", "platform_height",
+                     "charger_center", "charger_radius", "initial_battery", "timestep",
+                     "control_dt"):
+            value = getattr(self, name)
+            if not np.all(np.isfinite(np.asarray(value, dtype=float))):
+                raise ValueError(f"{name} must be finite, got {value!r}")
         if not isinstance(self.n_robots, int | np.integer) or self.n_robots < 1:
             raise ValueError(f"n_robots must be an int >= 1, got {self.n_robots!r}")
         if not isinstance(self.n_balls, int | np.integer) or self.n_balls < 0:
@@ -372,6 +382,12 @@ class World:
         half = 0.5 * self.config.field_size
         if np.any(np.abs(p[:, :2]) > half - 0.25):
             raise ValueError(f"robot_poses must lie inside the field (|x|, |y| < {half - 0.25} m)")
+        for i, xy in enumerate(p[:, :2]):
+            if self._platform_dist(xy) < ROBOT_PLATFORM_GAP:
+                raise ValueError(
+                    f"robot_poses[{i}] = ({xy[0]:g}, {xy[1]:g}) is on or in the platform (its "
+                    f"centre must be >= {ROBOT_PLATFORM_GAP} m from the platform's footprint)"
+                )
         return p
 
     def _check_balls(self, balls) -> np.ndarray:
@@ -385,6 +401,19 @@ class World:
             raise ValueError("ball_positions must be finite")
         if b.shape[1] == 2:
             b = np.column_stack([b, np.full(self.n_balls, BALL_RADIUS)])
+        half = 0.5 * self.config.field_size - BALL_RADIUS
+        top = self.config.platform_height + BALL_RADIUS
+        for j, (x, y, z) in enumerate(b):
+            where = f"ball_positions[{j}] = ({x:g}, {y:g}, {z:g})"
+            if abs(x) > half or abs(y) > half:
+                raise ValueError(f"{where} is outside the field (|x|, |y| <= {half:g} m)")
+            if z < BALL_RADIUS - PLACE_TOL:
+                raise ValueError(f"{where} is below the floor (z >= {BALL_RADIUS} m, its radius)")
+            if self._platform_dist((x, y)) < BALL_RADIUS - PLACE_TOL and z < top - PLACE_TOL:
+                raise ValueError(
+                    f"{where} is inside the platform (over it z >= {top:g} m, the platform's "
+                    "height plus the ball's radius)"
+                )
         return b
 
     def _platform_dist(self, xy: np.ndarray) -> float:
