@@ -45,7 +45,7 @@ def test_sight_matrix_equals_target_visible_for_every_pair():
 def test_a_parked_robot_is_seen_by_nobody_and_a_righted_robot_stands():
     w = World(WorldConfig(n_robots=3, n_balls=1))
     w.reset(seed=0, robot_poses=[[-2.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-2.0, 2.0, 0.0]],
-            ball_positions=[[3.0, 3.0]])
+            ball_positions=[[3.0, -3.0]])  # (3, 3) is inside the platform, which reset refuses
     assert sight_matrix(w)[0, 1]
     park_robot(w, 1)
     assert not sight_matrix(w, ObserverConfig(fov=2 * np.pi, max_range=50.0))[:, 1].any()

@@ -20,8 +20,10 @@ sweep with the same ``--out``) fails at once with :class:`RunDirBusy`; the kerne
 lock when the process ends, however it ends. A directory that holds files no sporadic run
 wrote is refused (:class:`RunDirError`) unless ``force=True`` (``--force``), which writes
 beside them and never deletes them. A rerun into an earlier run's directory starts clean:
-the files that run wrote are removed first (content-keyed caches matching
-:data:`RunDir.KEEP` stay), so nothing stale is taken for the new run's. ``COMPLETE`` lists
+the files that run wrote are removed first, so nothing stale is taken for the new run's;
+only state the stages check before they use it stays: content-keyed caches
+(:data:`RunDir.KEEP`) and checkpoints (:data:`RunDir.CHECKPOINTS`, which a stage resumes
+from only when they match its config). ``COMPLETE`` lists
 the files the run wrote and is written only by the run that holds the lock.
 
 Nothing follows a link out of a run directory: a directory holding a symbolic link is
@@ -449,6 +451,8 @@ class RunDir:
 
     KEEP = ("imitator-*",)
     """Folder names (glob) a rerun keeps: caches keyed by their content, checked on load."""
+    CHECKPOINTS = ("checkpoint*",)
+    """File names (glob) a rerun keeps: checkpoints, used only when they match the config."""
 
     def _lock(self) -> None:
         lock = self.path / self.LOCK
@@ -498,8 +502,9 @@ class RunDir:
             self.release()
 
     def _kept(self, relpath: str) -> bool:
-        return any(fnmatch.fnmatch(part, pat) for part in Path(relpath).parts[:-1]
-                   for pat in self.KEEP)
+        parts = Path(relpath).parts
+        return any(fnmatch.fnmatch(part, pat) for part in parts[:-1] for pat in self.KEEP) or any(
+            fnmatch.fnmatch(parts[-1], pat) for pat in self.CHECKPOINTS)
 
     def _take_over(self, *, force: bool, resume: bool) -> set[str]:
         """Check what the directory holds, clear an earlier run's files; returns the foreign."""

@@ -37,10 +37,11 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from sporadic.experiments.limits import Limits, at_least, check_limits, greater_than, in_range
 from sporadic.experiments.registry import register
 
 __all__ = ["ARMS", "SocietyConfig", "build_society", "society_run", "standalone_test",
@@ -101,7 +102,20 @@ class SocietyConfig:
     video_seconds: float = 60.0
     """Length (simulated s) of the video."""
 
+    LIMITS: ClassVar[Limits] = {
+        "seed": at_least(0), "n_robots": at_least(2), "n_balls": at_least(0),
+        "n_teachers": at_least(1), "horizon": greater_than(0),
+        "checkpoint_every": greater_than(0), "test_every": greater_than(0),
+        "test_starts": at_least(1), "test_time": greater_than(0), "test_pass": at_least(0),
+        "leave_after": at_least(1), "imitator_seed": at_least(0),
+        "approach_ball_traces": at_least(1), "life_seconds": greater_than(0),
+        "own_time": greater_than(0), "tries_per_bout": at_least(1),
+        "bout_every": greater_than(0), "explore_budget": greater_than(0),
+        "min_rise": in_range(0, 1, low_open=True), "video_seconds": greater_than(0),
+    }
+
     def __post_init__(self) -> None:
+        check_limits(self)
         if self.arm not in ARMS:
             raise ValueError(f"arm must be one of {ARMS}; got {self.arm!r}")
         if not 2 <= self.n_robots or not 1 <= self.n_teachers < self.n_robots:
