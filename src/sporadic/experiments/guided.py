@@ -51,14 +51,7 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-from sporadic.experiments.limits import (
-    PROBABILITY,
-    Limits,
-    at_least,
-    check_limits,
-    greater_than,
-    in_range,
-)
+from sporadic.experiments import limits as lim
 from sporadic.experiments.paper import PlatformApproach
 from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
@@ -345,23 +338,23 @@ class GuidedConfig:
     video: bool = False
     """Write a video of one test episode after learning (guided conditions)."""
 
-    LIMITS: ClassVar[Limits] = {
-        "seed": at_least(0), "imitator_seed": at_least(0), "approach_ball_traces": at_least(1),
-        "life_seconds": greater_than(0), "budget": greater_than(0),
-        "tries_per_batch": at_least(1), "practice_time": at_least(0), "n_test": at_least(1),
-        "test_time": greater_than(0), "success_goal": PROBABILITY,
-        "credit_weight": at_least(0), "delta_low": in_range(-2, 0), "delta_high": in_range(0, 2),
-        "hold": in_range(0, 1e4, low_open=True, ordered=True),
-        "actions_per_try": at_least(1), "tries_per_episode": at_least(1),
-        "rest_time": at_least(0), "reach_time": greater_than(0),
-        "follow_time": in_range(0, 1e5, ordered=True), "min_improvement": PROBABILITY,
-        "goal_error": at_least(0), "subgap_epsilon": PROBABILITY, "subgap_min_len": at_least(1),
-        "skill_checks": at_least(1), "precheck_runs": at_least(0), "own_time": greater_than(0),
-        "n_final": at_least(0),
+    LIMITS: ClassVar[lim.Limits] = {
+        **dict.fromkeys(("seed", "imitator_seed", "precheck_runs", "n_final"), lim.at_least(0)),
+        **dict.fromkeys(("approach_ball_traces", "tries_per_batch", "n_test", "actions_per_try",
+                         "tries_per_episode", "subgap_min_len", "skill_checks"),
+                        lim.at_least(1)),
+        **dict.fromkeys(("life_seconds", "budget", "test_time", "reach_time", "own_time"),
+                        lim.greater_than(0)),
+        **dict.fromkeys(("practice_time", "credit_weight", "rest_time", "goal_error"),
+                        lim.at_least(0)),
+        **dict.fromkeys(("success_goal", "min_improvement", "subgap_epsilon"), lim.PROBABILITY),
+        "delta_low": lim.in_range(-2, 0), "delta_high": lim.in_range(0, 2),
+        "hold": lim.in_range(0, 1e4, low_open=True, ordered=True),
+        "follow_time": lim.in_range(0, 1e5, ordered=True),
     }
 
     def __post_init__(self) -> None:
-        check_limits(self)
+        lim.check_limits(self)
         self.exploration()  # the exploration rules' own checks (delta_low <= delta_high...)
 
     def exploration(self) -> GapExplorationConfig:
