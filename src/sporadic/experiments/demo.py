@@ -60,6 +60,7 @@ class DemoConfig:
         "video_height": even(in_range(16, 4096)), "max_steps": at_least(2),
         "approach_ball_traces": at_least(1), "life_seconds": greater_than(0),
         "guided_budget": greater_than(0), "guided_tests": at_least(1),
+        "final_tests": at_least(0), "observe_steps": at_least(2), "noise_draws": at_least(2),
     }
 
     def __post_init__(self) -> None:
