@@ -9,6 +9,8 @@ Write the stage as a function of its config and a :class:`RunDir`, returning a d
 metrics, and register it in its module::
 
     from dataclasses import dataclass, field
+    from typing import ClassVar
+    from sporadic.experiments.limits import Limits, at_least, check_limits
     from sporadic.experiments.registry import register
     from sporadic.experiments.rundir import RunDir
 
@@ -17,6 +19,10 @@ metrics, and register it in its module::
         seed: int = 0
         '''Seed of the run's random generator.'''
         episodes: int = field(default=20, metadata={"help": "Exploration episodes."})
+        LIMITS: ClassVar[Limits] = {"seed": at_least(0), "episodes": at_least(1)}
+
+        def __post_init__(self):
+            check_limits(self)      # every numeric field needs a limit (a test checks)
 
     @register("explore", config=ExploreConfig,
               conditions={"short": {"episodes": 5}, "long": {"episodes": 50}})
