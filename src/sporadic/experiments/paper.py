@@ -258,6 +258,11 @@ class PaperConfig:
         "max_steps": at_least(2), "ball_distance": in_range(0, 1e3, low_open=True, ordered=True),
         "ball_clearance": at_least(0),
         "vantage_distance": in_range(0, 1e3, low_open=True, ordered=True),
+        "motion_xy": greater_than(0), "motion_yaw": greater_than(0),
+        "motion_ball": greater_than(0), "max_track_std": greater_than(0),
+        "noise_scale": at_least(0), "lost_fraction": in_range(0, 1, high_open=True),
+        "burst_seconds": in_range(0, 1e4, low_open=True, ordered=True),
+        "wander_seconds": greater_than(0),
     }
 
     def __post_init__(self) -> None:
