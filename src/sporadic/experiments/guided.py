@@ -47,10 +47,11 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from sporadic.experiments import limits as lim
 from sporadic.experiments.paper import PlatformApproach
 from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
@@ -335,6 +336,25 @@ class GuidedConfig:
     (0: not measured)."""
     video: bool = False
     """Write a video of one test episode after learning (guided conditions)."""
+
+    LIMITS: ClassVar[lim.Limits] = {
+        **dict.fromkeys(("seed", "imitator_seed", "precheck_runs", "n_final"), lim.at_least(0)),
+        **dict.fromkeys(("approach_ball_traces", "tries_per_batch", "n_test", "actions_per_try",
+                         "tries_per_episode", "subgap_min_len", "skill_checks"),
+                        lim.at_least(1)),
+        **dict.fromkeys(("life_seconds", "budget", "test_time", "reach_time", "own_time"),
+                        lim.greater_than(0)),
+        **dict.fromkeys(("practice_time", "credit_weight", "rest_time", "goal_error"),
+                        lim.at_least(0)),
+        **dict.fromkeys(("success_goal", "min_improvement", "subgap_epsilon"), lim.PROBABILITY),
+        "delta_low": lim.in_range(-2, 0), "delta_high": lim.in_range(0, 2),
+        "hold": lim.in_range(0, 1e4, low_open=True, ordered=True),
+        "follow_time": lim.in_range(0, 1e5, ordered=True),
+    }
+
+    def __post_init__(self) -> None:
+        lim.check_limits(self)
+        self.exploration()  # the exploration rules' own checks (delta_low <= delta_high...)
 
     def exploration(self) -> GapExplorationConfig:
         """The exploration rules of this config."""

@@ -57,16 +57,33 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
+import shutil
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from sporadic.experiments.limits import (
+    PROBABILITY,
+    Limits,
+    at_least,
+    check_limits,
+    greater_than,
+    in_range,
+    odd,
+)
 from sporadic.experiments.registry import register
-from sporadic.experiments.rundir import RunDir, atomic_write_json
+from sporadic.experiments.rundir import (
+    CORRUPT_ERRORS,
+    RunDir,
+    atomic_write_json,
+    check_archives,
+)
 from sporadic.imitation import recognize, recognize_argmax, recognize_greedy
 from sporadic.imitation.build import (
     ImitatorKnowledge,
@@ -244,6 +261,28 @@ class PaperConfig:
     """Field, platform and charger of every world of the experiment (the imitator's life,
     the demonstrations, the perspective transform; e.g. ``arena.platform_center=-2,2``)."""
 
+    LIMITS: ClassVar[Limits] = {
+        "seed": at_least(0), "imitator_seed": at_least(0), "approach_ball_traces": at_least(1),
+        "life_seconds": greater_than(0), "runs_per_episode": at_least(1),
+        "skill_timeout": greater_than(0), "region_radius": greater_than(0),
+        "smooth": at_least(1), "max_gap": at_least(0), "floor_tolerance": at_least(0),
+        "vote_window": odd(at_least(1)), "vote_prior": in_range(0, 1, low_open=True,
+                                                                 high_open=True),
+        "noise_draws": at_least(2), "theta": PROBABILITY, "min_gap": at_least(1),
+        "min_explained": at_least(0), "evidence_tolerance": at_least(0),
+        "max_steps": at_least(2), "ball_distance": in_range(0, 1e3, low_open=True, ordered=True),
+        "ball_clearance": at_least(0),
+        "vantage_distance": in_range(0, 1e3, low_open=True, ordered=True),
+        "motion_xy": greater_than(0), "motion_yaw": greater_than(0),
+        "motion_ball": greater_than(0), "max_track_std": greater_than(0),
+        "noise_scale": at_least(0), "lost_fraction": in_range(0, 1, high_open=True),
+        "burst_seconds": in_range(0, 1e4, low_open=True, ordered=True),
+        "wander_seconds": greater_than(0),
+    }
+
+    def __post_init__(self) -> None:
+        check_limits(self)
+
 
 IMITATOR_VERSION = 4
 """Bumped when training changes, so that cached imitators of older code are not reused."""
@@ -417,9 +456,19 @@ def train_imitator(
     if cache_dir is not None:
         target = Path(cache_dir) / f"imitator-{_training_key(cfg)}"
         if (target / "imitator.json").is_file():
-            if log:
-                log.info("imitator: loaded from %s", target)
-            return TrainedImitator.load(target)
+            try:
+                check_archives(target)
+                cached = TrainedImitator.load(target)
+            except CORRUPT_ERRORS as err:
+                # a cache is only a shortcut: a broken one is dropped and the imitator trained
+                msg = (f"imitator: the cached imitator in {target} is unreadable "
+                       f"({type(err).__name__}: {err}); discarded, training it again")
+                log.warning(msg) if log else warnings.warn(msg, RuntimeWarning, stacklevel=2)
+                shutil.rmtree(target)
+            else:
+                if log:
+                    log.info("imitator: loaded from %s", target)
+                return cached
     t0 = time.perf_counter()
     rng = np.random.default_rng(cfg.imitator_seed)
     arena = cfg.arena
@@ -477,7 +526,13 @@ def train_imitator(
         log.info("imitator: lived %.0f s simulated (%d runs, %d regions) in %.1f s wall",
                  agent.age, len(agent.runs), stats["regions"], t2 - t1)
     if target is not None:
-        imitator.save(target)
+        # saved beside, then renamed into place: a killed save leaves no half cache
+        tmp = target.with_name(f".{target.name}-{os.getpid()}")
+        shutil.rmtree(tmp, ignore_errors=True)
+        imitator.save(tmp)
+        shutil.rmtree(target, ignore_errors=True)
+        os.replace(tmp, target)
+        imitator.path = target
     return imitator
 
 

@@ -9,6 +9,8 @@ Write the stage as a function of its config and a :class:`RunDir`, returning a d
 metrics, and register it in its module::
 
     from dataclasses import dataclass, field
+    from typing import ClassVar
+    from sporadic.experiments.limits import Limits, at_least, check_limits
     from sporadic.experiments.registry import register
     from sporadic.experiments.rundir import RunDir
 
@@ -17,6 +19,10 @@ metrics, and register it in its module::
         seed: int = 0
         '''Seed of the run's random generator.'''
         episodes: int = field(default=20, metadata={"help": "Exploration episodes."})
+        LIMITS: ClassVar[Limits] = {"seed": at_least(0), "episodes": at_least(1)}
+
+        def __post_init__(self):
+            check_limits(self)      # every numeric field needs a limit (a test checks)
 
     @register("explore", config=ExploreConfig,
               conditions={"short": {"episodes": 5}, "long": {"episodes": 50}})
@@ -316,13 +322,19 @@ def _as_experiment(exp: Experiment | str) -> Experiment:
 
 
 def run_experiment(
-    exp: Experiment | str, config: Any, out_dir: str | Path, *, console: bool = True
+    exp: Experiment | str,
+    config: Any,
+    out_dir: str | Path,
+    *,
+    console: bool = True,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Run one experiment into run directory ``out_dir`` and return its metrics.
 
     The config is saved first, then ``fn(config, run)`` runs, its metrics go to
     ``metrics.json`` and the run is marked complete. If ``fn`` raises, the run stays
-    incomplete and the exception propagates.
+    incomplete and the exception propagates. ``force``: write into a directory that holds
+    files no sporadic run wrote (see :class:`RunDir`).
     """
     exp = _as_experiment(exp)
     if not isinstance(config, exp.config_cls):
@@ -330,7 +342,7 @@ def run_experiment(
             f"config for {exp.name!r} must be a {exp.config_cls.__name__}, "
             f"got {type(config).__name__}"
         )
-    with RunDir(out_dir, console=console) as run:
+    with RunDir(out_dir, console=console, force=force) as run:
         run.save_config(config)
         run.logger.info("%s: started in %s", exp.name, run.path)
         metrics = exp.fn(config, run)
@@ -423,6 +435,7 @@ def sweep_experiment(
     address: str | None = None,
     progress: bool = True,
     console: bool = True,
+    force: bool = False,
 ) -> SweepResult:
     """Sweep ``exp`` over seeds x conditions into ``out_dir`` (resumable).
 
@@ -431,10 +444,12 @@ def sweep_experiment(
     trials' run directories in ``runs/``, ``results.csv``, ``summary.csv`` and
     ``metrics.json`` holding the per-condition summary; it is marked complete when every
     trial has finished. See :func:`sporadic.experiments.sweep.run_sweep` for the rest.
+    The directory is locked for the sweep (a second sweep into it fails at once) and kept
+    on a rerun, which resumes; ``force`` as in :func:`run_experiment`.
     """
     exp = _as_experiment(exp)
     trials = sweep_trials(exp, config, seeds, conditions)
-    with RunDir(out_dir, console=console) as run:
+    with RunDir(out_dir, console=console, force=force, resume=True) as run:
         run.save_config(config)
         atomic_write_json(
             run.path / "sweep.json",

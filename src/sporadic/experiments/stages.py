@@ -41,7 +41,6 @@ own gives the skills of :func:`~sporadic.skills.explore.learn_approach_ball` /
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import sys
@@ -50,12 +49,20 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from sporadic.experiments.config import ConfigError
+from sporadic.experiments.limits import (
+    Limits,
+    at_least,
+    check_limits,
+    greater_than,
+    in_range,
+)
 from sporadic.experiments.registry import register
-from sporadic.experiments.rundir import RunDir
+from sporadic.experiments.rundir import RunDir, RunDirError, finished_input, load_checked
 
 __all__ = [
     "GOALS",
@@ -132,18 +139,6 @@ _TRACE_FILES = {g: f"{n[:-4]}_traces.npz" for g, n in SKILL_FILES.items()}
 
 
 # ----------------------------------------------------------------------------- helpers
-
-
-def _check_int(name: str, value: int, low: int) -> None:
-    if value < low:
-        raise ValueError(f"{name}: expected an int >= {low}; got {value}")
-
-
-def _check_seconds(name: str, value: float, *, zero_ok: bool = False) -> None:
-    ok = math.isfinite(value) and (value >= 0 if zero_ok else value > 0)
-    if not ok:
-        bound = ">= 0" if zero_ok else "> 0"
-        raise ValueError(f"{name}: expected simulated seconds {bound}; got {value}")
 
 
 def _figure(width: float, height: float) -> Any:
@@ -250,8 +245,10 @@ class ExploreConfig:
     progress: bool = True
     """Show a progress bar (on a terminal)."""
 
+    LIMITS: ClassVar[Limits] = {"seed": at_least(0), "n_traces": at_least(1)}
+
     def __post_init__(self) -> None:
-        _check_int("n_traces", self.n_traces, 1)
+        check_limits(self)
 
 
 def _trace_errors(traces: Any, spec: _GoalSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -374,6 +371,8 @@ def find_traces(paths: Sequence[str | os.PathLike[str]]) -> dict[str, Path]:
     found: dict[str, Path] = {}
     for raw in paths:
         p = Path(raw)
+        if p.exists():
+            finished_input(p, "traces")
         if p.is_dir():
             files = [q for d in (p, p / RunDir.MODELS) for q in sorted(d.glob("*_traces.npz"))
                      if q.name in by_name]
@@ -398,7 +397,7 @@ def find_traces(paths: Sequence[str | os.PathLike[str]]) -> dict[str, Path]:
                     f"traces: two trace files for {goal}: {str(found[goal])!r} and "
                     f"{str(q)!r}; give one per goal"
                 )
-            found[goal] = q
+            found[goal] = finished_input(q, "traces")
     return found
 
 
@@ -421,12 +420,21 @@ class LearnSkillsConfig:
     progress: bool = True
     """Show progress bars (on a terminal)."""
 
+    LIMITS: ClassVar[Limits] = {
+        "seed": at_least(0), "approach_ball_traces": at_least(1),
+        "approach_charger_traces": at_least(1), "eval_situations": at_least(0),
+    }
+
     def __post_init__(self) -> None:
-        _check_int("approach_ball_traces", self.approach_ball_traces, 1)
-        _check_int("approach_charger_traces", self.approach_charger_traces, 1)
-        _check_int("eval_situations", self.eval_situations, 0)
+        check_limits(self)
         if self.traces:
-            find_traces(self.traces)
+            from sporadic.skills.traces import Traces
+
+            try:
+                for path in find_traces(self.traces).values():
+                    load_checked(Traces.load, path, "traces", "run explore again")
+            except RunDirError as err:
+                raise ConfigError(str(err), key="traces") from None
 
 
 def learn_goal(traces: Any, goal: str, rng: np.random.Generator) -> tuple[Any, Any]:
@@ -552,7 +560,7 @@ def _learn_skills(
         rng = np.random.default_rng(seed + spec.seed_offset)
         t0 = time.perf_counter()
         if goal in traces_from:
-            traces = Traces.load(traces_from[goal])
+            traces = load_checked(Traces.load, traces_from[goal], "traces", "run explore again")
             source = str(traces_from[goal])
             log.info("%s: %d traces from %s", spec.name, traces.n_traces, source)
         else:
@@ -636,8 +644,10 @@ def load_learned_skills(path: str | os.PathLike[str]) -> dict[str, Any]:
     """
     from sporadic.skills.learned import LearnedSkill
 
-    folder = _skills_folder(Path(path))
-    return {g: LearnedSkill.load(folder / SKILL_FILES[g], error=_goal_specs()[g].error)
+    folder = _skills_folder(finished_input(path, "skills"))
+    return {g: load_checked(lambda p, g=g: LearnedSkill.load(p, error=_goal_specs()[g].error),
+                            finished_input(folder / SKILL_FILES[g], "skills"), "skills",
+                            "run learn-skills again")
             for g in GOALS}
 
 
@@ -697,31 +707,29 @@ class LearnStrategyConfig:
     progress: bool = True
     """Show progress bars (on a terminal)."""
 
+    LIMITS: ClassVar[Limits] = {
+        "seed": at_least(0), "approach_ball_traces": at_least(1),
+        "approach_charger_traces": at_least(1), "adapt_every": at_least(0),
+        "eval_episodes": at_least(0), "life_seconds": greater_than(0),
+        "episode_seconds": greater_than(0), "skill_timeout": greater_than(0),
+        "eval_time_limit": greater_than(0), "drive_trace_seconds": at_least(0),
+        "region_radius": greater_than(0),
+        "battery_range": in_range(0, 1, low_open=True, ordered=True),
+        "drive_trace_battery": in_range(0, 1, low_open=True),
+    }
+
     def __post_init__(self) -> None:
-        _check_int("approach_ball_traces", self.approach_ball_traces, 1)
-        _check_int("approach_charger_traces", self.approach_charger_traces, 1)
-        _check_int("adapt_every", self.adapt_every, 0)
-        _check_int("eval_episodes", self.eval_episodes, 0)
-        _check_seconds("life_seconds", self.life_seconds)
-        _check_seconds("episode_seconds", self.episode_seconds)
-        _check_seconds("skill_timeout", self.skill_timeout)
-        _check_seconds("eval_time_limit", self.eval_time_limit)
-        _check_seconds("drive_trace_seconds", self.drive_trace_seconds, zero_ok=True)
-        if not self.region_radius > 0:
-            raise ValueError(f"region_radius: expected > 0; got {self.region_radius}")
-        lo, hi = self.battery_range
-        if not 0.0 < lo <= hi <= 1.0:
-            raise ValueError(
-                f"battery_range: expected 0 < low <= high <= 1; got {self.battery_range}")
-        if not 0.0 < self.drive_trace_battery <= 1.0:
-            raise ValueError(
-                f"drive_trace_battery: expected a level in (0, 1]; got {self.drive_trace_battery}")
+        check_limits(self)
         if self.handcrafted_skills and self.skills is not None:
-            raise ValueError("handcrafted_skills=true and skills are both set; unset one")
+            raise ConfigError("handcrafted_skills=true and skills are both set; unset one",
+                              key="skills")
         if self.skills is not None:
             if not Path(self.skills).exists():
                 raise ValueError(f"skills: {str(self.skills)!r} does not exist")
-            _skills_folder(Path(self.skills))
+            try:
+                load_learned_skills(self.skills)
+            except RunDirError as err:
+                raise ConfigError(str(err), key="skills") from None
 
 
 def _learning_figures_strategy(run: RunDir, log: Any, drive_names: Sequence[str]) -> None:
