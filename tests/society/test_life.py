@@ -94,3 +94,51 @@ def test_the_run_directory_resumes_from_its_checkpoint_and_ends_the_same(tmp_pat
     for name in ("provenance.json", "sightings.json"):
         assert (tmp_path / "cut" / name).read_text() == (tmp_path / "full" / name).read_text()
     assert [p[0] for p in full["f_t"]] == [10.0, 20.0]
+
+
+def test_an_acquisition_is_one_deeper_than_the_shallowest_robot_it_learned_from(kind, make_hint):
+    from sporadic.society import Sighting
+
+    soc = build_society(SocietyConfig(**TINY), kind)
+    learner = soc.robots[2]
+    for k, (target, depth) in enumerate([(1, 2), (0, 0), (1, -1)]):
+        soc.sightings.append(Sighting(observer=2, target=target, time=float(k),
+                                      seen_fraction=0.5, n_steps=50, target_depth=depth,
+                                      target_lifted=True, n_links=1))
+    kind_ = (("h_b",), (1,))
+    for k in range(3):
+        learner.hints.add(make_hint(0.0, 0.3, 0.0), None, np.zeros(3), np.zeros((3, 6)), k)
+    soc._acquired(learner, kind_)
+    a = soc.acquisitions[-1]
+    assert (a.learner, a.sightings, a.targets, a.target_depths) == (2, [0, 1, 2], [1, 0, 1],
+                                                                    [2, 0, -1])
+    assert a.depth == learner.depth == 1 and a.kind == "h_b"
+
+
+@pytest.mark.slow
+def test_a_learner_with_a_hint_explores_in_the_shared_world_while_the_others_live(kind):
+    from sporadic.experiments.paper import observe_demonstration
+    from sporadic.imitation import gap_hints
+    from sporadic.society import RecognitionSettings, recognize_window
+    from sporadic.world import WorldConfig
+
+    cfg = SocietyConfig(**TINY, bout_every=1.0)
+    soc = build_society(cfg, kind)
+    learner = soc.robots[1]
+    demo = observe_demonstration(kind.imitator, 0, "lift", cfg.paper())
+    rec, sub = recognize_window(kind.imitator.knowledge, demo.observed, WorldConfig(),
+                                RecognitionSettings(), np.random.default_rng(0))
+    hints = [h for h in gap_hints(rec, sub, moved=kind.moved) if h.goal.novel]
+    assert hints and hints[0].goal.dims == ("h_b",)  # the lift, as in the staged experiment
+    vec = np.column_stack([np.ones(len(sub)) if f == "battery" else sub.field(f)
+                           for f in learner.agent.fields])
+    learner.hints.add(hints[0], rec, sub.wellbeing, vec, 0)
+    modes = set()
+    for _ in range(600):
+        soc.step()
+        modes.add(learner.mode)
+    assert "bout" in modes and learner.n_bouts >= 1
+    phases = {learner.bout.phase} if learner.bout else set()
+    assert learner.explore_seconds > 0 or phases
+    assert soc.robots[2].n_runs > 0 and soc.robots[2].n_bouts == 0  # the other one lives on
+    assert soc.time == pytest.approx(60.0)

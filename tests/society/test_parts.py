@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sporadic.imitation import MissingLink
-from sporadic.imitation.guided import ExplorationGoal, GapHint, StartCondition
 from sporadic.society import (
     ArenaConfig,
     BallReturn,
@@ -124,17 +122,8 @@ def test_no_window_without_a_rise_and_a_window_is_forgotten_out_of_sight():
     assert buf.steps_seen[1] == 100
 
 
-def _hint(o_a_h, o_b_h, start_xb, moved=("x_b",)):
-    change = np.zeros(6)
-    change[3] = 20.0
-    goal = ExplorationGoal(dims=("h_b",), target=np.array([o_b_h]), origin=np.array([o_a_h]),
-                           span=np.array([abs(o_b_h - o_a_h)]), change=change,
-                           scale=np.full(6, 0.01), moved=moved)
-    start = StartCondition(region=0, obs=np.array([start_xb, -0.4, 0.45, o_a_h, 1.0, 0.2]))
-    return GapHint(link=MissingLink(5, 20, 0, 1, "votes"), goal=goal, start=start, path=(0,))
-
-
-def test_hints_of_one_gap_combine_to_their_medians():
+def test_hints_of_one_gap_combine_to_their_medians(make_hint):
+    _hint = make_hint
     pool = HintPool()
     for k, (a, b, xb) in enumerate([(0.0, 0.30, 0.1), (0.02, 0.36, -0.1), (0.01, 0.33, 0.0)]):
         kind = pool.add(_hint(a, b, xb), recognition=k, wellbeing=np.zeros(3),
@@ -148,7 +137,8 @@ def test_hints_of_one_gap_combine_to_their_medians():
     assert hint.goal.error(np.array([0.0, 0.0, 0.0, 0.33, 0.0, 0.0])) == pytest.approx(0.0)
 
 
-def test_only_novel_gaps_are_explored():
+def test_only_novel_gaps_are_explored(make_hint):
+    _hint = make_hint
     pool = HintPool()
     for k in range(3):  # seen three times, but over a field the robot moves itself
         pool.add(_hint(0.0, 0.3, 0.0, moved=("h_b",)), k, np.zeros(3), np.zeros((3, 2)), k)
