@@ -315,7 +315,7 @@ def _tint(world: Any, soc: Any) -> None:
             continue
         body = m.body(f"robot{i}").id
         for g in np.flatnonzero(m.geom_bodyid == body):
-            m.geom_rgba[g, :3] = (0.95, 0.55, 0.1)
+            m.geom_rgba[g, :3] = (0.85, 0.2, 0.85)
 
 
 def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
@@ -410,7 +410,7 @@ def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
         run.set_caption(run.video_path("overview"), (
             f"The arena from above, first {config.video_seconds:.0f} s of arm {config.arm}, "
             f"seed {config.seed}: {config.n_robots} robots, {config.balls} balls; robots "
-            f"that can lift are tinted orange."))
+            f"that can lift are tinted magenta."))
     return out
 
 
