@@ -7,9 +7,11 @@ f(t), t50, t8of9, attribution and the depth ratio from their metrics, means over
 Speed, in one process: a society of N robots (default 10 and 20, arm ``society``) lives
 ``--warmup`` simulated s, then ``--speed-seconds`` more are timed, recording the actuator
 controls of every control step; raw ``mujoco.mj_step(model, data, nstep=50)`` then replays
-those controls from the same state on the same model. ``overhead_ratio`` = society wall /
-raw wall at N = 10; ``rtf_N`` = simulated s per wall s of the whole society; where the time
-goes per part (:attr:`sporadic.society.Society.wall`).
+those controls from the same state on the same model. Times are CPU seconds of this process
+(``time.process_time``: on a shared machine the wall clock measures the other jobs), the two
+loops alternating in ``--chunks`` chunks so that both see the same machine. ``overhead_ratio``
+= society / raw at N = 10; ``rtf_N`` = simulated s per CPU s of the whole society; where the
+time goes per part (:attr:`sporadic.society.Society.wall`).
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/society.py --seeds 0 --arms society \\
         --n 10 --horizon 3600 --out runs/bench-society
@@ -61,31 +63,37 @@ def diffusion(args) -> dict[str, list[dict]]:
     return out
 
 
-def speed(n: int, args) -> dict:
+def speed(n: int, args, kind) -> dict:
     cfg = SocietyConfig(seed=0, n_robots=n, cache_dir=str(args.cache_dir),
                         approach_ball_traces=args.traces, life_seconds=args.life)
-    soc = build_society(cfg, _kind(cfg, Path(args.cache_dir)))
+    soc = build_society(cfg, kind)
     soc.run_until(args.warmup)
     m, w = soc.world.model, soc.world
     kind = mujoco.mjtState.mjSTATE_INTEGRATION
-    state0 = np.empty(mujoco.mj_stateSize(m, kind))
-    mujoco.mj_getState(m, w.data, state0, kind)
     steps = int(round(args.speed_seconds / w.config.control_dt))
-    ctrls = np.empty((steps, m.nu))
-    wall0 = dict(soc.wall)
-    t = time.perf_counter()
-    for k in range(steps):
-        soc.step()
-        ctrls[k] = w.data.ctrl
-    t_soc = time.perf_counter() - t
+    chunk = max(1, steps // args.chunks)
     d = mujoco.MjData(m)
-    mujoco.mj_setState(m, d, state0, kind)
-    mujoco.mj_forward(m, d)
-    t = time.perf_counter()
-    for k in range(steps):
-        d.ctrl[:] = ctrls[k]
-        mujoco.mj_step(m, d, nstep=w.n_substeps)
-    t_raw = time.perf_counter() - t
+    state = np.empty(mujoco.mj_stateSize(m, kind))
+    wall0 = dict(soc.wall)
+    t_soc = t_raw = 0.0
+    done = 0
+    while done < steps:
+        n_k = min(chunk, steps - done)
+        mujoco.mj_getState(m, w.data, state, kind)
+        ctrls = np.empty((n_k, m.nu))
+        t = time.process_time()
+        for k in range(n_k):
+            soc.step()
+            ctrls[k] = w.data.ctrl
+        t_soc += time.process_time() - t
+        mujoco.mj_setState(m, d, state, kind)
+        mujoco.mj_forward(m, d)
+        t = time.process_time()
+        for k in range(n_k):
+            d.ctrl[:] = ctrls[k]
+            mujoco.mj_step(m, d, nstep=w.n_substeps)
+        t_raw += time.process_time() - t
+        done += n_k
     parts = {k: soc.wall[k] - wall0[k] for k in soc.wall}
     return {"n": n, "steps": steps, "society_s": t_soc, "raw_s": t_raw,
             "overhead_ratio": t_soc / t_raw, "rtf": steps * w.config.control_dt / t_soc,
@@ -106,14 +114,18 @@ def main() -> None:
     p.add_argument("--speed-n", type=int, nargs="*", default=[10, 20])
     p.add_argument("--warmup", type=float, default=60.0)
     p.add_argument("--speed-seconds", type=float, default=60.0)
+    p.add_argument("--chunks", type=int, default=6, help="alternations society / raw")
     p.add_argument("--no-diffusion", action="store_true", help="only the speed")
     args = p.parse_args()
 
     res = {} if args.no_diffusion else diffusion(args)
-    sp = {n: speed(n, args) for n in args.speed_n}
+    kcfg = SocietyConfig(cache_dir=str(args.cache_dir), approach_ball_traces=args.traces,
+                         life_seconds=args.life)
+    kind = _kind(kcfg, Path(args.cache_dir)) if args.speed_n else None
+    sp = {n: speed(n, args, kind) for n in args.speed_n}
     for n, r in sp.items():
         parts = " ".join(f"{k}={v:.2f}" for k, v in r["parts_ms_per_step"].items())
-        print(f"N={n}: society {r['society_s']:.1f} s, raw mj_step {r['raw_s']:.1f} s for "
+        print(f"N={n}: society {r['society_s']:.1f} CPU s, raw mj_step {r['raw_s']:.1f} for "
               f"{r['steps']} control steps: overhead {r['overhead_ratio']:.2f}x, RTF "
               f"{r['rtf']:.2f} (raw {r['raw_rtf']:.2f}); ms per step: {parts}")
 

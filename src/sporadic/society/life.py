@@ -161,13 +161,14 @@ class Society:
     def step(self) -> None:
         """One control step of everything (see the module docstring).
 
-        Wall time per part accumulates in :attr:`wall` (``robots``: commands and the robots'
-        own step handling, skill runs and learning included; ``physics``: ``World.step``;
-        ``perception``; ``sight``: sight and the windows; ``recognition``; ``arena``: the ball
-        return).
+        CPU time of this process per part accumulates in :attr:`wall` (seconds of
+        ``time.process_time``, which a loaded shared machine distorts far less than the
+        wall clock; ``robots``: commands and the robots' own step handling, skill runs and
+        learning included; ``physics``: ``World.step``; ``perception``; ``sight``: sight and
+        the windows; ``recognition``; ``arena``: the ball return).
         """
         w, n = self.world, self.world.n_robots
-        clock, wall = time.perf_counter, self.wall
+        clock, wall = time.process_time, self.wall
         t0 = clock()
         cmds = np.zeros((n, 4))
         cmds[:, 2] = 1.0
@@ -255,7 +256,7 @@ class Society:
         k = learner.knowledge
         if learner.agent.n_skills != len(k.skill_names):
             return
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         target = self.robots[j]
         s = Sighting(observer=i, target=j, time=self.time, seen_fraction=ep.visible_fraction,
                      n_steps=len(ep), target_depth=int(target.depth),
@@ -280,7 +281,7 @@ class Society:
             self.c.missing_links[i] += s.n_links
             self.c.false_links[i] += s.false_links
         self.sightings.append(s)
-        self.recognize_wall += time.perf_counter() - t0
+        self.recognize_wall += time.process_time() - t0
 
     def _acquired(self, learner: Learner, kind: tuple) -> None:
         idx = learner.hints.sightings(kind)
