@@ -144,3 +144,18 @@ def test_only_novel_gaps_are_explored(make_hint):
         pool.add(_hint(0.0, 0.3, 0.0, moved=("h_b",)), k, np.zeros(3), np.zeros((3, 2)), k)
     assert pool.best_kind() is None
     assert pool.best_kind(novel_only=False) == (("h_b",), (1,))
+
+
+def test_of_two_novel_gaps_seen_as_often_the_longer_is_explored(make_hint):
+    import dataclasses
+
+    from sporadic.imitation import MissingLink
+
+    pool = HintPool()
+    up = make_hint(0.0, 0.3, 0.0)
+    down = make_hint(0.3, 0.0, 0.0)
+    down = dataclasses.replace(down, link=MissingLink(30, 34, 1, 0, "votes"),  # a short one
+                               goal=dataclasses.replace(down.goal, change=-down.goal.change))
+    pool.add(down, 0, np.zeros(3), np.zeros((3, 2)), 0)
+    pool.add(up, 1, np.zeros(3), np.zeros((3, 2)), 1)
+    assert gap_kind(down) == (("h_b",), (-1,)) and pool.best_kind() == (("h_b",), (1,))

@@ -165,7 +165,7 @@ class HintPool:
         return k
 
     def best_kind(self, novel_only: bool = True) -> tuple | None:
-        """The gap to explore: the novel one seen most often (None: nothing to explore).
+        """The gap to explore: the novel one seen most often, then the longest (or None).
 
         A goal is novel when none of its fields is one the robot's own skills move (for the
         lift: ``h_b``). A gap over fields it moves itself is a new way to a known kind of
@@ -176,8 +176,14 @@ class HintPool:
                  if self.entries[k][0].hint.goal.novel or not novel_only]
         if not kinds:
             return None
+
+        def steps(k: tuple) -> int:
+            return sum(e.hint.link.t_end - e.hint.link.t_start for e in self.entries[k])
+
+        # as the guided experiment orders hints: novel first, then the longer gaps (the lift
+        # rising is longer than the lift coming down after the release)
         return min(kinds, key=lambda k: (not self.entries[k][0].hint.goal.novel,
-                                         -len(self.entries[k]), k))
+                                         -len(self.entries[k]), -steps(k), k))
 
     def sightings(self, kind: tuple) -> list[int]:
         """The sightings whose hints went into ``kind``'s combined hint."""

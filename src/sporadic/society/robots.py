@@ -126,8 +126,9 @@ class LearnerSettings:
     """Tries (reach the start, rest, one random action) per bout of guided exploration."""
     bout_every: float = 20.0
     """Simulated seconds of ordinary living between two bouts."""
-    reach_time: float = 20.0
-    """Seconds one skill may run to reach the start condition."""
+    reach_time: float = 30.0
+    """Seconds one skill may run to reach the start condition (the ball may be across the
+    field, or out of view)."""
     explore_budget: float = 3600.0
     """Simulated seconds of exploration after which it stops exploring a gap."""
     stop_after_deliveries: int = 3
