@@ -368,7 +368,9 @@ def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
     k_ck, k_test = round(config.checkpoint_every / dt), round(config.test_every / dt)
     k_log = round(300.0 / dt)
     t_wall = time.perf_counter()
-    while soc.time < config.horizon - 1e-9:
+    # counted in control steps: MuJoCo's time drifts by rounding (1799.9999... s)
+    k_end = round(config.horizon / dt)
+    while round(soc.time / dt) < k_end:
         soc.step()
         k = round(soc.time / dt)
         if video is not None:
@@ -378,7 +380,7 @@ def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
             else:
                 video.close()
                 video = None
-        if k % k_test == 0 or soc.time >= config.horizon - 1e-9:
+        if k % k_test == 0 or k >= k_end:
             if not state["curve"] or state["curve"][-1]["time"] < round(soc.time, 6):
                 state["curve"].append(_diffusion_point(soc, config))
                 p = state["curve"][-1]

@@ -214,7 +214,8 @@ class Society:
         diffusion tests); it is not part of the society's time.
         """
         dt = self.world.config.control_dt
-        while self.time < t_end - 1e-9:
+        k_end = round(t_end / dt)  # in control steps: MuJoCo's time drifts by rounding
+        while round(self.time / dt) < k_end:
             self.step()
             if callback is not None and every > 0:
                 k = round(self.time / dt)
