@@ -19,8 +19,9 @@ and the unseen steps as gaps (``visible`` False, values 0.0). A window ends when
 robot has been out of sight for ``forget`` seconds, and it never grows beyond ``length``
 seconds (the oldest steps are dropped). When the seen well-being has risen over the
 window -- Alg. 1's e_1 < e_T, with e_1 and e_T the medians of the first and the last
-``ends`` seen values and a rise of at least ``min_rise`` above the noise -- the window is
-*worth imitating*: :meth:`SightBuffers.push` returns it (as an
+``ends`` seen values and a rise of at least ``min_rise`` above the noise, confirmed by
+:func:`sporadic.imitation.worth_imitating` (the one-sided test against the observer's
+well-being noise) -- the window is *worth imitating*: :meth:`SightBuffers.push` returns it (as an
 :class:`~sporadic.world.ObservedEpisode`) and starts a new one.
 """
 
@@ -33,6 +34,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sporadic.imitation import worth_imitating
 from sporadic.world import ObservedEpisode, ObserverConfig, target_visible
 
 __all__ = ["SightConfig", "SightBuffers", "SightWindow", "sight_matrix"]
@@ -267,6 +269,10 @@ class SightBuffers:
                     continue
             if seen[j] and w.seen >= cfg.min_seen:
                 if w.rise() >= cfg.min_rise:
-                    out.append((j, w.episode(j, self.observer, oc), w.truth_labels()))
+                    ep = w.episode(j, self.observer, oc)
+                    # and Alg. 1's condition as the imitation layer tests it, against the noise
+                    if worth_imitating(ep.wellbeing, seen=ep.visible,
+                                       noise_std=oc.wellbeing_noise):
+                        out.append((j, ep, w.truth_labels()))
                     del self.windows[j]
         return out
