@@ -25,10 +25,11 @@ Learner (:class:`Learner`)
     and its votes and SMDP must stay those of the skills it recognises with).
 
     With a hint queued it spends *bouts* of guided exploration in the shared world
-    (:class:`_Bout`, the step-wise form of :class:`~sporadic.imitation.GapExplorer`): reach
-    the gap's start condition with its own skills (the one whose error is lowest at o_a
-    first, then the hint's path), rest with the gripper open, then one random held action
-    over all actuators recorded as a trace; ``tries_per_bout`` tries, or until the start
+    (:class:`_Bout`, the step-wise form of :class:`~sporadic.imitation.GapExplorer`, in its
+    order): rest with the gripper open (not before the first try), reach the gap's start
+    condition with its own skills (the one whose error is lowest at o_a first, then the
+    hint's path), then at once one random held action over all actuators recorded as a
+    trace; ``tries_per_bout`` tries, or until the start
     was missed twice in a row (it is out of reach from where the robot is: no ball near).
     After each bout it fits :func:`~sporadic.imitation.learn_gap_skill` on all its traces
     of that gap; the first fit joins its skills and strategy with Gamma credited
@@ -242,13 +243,19 @@ class _Bout:
         self.seconds = 0.0
         self.n_reached = 0
         self.traces: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        self._begin_try(obs)
+        self._begin_try(obs, first=True)
 
-    # -- phases
-    def _begin_try(self, obs: Observation) -> None:
+    # -- phases, in GapExplorer's order: rest (not before the first try), reach, act
+    def _begin_try(self, obs: Observation, first: bool = False) -> None:
         self.reach_k = 0
-        if self.hint.start.matches(obs):
+        if first:
+            self._after_rest(obs)
+        else:
             self._begin_rest()
+
+    def _after_rest(self, obs: Observation) -> None:
+        if self.hint.start.matches(obs):
+            self.phase = ""  # act from the next step on
         else:
             self._begin_reach(obs)
 
@@ -274,7 +281,7 @@ class _Bout:
             return self.skill.act(obs, actuators)
         if self.phase == "rest":
             return REST.copy()
-        if self.phase == "":  # rest done, start the action from this step's state
+        if self.phase == "":  # at the start: the action begins from this step's state
             self._begin_act(obs, actuators)
         return np.asarray(actuators, dtype=float) + self.A
 
@@ -289,9 +296,10 @@ class _Bout:
         if self.phase == "reach":
             if self.skill.done(obs) or self.steps * dt >= self.l.settings.reach_time:
                 if self.hint.start.matches(obs):
+                    # act at once: stopping first lets the ball roll out of the open paddles
                     self.n_reached += 1
                     self.failed_reaches = 0
-                    self._begin_rest()
+                    self.phase = ""
                 elif self.reach_k + 1 < min(3, len(self.reach_order)):
                     self.reach_k += 1
                     self._begin_reach(obs)
@@ -306,7 +314,7 @@ class _Bout:
             n_min = int(round(cfg.rest_time / dt))
             rested = gripper_at_rest(actuators) and abs(actuators[0]) < 0.05
             if self.steps >= n_min and (rested or self.steps * dt >= 3.0):
-                self.phase = ""
+                self._after_rest(obs)
             return False
         # acting: record the step
         self.I.append(np.asarray(actuators, dtype=float).copy())
