@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sporadic.imitation import MissingLink
-from sporadic.imitation.guided import ExplorationGoal, GapHint, StartCondition
 from sporadic.society import (
     ArenaConfig,
     BallReturn,
@@ -123,17 +121,8 @@ def test_no_window_without_a_rise_and_a_window_is_forgotten_out_of_sight():
     assert buf.steps_seen[1] == 100
 
 
-def _hint(o_a_h, o_b_h, start_xb, moved=("x_b",)):
-    change = np.zeros(6)
-    change[3] = 20.0
-    goal = ExplorationGoal(dims=("h_b",), target=np.array([o_b_h]), origin=np.array([o_a_h]),
-                           span=np.array([abs(o_b_h - o_a_h)]), change=change,
-                           scale=np.full(6, 0.01), moved=moved)
-    start = StartCondition(region=0, obs=np.array([start_xb, -0.4, 0.45, o_a_h, 1.0, 0.2]))
-    return GapHint(link=MissingLink(5, 20, 0, 1, "votes"), goal=goal, start=start, path=(0,))
-
-
-def test_hints_of_one_gap_combine_to_their_medians():
+def test_hints_of_one_gap_combine_to_their_medians(make_hint):
+    _hint = make_hint
     pool = HintPool()
     for k, (a, b, xb) in enumerate([(0.0, 0.30, 0.1), (0.02, 0.36, -0.1), (0.01, 0.33, 0.0)]):
         kind = pool.add(_hint(a, b, xb), recognition=k, wellbeing=np.zeros(3),
@@ -147,9 +136,25 @@ def test_hints_of_one_gap_combine_to_their_medians():
     assert hint.goal.error(np.array([0.0, 0.0, 0.0, 0.33, 0.0, 0.0])) == pytest.approx(0.0)
 
 
-def test_only_novel_gaps_are_explored():
+def test_only_novel_gaps_are_explored(make_hint):
+    _hint = make_hint
     pool = HintPool()
     for k in range(3):  # seen three times, but over a field the robot moves itself
         pool.add(_hint(0.0, 0.3, 0.0, moved=("h_b",)), k, np.zeros(3), np.zeros((3, 2)), k)
     assert pool.best_kind() is None
     assert pool.best_kind(novel_only=False) == (("h_b",), (1,))
+
+
+def test_of_two_novel_gaps_seen_as_often_the_longer_is_explored(make_hint):
+    import dataclasses
+
+    from sporadic.imitation import MissingLink
+
+    pool = HintPool()
+    up = make_hint(0.0, 0.3, 0.0)
+    down = make_hint(0.3, 0.0, 0.0)
+    down = dataclasses.replace(down, link=MissingLink(30, 34, 1, 0, "votes"),  # a short one
+                               goal=dataclasses.replace(down.goal, change=-down.goal.change))
+    pool.add(down, 0, np.zeros(3), np.zeros((3, 2)), 0)
+    pool.add(up, 1, np.zeros(3), np.zeros((3, 2)), 1)
+    assert gap_kind(down) == (("h_b",), (-1,)) and pool.best_kind() == (("h_b",), (1,))

@@ -329,7 +329,7 @@ def _tint(world: Any, soc: Any) -> None:
             continue
         body = m.body(f"robot{i}").id
         for g in np.flatnonzero(m.geom_bodyid == body):
-            m.geom_rgba[g, :3] = (0.95, 0.55, 0.1)
+            m.geom_rgba[g, :3] = (0.85, 0.2, 0.85)
 
 
 def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
@@ -382,7 +382,9 @@ def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
     k_ck, k_test = round(config.checkpoint_every / dt), round(config.test_every / dt)
     k_log = round(300.0 / dt)
     t_wall = time.perf_counter()
-    while soc.time < config.horizon - 1e-9:
+    # counted in control steps: MuJoCo's time drifts by rounding (1799.9999... s)
+    k_end = round(config.horizon / dt)
+    while round(soc.time / dt) < k_end:
         soc.step()
         k = round(soc.time / dt)
         if video is not None:
@@ -392,7 +394,7 @@ def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
             else:
                 video.close()
                 video = None
-        if k % k_test == 0 or soc.time >= config.horizon - 1e-9:
+        if k % k_test == 0 or k >= k_end:
             if not state["curve"] or state["curve"][-1]["time"] < round(soc.time, 6):
                 state["curve"].append(_diffusion_point(soc, config))
                 p = state["curve"][-1]
@@ -424,7 +426,7 @@ def society_run(config: SocietyConfig, run: Any) -> dict[str, Any]:
         run.set_caption(run.video_path("overview"), (
             f"The arena from above, first {config.video_seconds:.0f} s of arm {config.arm}, "
             f"seed {config.seed}: {config.n_robots} robots, {config.balls} balls; robots "
-            f"that can lift are tinted orange."))
+            f"that can lift are tinted magenta."))
     return out
 
 
