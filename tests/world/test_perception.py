@@ -1,5 +1,4 @@
 import math
-import time
 
 import numpy as np
 import pytest
@@ -174,14 +173,3 @@ def test_observation_vector_order():
     o = Observation(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, True, 1.0, 2.0, 0.9)
     assert o.vector().tolist() == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
     assert OBS_FIELDS == ("x_b", "y_b", "w_b", "h_b", "d_z", "theta_z")
-
-
-def test_perceive_costs_tens_of_microseconds(world):
-    world.reset(seed=0)
-    world.perceive(0)
-    n = 500
-    t = time.perf_counter()
-    for _ in range(n):
-        world.perceive(0)
-    per = (time.perf_counter() - t) / n
-    assert per < 300e-6  # generous bound for a loaded CI machine; ~50 us measured

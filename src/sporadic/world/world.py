@@ -421,7 +421,7 @@ class World:
         if np.any(np.abs(p[:, :2]) > half - 0.25):
             raise ValueError(f"robot_poses must lie inside the field (|x|, |y| < {half - 0.25} m)")
         for i, xy in enumerate(p[:, :2]):
-            if self._platform_dist(xy) < ROBOT_PLATFORM_GAP:
+            if self.arena.platform_gap(xy) < ROBOT_PLATFORM_GAP:
                 raise ValueError(
                     f"robot_poses[{i}] = ({xy[0]:g}, {xy[1]:g}) is on or in the platform (its "
                     f"centre must be >= {ROBOT_PLATFORM_GAP} m from the platform's footprint)"
@@ -447,7 +447,7 @@ class World:
                 raise ValueError(f"{where} is outside the field (|x|, |y| <= {half:g} m)")
             if z < BALL_RADIUS - PLACE_TOL:
                 raise ValueError(f"{where} is below the floor (z >= {BALL_RADIUS} m, its radius)")
-            if self._platform_dist((x, y)) < BALL_RADIUS - PLACE_TOL and z < top - PLACE_TOL:
+            if self.arena.platform_gap((x, y)) < BALL_RADIUS - PLACE_TOL and z < top - PLACE_TOL:
                 raise ValueError(
                     f"{where} is inside the platform (over it z >= {top:g} m, the platform's "
                     "height plus the ball's radius)"
