@@ -198,7 +198,7 @@ def test_perceive_equals_previous_implementation_on_scripted_states():
             _assert_identical(world.perceive(i), _reference_perceive(world, i))
     # a gripped, lifted ball (h_b > 0) seen by its own robot and by the others
     world.reset(seed=0, robot_poses=[[0.0, 0.0, 0.0], [2.0, 0.0, math.pi], [0.0, 2.0, -1.5]],
-                ball_positions=[[0.4, 0.0], [3.0, 3.0], [-3.0, 3.0], [1.0, -1.0]])
+                ball_positions=[[0.4, 0.0, R], [3.0, 3.0, 0.41], [-3.0, 3.0, R], [1.0, -1.0, R]])
     for k in range(40):
         world.step([[0.05 if k < 8 else 0.0, 0.0, 1.0 if k < 10 else 0.0,
                      0.0 if k < 20 else 0.4], [0.0] * 4, [0.0] * 4])
