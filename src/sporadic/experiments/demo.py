@@ -13,8 +13,10 @@ Stages, each written into the one run directory:
    the skill it lacks, adds it to its strategy and is tested on the task; its learning
    curve (task success against exploration spent).
 
-The run directory ends with ``metrics.json``, ``figures/``, ``video/`` and ``report.html``
-(built by the CLI after the stage returns).
+The run directory ends with ``metrics.json``, ``figures/`` (the demonstration's perception,
+Fig. 5, the learning curve), ``video/`` (the scripted demonstration, the observed one with
+the true and the recognised skill, the imitator's own delivery) and ``report.html`` (built
+by the CLI after the stage returns).
 """
 
 from __future__ import annotations
@@ -34,10 +36,10 @@ class DemoConfig:
 
     seed: int = 0
     """Seed of every random choice in the demo (starts, exploration, noise)."""
-    video_width: int = 480
-    """Width of the episode video (px, even)."""
-    video_height: int = 360
-    """Height of the episode video (px, even)."""
+    video_width: int = 640
+    """Width of the videos (px, even)."""
+    video_height: int = 480
+    """Height of the videos (px, even)."""
     max_steps: int = 900
     """Longest scripted demonstration, in 0.1 s control steps."""
     approach_ball_traces: int = 1000
@@ -107,6 +109,7 @@ def demo(config: DemoConfig, run: RunDir) -> dict[str, Any]:
                             noise_draws=config.noise_draws, **imitator)
     paper = run_paper_demo(run.path / "paper", paper_cfg, log=log)
     shutil.copyfile(run.path / "paper" / "fig5.png", run.figure_path("fig5_recognition"))
+    _recognition_video(run, config)
     run.write_text(
         "figures/fig5_recognition.txt",
         "Fig. 5: the demonstrator's true skills (top) against what the imitator understood "
@@ -133,4 +136,36 @@ def demo(config: DemoConfig, run: RunDir) -> dict[str, Any]:
         run,
     )
     metrics["guided"]["n_final"] = config.final_tests
+    _learning_curve(run, metrics["guided"], config)
     return metrics
+
+
+def _recognition_video(run: RunDir, config: DemoConfig) -> None:
+    """The observed lift episode, filmed following the demonstrator, captioned true/recognised."""
+    from sporadic.report.videos import recognised_classes, recognition_video
+    from sporadic.world import Episode
+
+    paper = run.path / "paper"
+    episode = Episode.load(paper / "lift.npz")
+    classes = recognised_classes(paper / "lift_recognised.json")["viterbi"]
+    path = run.video_path("recognition")
+    with run.atomic_path(path) as tmp:
+        recognition_video(episode, classes, tmp, size=(config.video_width, config.video_height))
+    run.set_caption(path, "The demonstration the imitator watched (its field of view in yellow "
+                    "on the floor), with the skill the demonstrator ran and what the imitator "
+                    "understood of each step (exact decoder).")
+
+
+def _learning_curve(run: RunDir, guided: dict[str, Any], config: DemoConfig) -> None:
+    """Task success against the exploration spent on the missing link."""
+    from sporadic.report.fig_learning import plot_learning_curves
+
+    curve = guided.get("curve") or []
+    if not curve:
+        return
+    path = run.figure_path("learning_curve")
+    plot_learning_curves({"guided": [curve]}, path, cap=config.guided_budget,
+                         title="Learning the missing skill from the missing link")
+    run.set_caption(path, "Task success (test episodes from fresh starts) against the "
+                    "simulated seconds of exploration spent on the missing link; dashed: the "
+                    "success goal, dotted: the budget.")

@@ -1037,7 +1037,8 @@ def run_paper_demo(out_dir: str | Path, cfg: PaperConfig | None = None, *, log=N
     ----------
     out_dir : path
         Directory for the files (created): ``imitator-*/`` (the trained imitator, unless
-        ``cache_dir`` is given), ``<variant>.npz`` (the recorded episodes), ``fig5.png``,
+        ``cache_dir`` is given), ``<variant>.npz`` (the recorded episodes),
+        ``<variant>_recognised.json`` (each decoder's class of every step), ``fig5.png``,
         ``paper_demo.json``.
     cfg : PaperConfig, optional
         The budget (default ``PaperConfig()``).
@@ -1065,6 +1066,9 @@ def run_paper_demo(out_dir: str | Path, cfg: PaperConfig | None = None, *, log=N
         demo.episode.save(out / f"{variant}.npz")
         r = recognize_episode(imitator, demo, METHODS, cfg)
         recs[variant] = (demo, r)
+        # what each decoder understood at every step, for the captions of the video
+        atomic_write_json(out / f"{variant}_recognised.json",
+                          {m: predicted_classes(r[m].recognition).tolist() for m in DECODERS})
         results[variant] = {
             "steps": len(demo.episode), "delivered": demo.delivered,
             "visible_fraction": round(demo.observed.visible_fraction, 3),

@@ -7,9 +7,11 @@ the demonstrator's active skill as the ground-truth label), and writes
 
 * ``episode.npz`` -- the recording (format ``sporadic-episode``, see
   :mod:`sporadic.world.recording`);
-* ``episode.mp4`` -- the ``overview`` camera, replayed from the recorded ``qpos``;
+* ``episode.mp4`` -- a camera following the robot, replayed from the recorded ``qpos``,
+  with the true skill in a caption bar;
 * ``perception.png`` -- the robot's perception o = (x_b, y_b, w_b, h_b, d_z, theta_z)
-  over time, with the true skill shaded behind it and the no-ball-in-view steps marked;
+  over time, with the true skill shaded behind it and the no-ball-in-view steps marked
+  (:func:`sporadic.report.fig_perception.plot_perception`);
 * ``world_demo.json`` -- what happened (delivered, steps, time, labels' durations).
 
 Every file is written atomically. The run is a function of ``seed``.
@@ -25,16 +27,9 @@ import numpy as np
 
 from sporadic.experiments.rundir import atomic_path, atomic_write_json
 from sporadic.skills.handcrafted import IDLE, ScriptedDemonstrator
-from sporadic.world import Episode, EpisodeRecorder, World, WorldConfig, render_episode_video
+from sporadic.world import EpisodeRecorder, World, WorldConfig, render_episode_video
 
-__all__ = ["WorldDemoResult", "plot_perception", "run_world_demo"]
-
-SKILL_COLOURS = {
-    "approach_ball": "#9ecae1",
-    "lift_ball": "#fdae6b",
-    "approach_goal": "#a1d99b",
-}
-"""Shading of each ground-truth skill in the perception plot."""
+__all__ = ["WorldDemoResult", "run_world_demo"]
 
 
 @dataclass(frozen=True)
@@ -63,73 +58,6 @@ class WorldDemoResult:
     steps: int
     sim_time: float
     tipped: bool
-
-
-def _spans(labels: np.ndarray) -> list[tuple[int, int, str]]:
-    """Maximal runs ``(start, stop, label)`` of equal labels."""
-    out: list[tuple[int, int, str]] = []
-    start = 0
-    for k in range(1, len(labels) + 1):
-        if k == len(labels) or labels[k] != labels[start]:
-            out.append((start, k, str(labels[start])))
-            start = k
-    return out
-
-
-def plot_perception(episode: Episode, path: str | os.PathLike[str], robot: int = 0) -> Path:
-    """Plot robot ``robot``'s perception over time with the true skill shaded; PNG.
-
-    Parameters
-    ----------
-    episode : Episode
-        A recording.
-    path : str or PathLike
-        Output ``.png`` file, written atomically.
-    robot : int
-        Which robot's perception.
-
-    Returns
-    -------
-    Path
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch
-
-    fields = episode.header.get("obs_fields", ["x_b", "y_b", "w_b", "h_b", "d_z", "theta_z"])
-    units = {"h_b": "m", "d_z": "m", "theta_z": "rad"}
-    t = episode.times
-    labels = episode.labels[:, robot]
-    spans = _spans(labels)
-    no_ball = ~episode.ball_in_view[:, robot]
-    fig, axes = plt.subplots(len(fields), 1, figsize=(9, 1.6 * len(fields)), sharex=True)
-    dt = float(episode.header.get("control_dt", 0.1))
-    for k, (ax, name) in enumerate(zip(axes, fields, strict=True)):
-        for a, b, lab in spans:
-            if lab in SKILL_COLOURS:
-                ax.axvspan(t[a] - dt, t[b - 1], color=SKILL_COLOURS[lab], alpha=0.6, lw=0)
-        y = episode.obs[:, robot, k]
-        ax.plot(t, y, color="k", lw=1.0)
-        if k < 3 and no_ball.any():
-            ax.plot(t[no_ball], y[no_ball], "|", color="#d62728", ms=4)
-        unit = units.get(name)
-        ax.set_ylabel(f"{name} ({unit})" if unit else name)
-        ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("time (s)")
-    handles = [Patch(color=c, alpha=0.6, label=n) for n, c in SKILL_COLOURS.items()]
-    handles.append(plt.Line2D([], [], marker="|", ls="", color="#d62728", label="no ball in view"))
-    fig.suptitle("perception o of the demonstrator, true skill shaded", y=0.995)
-    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.97), ncol=4,
-               frameon=False, fontsize=8)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.95))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
 
 
 def run_world_demo(
@@ -194,12 +122,15 @@ def run_world_demo(
             if after > settle_steps:
                 break
         obs = world.perceive(0)
+    from sporadic.report.fig_perception import SKILL_COLOURS, plot_perception
+    from sporadic.report.videos import skill_captions
+
     episode = rec.episode()
     ep_path = episode.save(out / "episode.npz")
     video = out / "episode.mp4"
     with atomic_path(video) as tmp:
         render_episode_video(episode, world, tmp, width=video_size[0], height=video_size[1],
-                             stride=video_stride)
+                             stride=video_stride, captions=skill_captions(episode))
     plot = plot_perception(episode, out / "perception.png")
     durations = {
         lab: round(float(np.sum(episode.labels[:, 0] == lab)) * cfg.control_dt, 3)

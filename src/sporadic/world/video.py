@@ -8,14 +8,26 @@ Two ways to make one:
   ``MjData`` (``mj_forward``, kinematics only) and render it. The world's own state is
   never touched, and the frames are the same as live ones for the same states.
 
+What a person can see: by default the camera is a :class:`FollowCamera` that follows the
+acting robot at 2.5-4.5 m, framing it and the ball nearest to it, so that robot and ball
+are large enough to see the grip and the lift (a Pioneer is 60-110 px long on a 640 x 480
+frame; ``tests/world/test_video.py`` holds it to at least 40 px); a camera of the model
+(``"overview"``, a robot's ``"robot0_cam"``) can be named instead. A :class:`FieldOfView`
+draws a robot's camera cone on the floor (who sees what in a recognition video), and a
+caption bar over the top of each frame can say what is going on (the skill being run,
+true and recognised).
+
 Rendering uses :class:`mujoco.Renderer`; on a machine without a display set
 ``MUJOCO_GL=egl`` (Mesa renders on the CPU) before MuJoCo is first imported -- the
-`make` targets do. Frames come from the ``overview`` camera by default.
+`make` targets do.
 """
 
 from __future__ import annotations
 
+import math
 import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -25,7 +37,211 @@ import numpy as np
 if TYPE_CHECKING:
     from sporadic.world.recording import Episode
 
-__all__ = ["VideoRecorder", "read_video_frames", "render_episode_video"]
+__all__ = [
+    "FieldOfView",
+    "FollowCamera",
+    "VideoRecorder",
+    "caption_frame",
+    "read_video_frames",
+    "render_episode_video",
+]
+
+Caption = str | tuple[str, str] | None
+"""A caption bar's text: one line, two lines (first, second), or None for no bar."""
+
+
+@dataclass(frozen=True)
+class FollowCamera:
+    """A camera that follows a robot and frames the ball nearest to it.
+
+    The camera looks at a point between the robot and that ball (at most ``reach`` m ahead
+    of the robot), from a distance that grows with their separation within ``distance``,
+    both smoothed from frame to frame; its azimuth is fixed at the first frame, from the
+    side of the robot's heading, so the picture does not spin.
+
+    Parameters
+    ----------
+    robot : int
+        The robot to follow.
+    distance : (float, float)
+        Nearest and farthest distance (m) of the camera from the point it looks at.
+    elevation : float
+        Degrees below the horizon.
+    side : float
+        Degrees between the robot's first heading and the camera's azimuth (from
+        behind and to the side: the gripper stays in view).
+    reach : float
+        Farthest (m) the look-at point moves from the robot toward the ball.
+    smoothing : float
+        Weight of the previous frame's look-at point and distance, in [0, 1).
+    """
+
+    robot: int = 0
+    distance: tuple[float, float] = (2.5, 4.5)
+    elevation: float = 35.0
+    side: float = 60.0
+    reach: float = 1.5
+    smoothing: float = 0.85
+
+    def __post_init__(self) -> None:
+        lo, hi = self.distance
+        if not 0.3 <= lo <= hi:
+            raise ValueError(f"distance must be (near, far) with 0.3 <= near <= far, got "
+                             f"{self.distance}")
+        if not 0.0 <= self.smoothing < 1.0:
+            raise ValueError(f"smoothing must be in [0, 1), got {self.smoothing}")
+        if not 0.0 < self.elevation < 90.0:
+            raise ValueError(f"elevation must be in (0, 90) degrees, got {self.elevation}")
+
+
+@dataclass(frozen=True)
+class FieldOfView:
+    """A robot's field of view drawn on the floor: a translucent wedge from its camera.
+
+    Parameters
+    ----------
+    robot : int
+        Whose field of view.
+    fov : float
+        Full opening angle (rad); the observer's camera has 60 degrees.
+    range : float
+        Length (m) of the wedge.
+    """
+
+    robot: int = 1
+    fov: float = math.radians(60.0)
+    range: float = 8.0
+    rgba: tuple[float, float, float, float] = (1.0, 0.85, 0.2, 0.16)
+    """Colour and opacity of the wedge; its two edges are drawn opaque."""
+
+
+_FAN = 16  # triangles of the wedge
+
+
+def _body(model: mujoco.MjModel, name: str) -> int:
+    return int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name))
+
+
+class _Rig:
+    """Points the camera and adds the decorations, frame by frame (live and replay alike)."""
+
+    def __init__(self, model: mujoco.MjModel, camera: str | int | FollowCamera,
+                 fov: FieldOfView | None) -> None:
+        self.follow = camera if isinstance(camera, FollowCamera) else None
+        self.camera: int | mujoco.MjvCamera
+        for r in [*([self.follow.robot] if self.follow else []), *([fov.robot] if fov else [])]:
+            if _body(model, f"robot{r}") < 0:
+                raise ValueError(f"robot {r} is not in the model (no body 'robot{r}')")
+        if self.follow is None:
+            self.camera = _camera_id(model, camera)  # type: ignore[arg-type]
+        else:
+            cam = mujoco.MjvCamera()
+            cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+            cam.elevation = -self.follow.elevation
+            self.camera = cam
+            self._robot = _body(model, f"robot{self.follow.robot}")
+            self._balls = [b for j in range(model.nbody) if (b := _body(model, f"ball{j}")) >= 0]
+        self.fov = fov
+        self._fov_body = _body(model, f"robot{fov.robot}") if fov else -1
+        self._state: tuple[np.ndarray, float] | None = None
+
+    def aim(self, data: mujoco.MjData) -> None:
+        f = self.follow
+        if f is None:
+            return
+        me = data.xpos[self._robot, :2].copy()
+        target, dist = me, f.distance[0]
+        if self._balls:
+            balls = data.xpos[self._balls, :2]
+            gap = balls[np.argmin(np.linalg.norm(balls - me, axis=1))] - me
+            norm = float(np.linalg.norm(gap))
+            target = me + gap * min(1.0, f.reach / norm) * 0.5 if norm > 1e-9 else me
+            dist = float(np.clip(f.distance[0] + 0.5 * norm, *f.distance))
+        cam = self.camera
+        assert isinstance(cam, mujoco.MjvCamera)
+        if self._state is None:
+            xmat = data.xmat[self._robot]
+            cam.azimuth = math.degrees(math.atan2(xmat[3], xmat[0])) + f.side
+            look = target
+        else:
+            a = f.smoothing
+            look = a * self._state[0] + (1.0 - a) * target
+            dist = a * self._state[1] + (1.0 - a) * dist
+        self._state = (look, dist)
+        cam.lookat[:] = [look[0], look[1], 0.2]
+        cam.distance = dist
+
+    def decorate(self, scene: mujoco.MjvScene, data: mujoco.MjData) -> None:
+        fov = self.fov
+        if fov is None:
+            return
+        xmat = data.xmat[self._fov_body]
+        yaw = math.atan2(xmat[3], xmat[0])
+        apex = np.array([*data.xpos[self._fov_body, :2], 0.004])
+        angles = np.linspace(yaw - fov.fov / 2, yaw + fov.fov / 2, _FAN + 1)
+        rgba = np.asarray(fov.rgba, dtype=np.float32)
+        for a0, a1 in zip(angles[:-1], angles[1:], strict=True):
+            if scene.ngeom >= scene.maxgeom:
+                break
+            e1 = np.array([math.cos(a0), math.sin(a0), 0.0])
+            e2 = np.array([math.cos(a1), math.sin(a1), 0.0])
+            # a triangle geom spans size[0] along its frame's x axis and size[1] along y
+            mat = np.column_stack([e1, e2, [0.0, 0.0, 1.0]]).ravel()
+            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_TRIANGLE,
+                                np.array([fov.range, fov.range, 0.0]), apex, mat, rgba)
+            scene.ngeom += 1
+        edge = np.array([*fov.rgba[:3], 0.9], dtype=np.float32)
+        for a in (angles[0], angles[-1]):
+            if scene.ngeom >= scene.maxgeom:
+                break
+            g = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
+                                np.eye(3).ravel(), edge)
+            end = apex + fov.range * np.array([math.cos(a), math.sin(a), 0.0])
+            mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.02, apex, end)
+            scene.ngeom += 1
+
+    def render(self, renderer: mujoco.Renderer, data: mujoco.MjData,
+               caption: Caption = None) -> np.ndarray:
+        self.aim(data)
+        renderer.update_scene(data, camera=self.camera)
+        self.decorate(renderer.scene, data)
+        frame = renderer.render()
+        return frame if caption is None else caption_frame(frame, caption)
+
+
+_FONTS: dict[int, Any] = {}
+
+
+def caption_frame(frame: np.ndarray, caption: Caption) -> np.ndarray:
+    """``frame`` with a dark caption bar over its top: one line, or two for (first, second).
+
+    Examples
+    --------
+    >>> out = caption_frame(np.full((120, 160, 3), 200, np.uint8), ("true: lift", "seen: link"))
+    >>> out.shape, bool(out[2, 80].max() < 60), bool(out[100, 80].min() == 200)
+    ((120, 160, 3), True, True)
+    """
+    from PIL import Image, ImageDraw, ImageFont
+
+    if caption is None:
+        return frame
+    rows = [caption] if isinstance(caption, str) else [c for c in caption if c]
+    h, w = frame.shape[:2]
+    line = max(12, h // 20)
+    size = max(9, int(line * 0.8))
+    if size not in _FONTS:
+        _FONTS[size] = ImageFont.load_default(size=size)
+    font = _FONTS[size]
+    img = Image.fromarray(np.ascontiguousarray(frame))
+    draw = ImageDraw.Draw(img, "RGBA")
+    pad = max(2, line // 5)
+    draw.rectangle([0, 0, w, len(rows) * line + 2 * pad], fill=(20, 24, 32, 215))
+    colours = [(255, 255, 255), (255, 214, 102)]
+    for k, text in enumerate(rows):
+        draw.text((2 * pad, pad + (k + 0.5) * line), text, fill=colours[min(k, 1)], font=font,
+                  anchor="lm")
+    return np.asarray(img)
 
 
 def _check_size(width: int, height: int) -> None:
@@ -90,12 +306,18 @@ class VideoRecorder:
         The world to film (its ``model`` and ``data`` are read, never written).
     path : str or PathLike
         Output ``.mp4`` file.
-    camera : str or int
-        Camera name or id; ``"overview"`` by default.
+    camera : FollowCamera, str or int
+        A :class:`FollowCamera` (default: following robot 0), or a camera of the model by
+        name or id (``"overview"``).
     width, height : int
         Frame size in pixels, even.
     fps : float, optional
         Frames per second; default ``1 / CONTROL_DT`` (real time).
+    fov : FieldOfView, optional
+        A robot's field of view to draw on the floor.
+    caption : callable, optional
+        ``caption(world)`` -> the caption bar's text (a string or (left, right)) of each
+        frame; :meth:`capture`'s own ``caption`` wins.
 
     Examples
     --------
@@ -104,7 +326,7 @@ class VideoRecorder:
         with VideoRecorder(world, "run.mp4") as video:
             for _ in range(100):
                 world.step(commands)
-                video.capture()
+                video.capture(caption=f"t = {world.time:.1f} s")
     """
 
     def __init__(
@@ -112,26 +334,30 @@ class VideoRecorder:
         world: Any,
         path: str | os.PathLike[str],
         *,
-        camera: str | int = "overview",
+        camera: str | int | FollowCamera | None = None,
         width: int = 640,
         height: int = 480,
         fps: float | None = None,
+        fov: FieldOfView | None = None,
+        caption: Callable[[Any], Caption] | None = None,
     ) -> None:
         _check_size(width, height)
         self.world = world
         self.path = Path(path)
-        self.camera = _camera_id(world.model, camera)
+        self._rig = _Rig(world.model, FollowCamera() if camera is None else camera, fov)
         self.fps = _fps_or_default(fps, float(world.config.control_dt))
+        self.caption = caption
         self._renderer = _make_renderer(world.model, width, height)
         self._writer = _open_writer(self.path, self.fps)
         self.n_frames = 0
 
-    def capture(self) -> np.ndarray:
+    def capture(self, caption: Caption = None) -> np.ndarray:
         """Render the world's current state, append it to the video, return the frame."""
         if self._writer is None:
             raise ValueError(f"VideoRecorder for {self.path} is closed; open a new one")
-        self._renderer.update_scene(self.world.data, camera=self.camera)
-        frame = self._renderer.render()
+        if caption is None and self.caption is not None:
+            caption = self.caption(self.world)
+        frame = self._rig.render(self._renderer, self.world.data, caption)
         self._writer.append_data(frame)
         self.n_frames += 1
         return frame
@@ -156,11 +382,13 @@ def render_episode_video(
     model: Any,
     path: str | os.PathLike[str],
     *,
-    camera: str | int = "overview",
+    camera: str | int | FollowCamera | None = None,
     width: int = 640,
     height: int = 480,
     fps: float | None = None,
     stride: int = 1,
+    fov: FieldOfView | None = None,
+    captions: Sequence[Caption] | Callable[[int], Caption] | None = None,
 ) -> Path:
     """Replay a recorded episode's ``qpos`` and write it as an mp4.
 
@@ -173,14 +401,19 @@ def render_episode_video(
         episode's config, or its ``model``).
     path : str or PathLike
         Output ``.mp4`` file.
-    camera : str or int
-        Camera name or id.
+    camera : FollowCamera, str or int
+        A :class:`FollowCamera` (default: following robot 0) or a camera of the model.
     width, height : int
         Frame size in pixels, even.
     fps : float, optional
         Frames per second; default real time, ``1 / (stride * control_dt)``.
     stride : int
         Render every ``stride``-th step.
+    fov : FieldOfView, optional
+        A robot's field of view to draw on the floor.
+    captions : sequence or callable, optional
+        The caption bar of step ``k``: ``captions[k]`` or ``captions(k)`` (text or
+        (left, right); None: no bar).
 
     Returns
     -------
@@ -198,9 +431,12 @@ def render_episode_video(
             f"episode qpos has {episode.qpos.shape[1]} columns but the model has nq={mj_model.nq}; "
             "pass the model the episode was recorded with"
         )
+    if captions is not None and not callable(captions) and len(captions) != len(episode):
+        raise ValueError(f"captions has {len(captions)} entries for an episode of "
+                         f"{len(episode)} steps; give one per step")
     dt = float(episode.header.get("control_dt", 0.1)) * stride
     fps_value = _fps_or_default(fps, dt)
-    cam = _camera_id(mj_model, camera)
+    rig = _Rig(mj_model, FollowCamera() if camera is None else camera, fov)
     data = mujoco.MjData(mj_model)
     out = Path(path)
     renderer = _make_renderer(mj_model, width, height)
@@ -210,8 +446,9 @@ def render_episode_video(
             data.qpos[:] = episode.qpos[k]
             data.qvel[:] = episode.qvel[k]
             mujoco.mj_forward(mj_model, data)
-            renderer.update_scene(data, camera=cam)
-            writer.append_data(renderer.render())
+            text = None if captions is None else (
+                captions(k) if callable(captions) else captions[k])
+            writer.append_data(rig.render(renderer, data, text))
     finally:
         writer.close()
         renderer.close()
