@@ -36,11 +36,12 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
 
+from sporadic.experiments import limits as lim
 from sporadic.experiments.registry import register
 from sporadic.world import ACTUATOR_HIGH, ACTUATOR_LOW, ENV_ID, OBS_FIELDS, Observation
 from sporadic.world.envs import OBSERVATION_NAMES
@@ -400,6 +401,16 @@ class PeersConfig:
     """Test episodes per measurement."""
     test_time: float = 60.0
     """Simulated seconds a test (and a training) episode may take."""
+
+    LIMITS: ClassVar[lim.Limits] = {
+        "seed": lim.at_least(0),
+        **dict.fromkeys(("steps", "eval_every", "n_demos", "n_test"), lim.at_least(1)),
+        "shaping": lim.at_least(0),
+        **dict.fromkeys(("bco_seconds", "test_time"), lim.greater_than(0)),
+    }
+
+    def __post_init__(self) -> None:
+        lim.check_limits(self)
 
 
 def _curve_point(seconds: float, res: Any) -> dict[str, float]:
