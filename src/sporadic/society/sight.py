@@ -31,11 +31,10 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from sporadic.imitation import worth_imitating
-from sporadic.world import ObservedEpisode, ObserverConfig, target_visible
+from sporadic.world import ObservedEpisode, ObserverConfig
 
 __all__ = ["SightConfig", "SightBuffers", "SightWindow", "sight_matrix"]
 
@@ -48,48 +47,16 @@ def sight_matrix(world, config: ObserverConfig | None = None,
                  active: np.ndarray | None = None) -> np.ndarray:
     """Which robot sees which, in the world's current state: bool array (N, N).
 
-    ``out[i, j]`` is :func:`sporadic.world.target_visible` ``(world, i, j, config)``;
-    the diagonal is False. ``active`` (bool (N,)) leaves robots out as observers and as
-    targets (e.g. one that left the arena).
+    ``out[i, j]`` is :meth:`sporadic.world.World.sight_matrix` (the same answer as
+    :func:`sporadic.world.target_visible` ``(world, i, j, config)``); the diagonal is
+    False. ``active`` (bool (N,)) leaves robots out as observers and as targets (e.g. one
+    that left the arena).
     """
-    cfg = config or ObserverConfig()
-    n = world.n_robots
-    out = np.zeros((n, n), dtype=bool)
-    if n < 2:
-        return out
-    d = world.data
-    cams = _ids(world, "cam")
-    bodies = _ids(world, "body")
-    cam_xy = d.cam_xpos[cams, :2]
-    tgt_xy = d.xipos[bodies, :2]
-    # heading of each robot from its body frame's x axis
-    xm = d.xmat[bodies]
-    yaw = np.arctan2(xm[:, 3], xm[:, 0])
-    delta = tgt_xy[None, :, :] - cam_xy[:, None, :]
-    dist = np.hypot(delta[..., 0], delta[..., 1])
-    bearing = _wrap(np.arctan2(delta[..., 1], delta[..., 0]) - yaw[:, None])
-    cand = (dist <= cfg.max_range) & (np.abs(bearing) <= cfg.fov / 2.0)
-    np.fill_diagonal(cand, False)
+    out = world.sight_matrix(config or ObserverConfig())
     if active is not None:
         a = np.asarray(active, dtype=bool)
-        cand &= a[:, None] & a[None, :]
-    for i, j in np.argwhere(cand):
-        out[i, j] = target_visible(world, int(i), int(j), cfg)
+        out &= a[:, None] & a[None, :]
     return out
-
-
-def _ids(world, kind: str) -> np.ndarray:
-    cache = getattr(world, "_society_ids", None)
-    if cache is None:
-        m = world.model
-        cache = {
-            "cam": np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, f"robot{i}_cam")
-                             for i in range(world.n_robots)]),
-            "body": np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"robot{i}")
-                              for i in range(world.n_robots)]),
-        }
-        world._society_ids = cache
-    return cache[kind]
 
 
 @dataclass(frozen=True)
