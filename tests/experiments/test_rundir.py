@@ -14,6 +14,7 @@ import pytest
 from sporadic.experiments.config import resolve_config
 from sporadic.experiments.rundir import (
     RunDir,
+    _commit,
     atomic_open,
     atomic_path,
     atomic_write_bytes,
@@ -53,6 +54,39 @@ def test_layout_is_created(tmp_path):
         assert set(meta["packages"]) >= {"scipy", "mujoco", "ray"}
         assert run.path.is_absolute()
     assert run.is_complete
+
+
+def _git(cwd, *args):
+    return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, check=True)
+
+
+def test_meta_records_the_git_commit_of_the_source(tmp_path):
+    src = Path(__file__).resolve().parents[2] / "src" / "sporadic" / "experiments"
+    head = _git(src, "rev-parse", "HEAD").stdout.strip()
+    dirty = _git(src, "status", "--porcelain", "--untracked-files=no").stdout.strip()
+    with RunDir(tmp_path / "run", console=False) as run:
+        meta = json.loads((run.path / "meta.json").read_text())
+    assert meta["commit"] == (f"{head}+dirty" if dirty else head)
+
+
+def test_commit_marks_changed_files_dirty_and_is_none_outside_git(tmp_path, monkeypatch):
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    _git(repo, "init", "-q")
+    (repo / "a.py").write_text("x = 1\n")
+    _git(repo, "add", "a.py")
+    _git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "one")
+    head = _git(repo, "rev-parse", "HEAD").stdout.strip()
+    assert len(head) == 40
+    assert _commit(repo) == head
+    (repo / "new.txt").write_text("untracked files do not count\n")
+    assert _commit(repo) == head
+    (repo / "a.py").write_text("x = 2\n")
+    assert _commit(repo) == head + "+dirty"
+    outside = tmp_path / "plain"
+    outside.mkdir()
+    monkeypatch.setenv("GIT_CEILING_DIRECTORIES", str(tmp_path))  # no repo above tmp_path
+    assert _commit(outside) is None
 
 
 def test_complete_marker_only_on_clean_exit(tmp_path):

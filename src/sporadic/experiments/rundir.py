@@ -56,6 +56,7 @@ import math
 import os
 import platform
 import socket
+import subprocess
 import sys
 import tempfile
 import uuid
@@ -436,6 +437,7 @@ class RunDir:
                 "argv": list(sys.argv),
                 "python": platform.python_version(),
                 "sporadic": _version(),
+                "commit": _commit(),
                 "packages": _package_versions(),
                 # recognize(kernel="auto") reads it; numba (in "packages") decides otherwise
                 "SPORADIC_KERNEL": os.environ.get("SPORADIC_KERNEL"),
@@ -923,6 +925,23 @@ def _package_versions() -> dict[str, str | None]:
         except importlib.metadata.PackageNotFoundError:
             out[name] = None
     return out
+
+
+def _commit(src: Path | None = None) -> str | None:
+    """The git commit of the running sporadic source, or None outside a git checkout.
+
+    ``+dirty``: tracked files changed. ``src``: the folder to ask (default: this module's).
+    """
+    src = Path(__file__).resolve().parent if src is None else src
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=src, capture_output=True,
+                              text=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=src, capture_output=True, text=True, timeout=10,
+                               check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return f"{head}+dirty" if dirty else head
 
 
 def _version() -> str:
