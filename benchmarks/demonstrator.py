@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from sporadic.skills.handcrafted import ScriptedDemonstrator, run_demonstration
+from sporadic.skills.demonstrators import ScriptedDemonstrator, run_demonstration
 from sporadic.world import CONTROL_DT, World
 
 

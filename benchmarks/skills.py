@@ -29,6 +29,7 @@ import numpy as np
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+from sporadic.skills.demonstrators import ScriptedDemonstrator
 from sporadic.skills.errors import ERROR_FUNCTIONS  # noqa: E402
 from sporadic.skills.explore import (  # noqa: E402
     ball_grippable,
@@ -38,7 +39,7 @@ from sporadic.skills.explore import (  # noqa: E402
     place_anywhere,
     place_ball_in_view,
 )
-from sporadic.skills.handcrafted import IDLE, ApproachBall, ScriptedDemonstrator  # noqa: E402
+from sporadic.skills.handcrafted import IDLE, ApproachBall  # noqa: E402
 from sporadic.skills.votes import fit_skill_votes  # noqa: E402
 from sporadic.world import CONTROL_DT, World  # noqa: E402
 

@@ -1,7 +1,6 @@
 """The guided-exploration experiment: registry, config, imitator, demonstrators, sweep resume."""
 
 import json
-import math
 
 import numpy as np
 import pytest
@@ -11,8 +10,6 @@ from sporadic.experiments.config import ConfigError, resolve_config
 from sporadic.experiments.paper import PaperConfig, train_imitator
 from sporadic.experiments.registry import get, sweep_experiment
 from sporadic.report.fig_learning import curve_on_grid, mean_band, plot_learning_curves
-from sporadic.skills.handcrafted import LIFT_COMMAND
-from sporadic.world import Observation, World
 
 TINY = dict(approach_ball_traces=250, life_seconds=150.0)
 
@@ -56,47 +53,6 @@ def test_held_ball_field_keeps_regions_values_and_makes_a_held_ball_novel(tiny_c
     ab = new_l.abstraction
     z = ab.normalise(ab.prototypes_) - ab.normalise(held)
     assert np.sqrt((z**2).sum(axis=1)).min() > ab.novelty_radius
-
-
-def _obs(h_b):
-    return Observation(0.0, 0.0, 0.0, h_b, 2.0, 0.1, False, 5.0, 0.0, 1.0)
-
-
-def test_holding_approach_carries_a_held_ball_and_rests_otherwise():
-    sk = G.HoldingApproach()
-    sk.start(_obs(0.38))
-    assert sk.holding
-    cmd = sk.act(_obs(0.38), np.array([0.0, 0.0, 0.0, 0.38]))
-    assert cmd[2] == 0.0 and cmd[3] == G.CARRY_LIFT > LIFT_COMMAND  # paddles closed, lift up
-    sk.start(_obs(0.0))
-    assert not sk.holding
-    cmd = sk.act(_obs(0.0), np.array([0.0, 0.0, 1.0, 0.0]))
-    assert cmd[2] == 1.0 and cmd[3] == 0.0  # gripper at rest
-    assert sk.name == "approach_goal"
-
-
-def test_two_gap_demonstrator_lifts_then_turns_away_with_the_ball_up():
-    w = World()
-    w.reset(seed=4, robot_poses=[[0.0, -2.0, math.pi / 2]], ball_positions=[[0.0, -0.5]])
-    demo = G.TwoGapDemonstrator.from_world(w, angle=1.5)
-    obs = w.perceive(0)
-    demo.reset(obs)
-    labels, theta, h_b = [], [], []
-    for _ in range(600):
-        cmd = demo.act(obs, w.actuator_values(0))
-        labels.append(demo.current_skill)
-        w.step(cmd[None])
-        obs = w.perceive(0)
-        theta.append(obs.theta_z)
-        h_b.append(obs.h_b)
-        if demo.current_skill == "approach_goal":
-            break
-    order = [k for i, k in enumerate(labels) if i == 0 or labels[i - 1] != k]
-    assert order == ["approach_ball", "lift_ball", "turn_held", "approach_goal"]
-    turn = np.flatnonzero(np.array(labels) == "turn_held")
-    a, b = turn[0] - 1, turn[-1]
-    assert abs(theta[b]) - abs(theta[a]) == pytest.approx(1.5, abs=0.25)  # away from it
-    assert min(h_b[a:b]) > 0.3  # the ball stays up
 
 
 def test_learning_curve_figure(tmp_path):

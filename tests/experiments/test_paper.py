@@ -83,7 +83,7 @@ def test_recognition_of_a_real_lift_finds_a_missing_link_over_the_lift(imitator,
 
 
 def test_skillset_control_runs_the_imitators_own_skills(imitator):
-    from sporadic.experiments.paper import SkillsetDemonstrator
+    from sporadic.skills.demonstrators import SkillsetDemonstrator
     from sporadic.world import World
 
     imit = imitator[0]

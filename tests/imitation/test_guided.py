@@ -313,7 +313,7 @@ def _scripted_lift_link(seed=0):
     The experiment takes Psi from RECOGNIZE; here the demonstrator's own perception and its
     ground-truth labels stand in, to test the exploration on its own.
     """
-    from sporadic.skills.handcrafted import ScriptedDemonstrator
+    from sporadic.skills.demonstrators import ScriptedDemonstrator
     from sporadic.world import World
 
     w = World()
@@ -419,8 +419,8 @@ def test_own_moved_dimensions_come_from_every_own_skill(small_agent):
 
 
 def test_from_rest_opens_the_gripper_before_the_skill_runs():
-    from sporadic.imitation.guided import REST_MAX, FromRest, gripper_at_rest
     from sporadic.skills.handcrafted import ApproachBall
+    from sporadic.skills.wrappers import REST_MAX, FromRest, gripper_at_rest
     from sporadic.world import World
 
     class Spy(ApproachBall):

@@ -12,7 +12,8 @@ from sporadic.imitation.perspective import (
     perspective_transform,
     platform_occludes,
 )
-from sporadic.skills.handcrafted import IDLE, ScriptedDemonstrator
+from sporadic.skills.demonstrators import ScriptedDemonstrator
+from sporadic.skills.handcrafted import IDLE
 from sporadic.world import (
     EpisodeRecorder,
     ObservedEpisode,

@@ -5,6 +5,7 @@ import pytest
 
 from sporadic.skills import LearnedSkill
 from sporadic.skills.base import Skill
+from sporadic.skills.demonstrators import ScriptedDemonstrator
 from sporadic.skills.errors import ERROR_FUNCTIONS, approach_ball_error
 from sporadic.skills.explore import (
     APPROACH_BALL_EXPLORATION,
@@ -15,7 +16,7 @@ from sporadic.skills.explore import (
     learn_approach_ball,
     place_ball_in_view,
 )
-from sporadic.skills.handcrafted import IDLE, ApproachBall, ScriptedDemonstrator
+from sporadic.skills.handcrafted import IDLE, ApproachBall
 from sporadic.skills.votes import fit_skill_votes
 from sporadic.world import ACTUATOR_NAMES, CONTROL_DT, World
 from sporadic.world.perception import OBS_ALL_FIELDS

@@ -373,8 +373,8 @@ def test_the_charger_stand_in_drives_to_the_spot_and_charges():
 
 
 def test_charge_on_arrival_waits_on_the_spot_until_full():
+    from sporadic.skills.charger import ChargeOnArrival
     from sporadic.strategy import ApproachCharger
-    from sporadic.strategy._training import ChargeOnArrival
 
     w = World()
     cx, cy = w.charger_center

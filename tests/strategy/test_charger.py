@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from sporadic.skills import LearnedSkill, SearchFirst, Unstick
+from sporadic.skills.charger import ChargeOnArrival
 from sporadic.skills.explore import learn_approach_charger, reach_charger
 from sporadic.strategy import Agent, ApproachCharger, imitator_skills
-from sporadic.strategy._training import ChargeOnArrival, learned_charger
+from sporadic.strategy._training import learned_charger
 from sporadic.world import World
 
 

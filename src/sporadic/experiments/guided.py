@@ -6,7 +6,7 @@ One trial, for one seed and one condition:
    learned approach ball, approach goal, no lift; its strategy from its own life; its votes),
    trained once per budget and cached (``cache_dir``); every trial starts from the same
    trained robot. Its approach goal is :class:`HoldingApproach`: the paper's
-   :class:`~sporadic.experiments.paper.PlatformApproach` when nothing is held (it ends at the
+   :class:`~sporadic.skills.PlatformApproach` when nothing is held (it ends at the
    platform's edge with the gripper at rest), and the demonstrator's
    :class:`~sporadic.skills.ApproachGoal` -- carry the held ball onto the platform and
    release it -- when a ball is held up (DESIGN.md Sec. 3: the imitator *has* approach
@@ -52,20 +52,16 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from sporadic.experiments import limits as lim
-from sporadic.experiments.paper import PlatformApproach
 from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
-from sporadic.skills.handcrafted import IDLE, LIFT_COMMAND, ApproachGoal, ScriptedDemonstrator
+from sporadic.skills.demonstrators import TwoGapDemonstrator
+from sporadic.skills.handcrafted import IDLE, HoldingApproach
 from sporadic.strategy.agent import Agent
-from sporadic.world import CONTROL_DT, LIFT_TRAVEL, PLATFORM_HEIGHT, Observation
 
 __all__ = [
     "CONDITIONS",
     "GuidedConfig",
-    "HoldingApproach",
     "Point",
-    "TurnHeld",
-    "TwoGapDemonstrator",
     "check_skill",
     "guided_trial",
     "learning_loop",
@@ -77,129 +73,6 @@ __all__ = [
 
 CONDITIONS = ("guided", "guided_no_credit", "unguided", "two_gaps")
 """The experiment's conditions (arms of the sweep)."""
-
-CARRY_LIFT = LIFT_TRAVEL - 0.02
-"""Lift set point (m) of :class:`HoldingApproach` while it carries a ball."""
-
-
-class HoldingApproach(PlatformApproach):
-    """The imitator's approach goal: carry a held ball onto the platform, else go to its edge.
-
-    At :meth:`start`, with a ball held up (``h_b`` at least half the platform's height) it
-    runs as the demonstrator's :class:`~sporadic.skills.ApproachGoal` (stage, align, creep
-    in, release over the platform, back off, lower), with the lift at the top of its travel
-    (:data:`CARRY_LIFT`) instead of the demonstrator's set point: the imitator does not know
-    that set point, and its own lift may have gripped the ball lower in the paddles, so it
-    carries as high as it can to clear the platform's rim. Otherwise it runs as the paper
-    experiment's :class:`~sporadic.experiments.paper.PlatformApproach` (the same approach
-    with the gripper at rest, ending at the platform's edge). Same name and error function
-    (approach goal) in both cases.
-    """
-
-    name = "approach_goal"
-
-    def start(self, obs: Observation | None) -> None:
-        """Choose the mode from the gripper's load, then start."""
-        super().start(obs)
-        self.holding = obs is not None and obs.h_b >= 0.5 * PLATFORM_HEIGHT
-
-    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
-        """Command (4,) of the current phase."""
-        if self.holding:
-            cmd = ApproachGoal.act(self, obs, actuators)
-            if cmd[3] == LIFT_COMMAND:
-                cmd[3] = CARRY_LIFT
-            return cmd
-        return super().act(obs, actuators)
-
-    def done(self, obs: Observation) -> bool:
-        """Released and backed off, the ball lost, at the edge (empty), or timed out."""
-        if self.holding:
-            return ApproachGoal.done(self, obs)
-        return super().done(obs)
-
-
-class TurnHeld:
-    """Turn in place with the ball held up, away from the platform (the second unknown skill).
-
-    Turns at ``rate`` rad/s in the direction that increases ``|theta_z|`` (the platform's
-    bearing) by ``angle`` rad, paddles closed and the lift at
-    :data:`~sporadic.skills.handcrafted.LIFT_COMMAND`. Its error is the bearing still to
-    turn.
-    """
-
-    name = "turn_held"
-
-    def __init__(self, angle: float = 1.5, rate: float = 1.0, speed: float = 0.0) -> None:
-        if not (0 < angle < math.pi and rate > 0):
-            raise ValueError(f"angle must be in (0, pi) and rate > 0; got {angle}, {rate}")
-        self.angle = angle
-        self.rate = rate
-        self.speed = speed
-        self.start(None)
-
-    def start(self, obs: Observation | None) -> None:
-        """Fix the direction and the target bearing."""
-        self.steps = 0
-        self.succeeded = False
-        theta = 0.0 if obs is None else float(obs.theta_z)
-        self.direction = -1.0 if theta >= 0 else 1.0
-        self.target = theta - self.direction * self.angle
-        self.n_steps = int(round(self.angle / self.rate / CONTROL_DT))
-
-    def error(self, obs: Observation) -> float:
-        """Bearing (rad) still to turn."""
-        return abs(math.remainder(float(obs.theta_z) - self.target, 2 * math.pi))
-
-    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
-        """Turn on the spot, holding the ball up."""
-        self.steps += 1
-        return np.array([self.speed, self.direction * self.rate, 0.0, LIFT_COMMAND])
-
-    def done(self, obs: Observation) -> bool:
-        """After the planned number of steps (``succeeded``)."""
-        if self.steps >= self.n_steps:
-            self.succeeded = True
-        return self.succeeded
-
-
-class TwoGapDemonstrator(ScriptedDemonstrator):
-    """Approach ball -> lift ball -> turn held -> approach goal: two things the imitator cannot.
-
-    :class:`~sporadic.skills.ScriptedDemonstrator` with :class:`TurnHeld` between the lift
-    and the approach goal (a manoeuvre the imitator never uses: it turns *away* from the
-    platform with the ball up, which none of its skills' errors explains). Built from the
-    handcrafted skills; :attr:`current_skill` labels every step.
-    """
-
-    labels = ("approach_ball", "lift_ball", "turn_held", "approach_goal", IDLE)
-    """Skill labels, in task order."""
-
-    def __init__(self, *args: Any, angle: float = 1.5, rate: float = 1.0, speed: float = 0.0,
-                 **kwargs: Any) -> None:
-        self._turn = TurnHeld(angle=angle, rate=rate, speed=speed)
-        super().__init__(*args, **kwargs)
-        self.skills["turn_held"] = self._turn
-
-    @classmethod
-    def from_world(cls, world: Any, **kwargs: Any) -> TwoGapDemonstrator:
-        """A demonstrator with ``world``'s map (platform, charger)."""
-        cfg = world.config
-        return cls(cfg.platform_center, cfg.charger_center, cfg.platform_size, **kwargs)
-
-    def _transition(self, obs: Observation) -> None:
-        name = self.current_skill
-        if name not in ("lift_ball", "turn_held"):
-            super()._transition(obs)
-            return
-        skill = self.skills[name]
-        if not skill.done(obs):
-            return
-        if name == "lift_ball":
-            self._switch("turn_held" if skill.succeeded else "approach_ball", obs)
-        else:
-            self._switch("approach_goal", obs)
-
 
 # ----------------------------------------------------------------------------- the imitator
 HELD_FIELD = "h_b"

@@ -99,22 +99,20 @@ from sporadic.imitation.perspective import (
 )
 from sporadic.imitation.recognize import Recognition, RecognitionModel
 from sporadic.imitation.smoothing import MotionModel
-from sporadic.skills.errors import (
-    LIFT_TARGET,
-    approach_ball_error,
-    approach_goal_error,
-    arena_errors,
-)
-from sporadic.skills.handcrafted import (
-    IDLE,
-    ApproachGoal,
+from sporadic.skills.demonstrators import (
     PushDemonstrator,
     ScriptedDemonstrator,
+    SkillsetDemonstrator,
+    WanderDemonstrator,
+)
+from sporadic.skills.errors import approach_ball_error, approach_goal_error, arena_errors
+from sporadic.skills.handcrafted import (
+    IDLE,
+    PlatformApproach,
 )
 from sporadic.skills.learned import LearnedSkill
 from sporadic.strategy import load_strategy, save_strategy
 from sporadic.world import (
-    PLATFORM_HEIGHT,
     Arena,
     Episode,
     EpisodeRecorder,
@@ -132,7 +130,6 @@ __all__ = [
     "Demonstration",
     "EpisodeRecognition",
     "PaperConfig",
-    "PlatformApproach",
     "TrainedImitator",
     "WanderDemonstrator",
     "episode_metrics",
@@ -153,8 +150,8 @@ VARIANTS = ("lift", "push", "skillset", "wander")
 ``push`` (:class:`~sporadic.skills.PushDemonstrator`: its push retreats and drives round
 behind the ball before pushing, which the imitator cannot do) and ``skillset`` (the
 issue's control: only the imitator's own skills, :class:`SkillsetDemonstrator` with its
-learned approach ball); ``wander`` (:class:`WanderDemonstrator`: random drive commands,
-never a delivery; for the "worth imitating" test)."""
+learned approach ball); ``wander`` (:class:`~sporadic.skills.WanderDemonstrator`: random
+drive commands, never a delivery; for the "worth imitating" test)."""
 
 TRUE_CLASSES = {
     "approach_ball": "B",
@@ -298,43 +295,6 @@ def _training_key(cfg: PaperConfig) -> str:
 
 
 # --------------------------------------------------------------------------- imitator
-
-
-class PlatformApproach(ApproachGoal):
-    """The imitator's approach goal: the handcrafted one without a held ball.
-
-    The same stages as :class:`~sporadic.skills.ApproachGoal` (stage at a face of the
-    platform, align, creep in), with open paddles and the lift down, and no held-ball
-    check (the imitator cannot lift). With the lift down its paddles meet the platform's
-    side, so it ends at the platform's edge: when the drive stalls there for 0.3 s (or would
-    release). Its error is the same approach-goal error (whose held-ball term is then
-    always on: a constant).
-    """
-
-    name = "approach_goal"
-
-    def __init__(self, *args, platform_height: float = PLATFORM_HEIGHT, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self._error = arena_errors(
-            Arena(platform_size=self.platform_size, platform_height=platform_height)
-        )["approach_goal"]
-
-    def error(self, obs) -> float:
-        """The approach-goal error of this platform's size and height (:func:`arena_errors`)."""
-        return self._error(obs)
-
-    def act(self, obs, actuators):  # noqa: D102 - see the class docstring
-        cmd = super().act(dataclasses.replace(obs, h_b=max(obs.h_b, LIFT_TARGET)), actuators)
-        if self._phase not in ("stage", "align", "drive") or (
-            self._phase == "drive" and self._stall >= 3
-        ):
-            self.succeeded = True
-        cmd[2], cmd[3] = 1.0, 0.0
-        return cmd
-
-    def done(self, obs) -> bool:
-        """At the platform's edge (``succeeded``) or timed out."""
-        return self.succeeded or self.failed or self.steps >= 900
 
 
 IMITATOR_ERRORS = (approach_ball_error, approach_goal_error)
@@ -537,99 +497,6 @@ def train_imitator(
 
 
 # --------------------------------------------------------------------------- observing
-
-
-class SkillsetDemonstrator:
-    """Control demonstrator made of the imitator's own skills.
-
-    Approach ball -- the imitator's own learned skill when given (``approach_ball``, the
-    control of the issue: the demonstrator uses only skills the imitator has), else the
-    handcrafted :class:`~sporadic.skills.ApproachBall` -- then approach goal without
-    lifting (:class:`PlatformApproach`, the imitator's own), which pushes the ball between
-    its open paddles towards the platform and stops at the platform's edge (the end of the
-    imitator's own task). If approach ball did not reach its goal, or approach goal fails, it
-    approaches the ball again. Labels ``approach_ball`` and ``approach_goal``;
-    :attr:`finished` once at the platform's edge.
-    """
-
-    labels = ("approach_ball", "approach_goal")
-
-    def __init__(self, platform_center, charger_center, platform_size, *, approach_ball=None,
-                 platform_height: float = PLATFORM_HEIGHT):
-        from sporadic.skills.handcrafted import ApproachBall
-
-        self.skills = {
-            "approach_ball": (ApproachBall(platform_center, charger_center, platform_size)
-                              if approach_ball is None else approach_ball),
-            "approach_goal": PlatformApproach(platform_center, charger_center, platform_size,
-                                              platform_height=platform_height),
-        }
-        self.reset(None)
-
-    @classmethod
-    def from_world(cls, world, *, approach_ball=None) -> SkillsetDemonstrator:
-        """The demonstrator for a world's map (``approach_ball``: see the class docstring)."""
-        c = world.config
-        return cls(c.platform_center, c.charger_center, c.platform_size,
-                   approach_ball=approach_ball, platform_height=c.platform_height)
-
-    def reset(self, obs) -> None:
-        """Start with approach ball."""
-        self.finished = False
-        self.current_skill = "approach_ball"
-        if obs is not None or not isinstance(self.skills["approach_ball"], LearnedSkill):
-            self.skills["approach_ball"].start(obs)
-
-    @staticmethod
-    def _succeeded(skill, obs) -> bool:
-        if hasattr(skill, "succeeded"):
-            return bool(skill.succeeded)
-        goal = getattr(skill, "goal_error", None)  # a learned skill: did it reach its goal?
-        return goal is not None and skill.error(obs) <= goal
-
-    def act(self, obs, actuators):
-        """Command (4,) for this step; updates :attr:`current_skill` first."""
-        name = self.current_skill
-        skill = self.skills[name]
-        if not self.finished and skill.done(obs):
-            ok = self._succeeded(skill, obs)
-            if name == "approach_ball":
-                self.current_skill = "approach_goal" if ok else "approach_ball"
-            else:
-                self.finished = ok
-                self.current_skill = "approach_goal" if ok else "approach_ball"
-            self.skills[self.current_skill].start(obs)
-        if self.finished:
-            return np.array([0.0, 0.0, 1.0, 0.0])
-        cmd = self.skills[self.current_skill].act(obs, np.asarray(actuators, dtype=float))
-        return np.asarray(cmd, dtype=float)
-
-
-class WanderDemonstrator:
-    """A demonstrator that only wanders: random drive commands, no task, never a delivery.
-
-    Translation uniform in [-0.3, 0.6] m/s and rotation in [-1.5, 1.5] rad/s, each pair
-    held for 0.5-3 s; paddles open, lift down. Label ``"wander"``.
-    """
-
-    labels = ("wander",)
-
-    def __init__(self, rng: np.random.Generator, dt: float = 0.1):
-        self.rng, self.dt = rng, dt
-        self.reset(None)
-
-    def reset(self, obs) -> None:
-        """Start a new random command."""
-        self.current_skill, self._left, self._cmd = "wander", 0.0, np.zeros(4)
-
-    def act(self, obs, actuators):
-        """Command (4,) for this step."""
-        if self._left <= 0.0:
-            self._cmd = np.array([self.rng.uniform(-0.3, 0.6), self.rng.uniform(-1.5, 1.5),
-                                  1.0, 0.0])
-            self._left = self.rng.uniform(0.5, 3.0)
-        self._left -= self.dt
-        return self._cmd.copy()
 
 
 def lose_bursts(

@@ -11,7 +11,7 @@ Robots: ``n_teachers`` teachers (:class:`~sporadic.society.Teacher`) and the oth
 learners (:class:`~sporadic.society.Learner`), each a copy of the guided experiment's
 trained imitator (:func:`sporadic.experiments.paper.train_imitator` with the held-ball
 field, :func:`sporadic.experiments.guided.with_held_ball_field`; approach goal
-:class:`~sporadic.experiments.guided.HoldingApproach`), trained once per budget and cached
+:class:`~sporadic.skills.HoldingApproach`), trained once per budget and cached
 (``cache_dir``), its approach ball searching while no ball is in view. Start poses are
 random over the field.
 
@@ -149,11 +149,12 @@ class _Kind:
 
 
 def _kind(config: SocietyConfig, cache: Path, log: Any = None) -> _Kind:
-    from sporadic.experiments.guided import HoldingApproach, with_held_ball_field
+    from sporadic.experiments.guided import with_held_ball_field
     from sporadic.experiments.paper import train_imitator
     from sporadic.imitation.guided import own_moved_dimensions
     from sporadic.skills import SearchFirst
     from sporadic.skills.explore import place_ball_in_view
+    from sporadic.skills.handcrafted import HoldingApproach
     from sporadic.strategy import Agent
     from sporadic.world import World
 

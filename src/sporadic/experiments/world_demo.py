@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from sporadic.experiments.rundir import atomic_path, atomic_write_json
-from sporadic.skills.handcrafted import IDLE, ScriptedDemonstrator
+from sporadic.skills.demonstrators import ScriptedDemonstrator
+from sporadic.skills.handcrafted import IDLE
 from sporadic.world import EpisodeRecorder, World, WorldConfig, render_episode_video
 
 __all__ = ["WorldDemoResult", "run_world_demo"]

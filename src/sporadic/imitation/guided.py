@@ -63,7 +63,8 @@ import numpy as np
 
 from sporadic.imitation.recognize import MissingLink, Recognition, homogeneous_subgaps
 from sporadic.rng import check_random_state
-from sporadic.world import CONTROL_DT, OBS_FIELDS, Observation
+from sporadic.skills.wrappers import REST_MAX, FromRest, gripper_at_rest
+from sporadic.world import OBS_FIELDS, Observation
 from sporadic.world.perception import OBS_ALL_FIELDS
 
 __all__ = [
@@ -73,7 +74,6 @@ __all__ = [
     "START_DIMS",
     "START_TOLERANCE",
     "ExplorationBatch",
-    "FromRest",
     "ExplorationGoal",
     "GapExplorationConfig",
     "GapExplorer",
@@ -83,7 +83,6 @@ __all__ = [
     "UnguidedExplorer",
     "exploration_goal",
     "gap_hints",
-    "gripper_at_rest",
     "learn_gap_skill",
     "learn_unguided_skill",
     "moved_dimensions",
@@ -863,83 +862,6 @@ class ExplorationBatch:
     def n_traces(self) -> int:
         """Number of traces recorded."""
         return 0 if self.traces is None else self.traces.n_traces
-
-
-REST_MAX: float = 3.0
-"""Longest rest between tries (s)."""
-REST_PADDLE: float = 0.95
-"""Measured paddle opening at which the gripper counts as at rest."""
-REST_LIFT: float = 0.02
-"""Measured lift height (m) below which the gripper counts as at rest."""
-HELD_H_B: float = 0.02
-"""``h_b`` (m) above which a ball counts as held up (no rest then: it would drop it)."""
-
-
-def gripper_at_rest(actuators: np.ndarray) -> bool:
-    """Whether the measured paddles are open and the lift is down (the rest posture)."""
-    return bool(actuators[2] >= REST_PADDLE and actuators[3] <= REST_LIFT)
-
-
-class FromRest:
-    """A learned gap skill that starts with the gripper at rest, as its tries did.
-
-    The explorers rest between tries (:meth:`_Recorder.rest`: standing, paddles open, lift
-    down, until the gripper is there), so every trace began with the gripper at rest; the
-    imitator's other skills keep the gripper where they find it. When this skill starts
-    with the gripper elsewhere (after a failed try of its own: paddles shut, lift raised)
-    and no ball held up (``h_b`` at most :data:`HELD_H_B`), it first rests the same way
-    (at most :data:`REST_MAX` s), then runs ``skill``. Measured: without it, a lift that
-    failed once was retried from shut paddles and failed again until the test episode's
-    end (the commonest failure of guided seeds 6 and 7). ``error``, ``name``, ``save`` and
-    the rest are ``skill``'s; ``done`` is False while resting.
-
-    Parameters
-    ----------
-    skill : LearnedSkill
-    dt : float
-        Control step (s), to bound the rest (default the world's).
-    """
-
-    def __init__(self, skill: Any, dt: float = CONTROL_DT) -> None:
-        self.skill = skill
-        self.name = skill.name
-        self._max_steps = max(1, int(round(REST_MAX / dt)))
-        self._resting, self._steps, self._first = False, 0, True
-
-    def __getattr__(self, name: str) -> Any:
-        if name == "skill":  # not set yet (while unpickling)
-            raise AttributeError(name)
-        return getattr(self.skill, name)
-
-    def error(self, obs: Any) -> Any:
-        """The skill's error."""
-        return self.skill.error(obs)
-
-    def start(self, obs: Any) -> None:
-        """Start; whether to rest first is decided at the first :meth:`act`."""
-        self._resting, self._steps, self._first = False, 0, True
-        self.skill.start(obs)
-
-    def act(self, obs: Any, actuators: np.ndarray) -> np.ndarray:
-        """The rest posture's command while resting, then the skill's."""
-        if self._first:
-            self._first = False
-            self._resting = not gripper_at_rest(actuators) and float(obs.h_b) <= HELD_H_B
-        if self._resting:
-            if gripper_at_rest(actuators) or self._steps >= self._max_steps:
-                self._resting = False
-                self.skill.start(obs)
-            else:
-                self._steps += 1
-                return np.array([0.0, 0.0, 1.0, 0.0])
-        return self.skill.act(obs, actuators)
-
-    def done(self, obs: Any) -> bool:
-        """False while resting, then the skill's stopping rule."""
-        return False if self._resting else self.skill.done(obs)
-
-    def __repr__(self) -> str:
-        return f"FromRest({self.skill!r})"
 
 
 def _default_reset(world: Any, rng: np.random.Generator) -> None:

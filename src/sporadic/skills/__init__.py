@@ -3,6 +3,14 @@
 # (world engineer), and skill learning -- traces, pipeline, learned skills, votes,
 # exploration (skill-layer engineer); one sorted block so that ruff's isort passes
 from sporadic.skills.base import Skill as Skill
+from sporadic.skills.charger import ApproachCharger as ApproachCharger
+from sporadic.skills.charger import ChargeOnArrival as ChargeOnArrival
+from sporadic.skills.demonstrators import PushDemonstrator as PushDemonstrator
+from sporadic.skills.demonstrators import ScriptedDemonstrator as ScriptedDemonstrator
+from sporadic.skills.demonstrators import SkillsetDemonstrator as SkillsetDemonstrator
+from sporadic.skills.demonstrators import TwoGapDemonstrator as TwoGapDemonstrator
+from sporadic.skills.demonstrators import WanderDemonstrator as WanderDemonstrator
+from sporadic.skills.demonstrators import run_demonstration as run_demonstration
 from sporadic.skills.errors import ERROR_FUNCTIONS as ERROR_FUNCTIONS
 from sporadic.skills.errors import approach_ball_error as approach_ball_error
 from sporadic.skills.errors import approach_charger_error as approach_charger_error
@@ -17,11 +25,11 @@ from sporadic.skills.explore import learn_approach_ball as learn_approach_ball
 from sporadic.skills.explore import learn_approach_charger as learn_approach_charger
 from sporadic.skills.handcrafted import ApproachBall as ApproachBall
 from sporadic.skills.handcrafted import ApproachGoal as ApproachGoal
+from sporadic.skills.handcrafted import HoldingApproach as HoldingApproach
 from sporadic.skills.handcrafted import LiftBall as LiftBall
+from sporadic.skills.handcrafted import PlatformApproach as PlatformApproach
 from sporadic.skills.handcrafted import PushBall as PushBall
-from sporadic.skills.handcrafted import PushDemonstrator as PushDemonstrator
-from sporadic.skills.handcrafted import ScriptedDemonstrator as ScriptedDemonstrator
-from sporadic.skills.handcrafted import run_demonstration as run_demonstration
+from sporadic.skills.handcrafted import TurnHeld as TurnHeld
 from sporadic.skills.learned import LearnedSkill as LearnedSkill
 from sporadic.skills.pipeline import SituationPCA as SituationPCA
 from sporadic.skills.pipeline import SkillLearner as SkillLearner
@@ -37,5 +45,6 @@ from sporadic.skills.votes import VoteModel as VoteModel
 from sporadic.skills.votes import delta_errors as delta_errors
 from sporadic.skills.votes import fit_skill_votes as fit_skill_votes
 from sporadic.skills.votes import step_votes as step_votes
+from sporadic.skills.wrappers import FromRest as FromRest
 from sporadic.skills.wrappers import SearchFirst as SearchFirst
 from sporadic.skills.wrappers import Unstick as Unstick

@@ -1,4 +1,4 @@
-"""The demonstrator's handcrafted skills and the rule-based demonstrators (Sec. 5).
+"""The handcrafted skills: the demonstrator's, and the imitator's approach goal (Sec. 5).
 
 Controllers see only what a real robot sees: its :class:`~sporadic.world.Observation` and
 its measured actuator values I. They know the map (where the platform and charging spot
@@ -20,26 +20,30 @@ Skills (each implements :class:`~sporadic.skills.base.Skill`):
   the platform (the control variant: it can never get the ball up); a ball pinned at a
   wall is first gripped and pulled off it, the lift still down.
 
-:class:`ScriptedDemonstrator` chains approach ball -> lift ball -> approach goal by simple
-rules and exposes the active skill per step (:attr:`ScriptedDemonstrator.current_skill`);
-:class:`PushDemonstrator` chains approach ball -> push ball.
+The imitator's own approach goal: :class:`PlatformApproach` (the same approach with the
+gripper at rest, ending at the platform's edge) and :class:`HoldingApproach` (with a ball
+held up, the demonstrator's approach goal carrying it as high as it can; else
+:class:`PlatformApproach`); :class:`TurnHeld`, a turn away from the platform with the ball
+held up (the second unknown skill of the two-gap demonstration).
+
+The demonstrators that chain these skills are in :mod:`sporadic.skills.demonstrators`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from sporadic.skills.errors import (
     GOAL_DISTANCE,
-    GRIP_TARGET,
     LIFT_TARGET,
     NOT_HELD_PENALTY,
     approach_ball_error,
     approach_goal_error,
+    arena_errors,
     lift_error,
 )
 from sporadic.world import (
@@ -49,13 +53,27 @@ from sporadic.world import (
     CHARGER_CENTER,
     CONTROL_DT,
     FIELD_SIZE,
+    LIFT_TRAVEL,
     PLATFORM_CENTER,
     PLATFORM_HEIGHT,
     PLATFORM_SIZE,
+    Arena,
     Observation,
 )
 from sporadic.world.arena import segment_samples_in_square as _segment_hits_square
 from sporadic.world.perception import GRIP_POINT
+
+__all__ = [
+    "IDLE",
+    "ApproachBall",
+    "ApproachGoal",
+    "HoldingApproach",
+    "LiftBall",
+    "PlatformApproach",
+    "PushBall",
+    "TurnHeld",
+    "pose_from_landmarks",
+]
 
 _TAN_HALF_X = math.tan(math.radians(CAMERA_FOVX) / 2.0)
 
@@ -707,249 +725,125 @@ class PushBall:
         return self.arrived or self.steps >= STEP_TIMEOUT
 
 
-class ScriptedDemonstrator:
-    """The demonstrator: approach ball -> lift ball -> approach goal, by simple rules.
+# ------------------------------------------------------------------ the imitator's skills
+class PlatformApproach(ApproachGoal):
+    """The imitator's approach goal: the handcrafted one without a held ball.
 
-    Rules: start with approach ball. When it succeeds, lift; when lifting fails, approach
-    the ball again. When the ball is up, approach the goal. When the goal skill released
-    the ball and backed off, the task is done: :attr:`current_skill` becomes
-    :data:`IDLE` and the robot stands still. If the ball is lost on the way, approach it
-    again.
-
-    Parameters
-    ----------
-    platform_center, charger_center : (2,) sequence of float
-        The map: landmarks for the pose, the platform to go round and to deliver onto.
-    platform_size : float
-        Side of the platform (m).
-
-    Attributes
-    ----------
-    current_skill : str
-        Ground-truth label of the skill that produced the last command (one of
-        :attr:`labels`).
-    finished : bool
-        Whether the task is done.
-
-    Examples
-    --------
-    >>> from sporadic.world import World
-    >>> w = World()
-    >>> w.reset(robot_poses=[[0.0, 0.0, 0.0]], ball_positions=[[1.0, 0.0]])
-    >>> demo = ScriptedDemonstrator()
-    >>> demo.reset(w.perceive(0))
-    >>> _ = w.step(demo.act(w.perceive(0), w.actuator_values(0))[None])
-    >>> demo.current_skill
-    'approach_ball'
+    The same stages as :class:`~sporadic.skills.ApproachGoal` (stage at a face of the
+    platform, align, creep in), with open paddles and the lift down, and no held-ball
+    check (the imitator cannot lift). With the lift down its paddles meet the platform's
+    side, so it ends at the platform's edge: when the drive stalls there for 0.3 s (or would
+    release). Its error is the same approach-goal error (whose held-ball term is then
+    always on: a constant).
     """
 
-    labels = ("approach_ball", "lift_ball", "approach_goal", IDLE)
-    """Skill labels, in task order."""
+    name = "approach_goal"
 
-    def __init__(
-        self,
-        platform_center: Sequence[float] = PLATFORM_CENTER,
-        charger_center: Sequence[float] = CHARGER_CENTER,
-        platform_size: float = PLATFORM_SIZE,
-    ):
-        self.skills = {
-            "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
-            "lift_ball": LiftBall(),
-            "approach_goal": ApproachGoal(platform_center, charger_center, platform_size),
-        }
-        self.reset(None)
+    def __init__(self, *args: object, platform_height: float = PLATFORM_HEIGHT,
+                 **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)
+        self._error = arena_errors(
+            Arena(platform_size=self.platform_size, platform_height=platform_height)
+        )["approach_goal"]
 
-    @classmethod
-    def from_world(cls, world) -> ScriptedDemonstrator:
-        """A demonstrator with the map (platform, charger) of ``world``'s configuration."""
-        cfg = world.config
-        return cls(cfg.platform_center, cfg.charger_center, cfg.platform_size)
+    def error(self, obs: Observation) -> float:
+        """The approach-goal error of this platform's size and height (:func:`arena_errors`)."""
+        return self._error(obs)
 
-    def reset(self, obs: Observation | None) -> None:
-        """Start a new episode with approach ball."""
-        self.finished = False
-        self.current_skill = "approach_ball"
-        self.skills["approach_ball"].start(obs)
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:  # noqa: D102
+        cmd = super().act(dataclasses.replace(obs, h_b=max(obs.h_b, LIFT_TARGET)), actuators)
+        if self._phase not in ("stage", "align", "drive") or (
+            self._phase == "drive" and self._stall >= 3
+        ):
+            self.succeeded = True
+        cmd[2], cmd[3] = 1.0, 0.0
+        return cmd
 
-    def _switch(self, name: str, obs: Observation) -> None:
-        self.current_skill = name
-        if name != IDLE:
-            self.skills[name].start(obs)
-        else:
-            self.finished = True
+    def done(self, obs: Observation) -> bool:
+        """At the platform's edge (``succeeded``) or timed out."""
+        return self.succeeded or self.failed or self.steps >= 900
 
-    def _transition(self, obs: Observation) -> None:
-        name = self.current_skill
-        skill = self.skills[name]
-        if not skill.done(obs):
-            return
-        if name == "approach_ball":
-            self._switch("lift_ball" if skill.succeeded else "approach_ball", obs)
-        elif name == "lift_ball":
-            self._switch("approach_goal" if skill.succeeded else "approach_ball", obs)
-        elif name == "approach_goal":
-            self._switch(IDLE if skill.succeeded else "approach_ball", obs)
+
+CARRY_LIFT = LIFT_TRAVEL - 0.02
+"""Lift set point (m) of :class:`HoldingApproach` while it carries a ball."""
+
+
+class HoldingApproach(PlatformApproach):
+    """The imitator's approach goal: carry a held ball onto the platform, else go to its edge.
+
+    At :meth:`start`, with a ball held up (``h_b`` at least half the platform's height) it
+    runs as the demonstrator's :class:`~sporadic.skills.ApproachGoal` (stage, align, creep
+    in, release over the platform, back off, lower), with the lift at the top of its travel
+    (:data:`CARRY_LIFT`) instead of the demonstrator's set point: the imitator does not know
+    that set point, and its own lift may have gripped the ball lower in the paddles, so it
+    carries as high as it can to clear the platform's rim. Otherwise it runs as the paper
+    experiment's :class:`PlatformApproach` (the same approach
+    with the gripper at rest, ending at the platform's edge). Same name and error function
+    (approach goal) in both cases.
+    """
+
+    name = "approach_goal"
+
+    def start(self, obs: Observation | None) -> None:
+        """Choose the mode from the gripper's load, then start."""
+        super().start(obs)
+        self.holding = obs is not None and obs.h_b >= 0.5 * PLATFORM_HEIGHT
 
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
-        """Command (4,) for this step; updates :attr:`current_skill` first."""
-        if self.current_skill != IDLE:
-            self._transition(obs)
-        if self.current_skill == IDLE:
-            return _command(0.0, 0.0, 1.0, 0.0)
-        return self.skills[self.current_skill].act(obs, np.asarray(actuators, dtype=float))
+        """Command (4,) of the current phase."""
+        if self.holding:
+            cmd = ApproachGoal.act(self, obs, actuators)
+            if cmd[3] == LIFT_COMMAND:
+                cmd[3] = CARRY_LIFT
+            return cmd
+        return super().act(obs, actuators)
+
+    def done(self, obs: Observation) -> bool:
+        """Released and backed off, the ball lost, at the edge (empty), or timed out."""
+        if self.holding:
+            return ApproachGoal.done(self, obs)
+        return super().done(obs)
 
 
-class PushDemonstrator:
-    """Control variant: approach the ball, then push it towards the platform; never lift.
+class TurnHeld:
+    """Turn in place with the ball held up, away from the platform (the second unknown skill).
 
-    Rules: approach ball until the ball sits between the open paddles, then push ball
-    towards the platform (it gets behind the ball again by itself when the ball drifts);
-    when at the platform, back off for 2 s and approach again (the ball stays on the
-    floor). :attr:`current_skill` is
-    one of :attr:`labels`.
+    Turns at ``rate`` rad/s in the direction that increases ``|theta_z|`` (the platform's
+    bearing) by ``angle`` rad, paddles closed and the lift at
+    :data:`~sporadic.skills.handcrafted.LIFT_COMMAND`. Its error is the bearing still to
+    turn.
     """
 
-    labels = ("approach_ball", "push_ball", "back_off")
-    """Skill labels."""
+    name = "turn_held"
 
-    def __init__(
-        self,
-        platform_center: Sequence[float] = PLATFORM_CENTER,
-        charger_center: Sequence[float] = CHARGER_CENTER,
-        platform_size: float = PLATFORM_SIZE,
-    ):
-        self.skills = {
-            "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
-            "push_ball": PushBall(platform_center, charger_center),
-        }
-        self.reset(None)
+    def __init__(self, angle: float = 1.5, rate: float = 1.0, speed: float = 0.0) -> None:
+        if not (0 < angle < math.pi and rate > 0):
+            raise ValueError(f"angle must be in (0, pi) and rate > 0; got {angle}, {rate}")
+        self.angle = angle
+        self.rate = rate
+        self.speed = speed
+        self.start(None)
 
-    @classmethod
-    def from_world(cls, world) -> PushDemonstrator:
-        """A demonstrator with the map (platform, charger) of ``world``'s configuration."""
-        cfg = world.config
-        return cls(cfg.platform_center, cfg.charger_center, cfg.platform_size)
+    def start(self, obs: Observation | None) -> None:
+        """Fix the direction and the target bearing."""
+        self.steps = 0
+        self.succeeded = False
+        theta = 0.0 if obs is None else float(obs.theta_z)
+        self.direction = -1.0 if theta >= 0 else 1.0
+        self.target = theta - self.direction * self.angle
+        self.n_steps = int(round(self.angle / self.rate / CONTROL_DT))
 
-    def reset(self, obs: Observation | None) -> None:
-        """Start a new episode with approach ball."""
-        self.finished = False
-        self.current_skill = "approach_ball"
-        self.skills["approach_ball"].start(obs)
-        self._back = 0
+    def error(self, obs: Observation) -> float:
+        """Bearing (rad) still to turn."""
+        return abs(math.remainder(float(obs.theta_z) - self.target, 2 * math.pi))
 
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
-        """Command (4,) for this step; updates :attr:`current_skill` first."""
-        a = np.asarray(actuators, dtype=float)
-        name = self.current_skill
-        if name == "approach_ball" and self.skills[name].done(obs):
-            nxt = "push_ball" if self.skills[name].succeeded else "approach_ball"
-            self.current_skill = nxt
-            self.skills[nxt].start(obs)
-        elif name == "push_ball" and self.skills[name].done(obs):
-            self.current_skill, self._back = "back_off", 0
-        elif name == "back_off" and self._back >= 20:
-            self.current_skill = "approach_ball"
-            self.skills["approach_ball"].start(obs)
-        if self.current_skill == "back_off":
-            self._back += 1
-            return _command(-0.3, 0.0, 1.0, 0.0)
-        return self.skills[self.current_skill].act(obs, a)
+        """Turn on the spot, holding the ball up."""
+        self.steps += 1
+        return np.array([self.speed, self.direction * self.rate, 0.0, LIFT_COMMAND])
 
-
-@dataclass(frozen=True)
-class EpisodeResult:
-    """Outcome of :func:`run_demonstration`.
-
-    Attributes
-    ----------
-    success : bool
-        A ball rested on the platform (on top, not gripped) for ``rest_time`` s in a row.
-    time : float
-        Simulated seconds until success, or the episode length.
-    labels : tuple of str
-        Demonstrator's :attr:`current_skill` per control step.
-    tipped : bool
-        Whether the robot tipped over (the episode then stops).
-    diverged : bool
-        Whether MuJoCo raised a warning (:class:`~sporadic.world.SimulationDiverged`).
-    """
-
-    success: bool
-    time: float
-    labels: tuple[str, ...]
-    tipped: bool
-    diverged: bool
-
-
-def run_demonstration(
-    world,
-    demonstrator,
-    *,
-    robot: int = 0,
-    max_time: float = 90.0,
-    rest_time: float = 2.0,
-    others=None,
-) -> EpisodeResult:
-    """Run ``demonstrator`` on robot ``robot`` of ``world`` from its current state.
-
-    Parameters
-    ----------
-    world : sporadic.world.World
-        The world, already reset.
-    demonstrator : ScriptedDemonstrator or PushDemonstrator
-        Controller of robot ``robot``.
-    robot : int
-        Index of the demonstrating robot.
-    max_time, rest_time : float
-        Episode length and how long a ball must rest on the platform (s).
-    others : callable or None
-        ``others(world) -> ndarray (n_robots, 4)`` commands for the other robots; default
-        zeros with open paddles.
-
-    Returns
-    -------
-    EpisodeResult
-    """
-    from sporadic.world import SimulationDiverged
-
-    obs = world.perceive(robot)
-    demonstrator.reset(obs)
-    labels: list[str] = []
-    rest_steps = int(round(rest_time / world.config.control_dt))
-    rested = 0
-    n_steps = int(round(max_time / world.config.control_dt))
-    for _ in range(n_steps):
-        cmd = np.zeros((world.n_robots, 4)) if others is None else np.array(others(world))
-        if others is None:
-            cmd[:, 2] = 1.0
-        cmd[robot] = demonstrator.act(obs, world.actuator_values(robot))
-        labels.append(demonstrator.current_skill)
-        try:
-            report = world.step(cmd)
-        except SimulationDiverged:
-            return EpisodeResult(False, world.time, tuple(labels), False, True)
-        if report.tipped[robot]:
-            return EpisodeResult(False, world.time, tuple(labels), True, False)
-        if any(world.ball_resting_on_platform(j) for j in range(world.n_balls)):
-            rested += 1
-            if rested >= rest_steps:
-                return EpisodeResult(True, world.time, tuple(labels), False, False)
-        else:
-            rested = 0
-        obs = world.perceive(robot)
-    return EpisodeResult(False, world.time, tuple(labels), False, False)
-
-
-__all__ = [
-    "EpisodeResult",
-    "run_demonstration",
-    "ApproachBall",
-    "ApproachGoal",
-    "GRIP_TARGET",
-    "IDLE",
-    "LiftBall",
-    "PushBall",
-    "PushDemonstrator",
-    "ScriptedDemonstrator",
-    "pose_from_landmarks",
-]
+    def done(self, obs: Observation) -> bool:
+        """After the planned number of steps (``succeeded``)."""
+        if self.steps >= self.n_steps:
+            self.succeeded = True
+        return self.succeeded

@@ -21,12 +21,16 @@ its life (measured: the living robots of ``benchmarks/strategy.py`` on seeds 0 a
 
 Both keep the wrapped skill's name and error, and only add steps the wrapped skill could not
 take; while a ball is in view and the robot moves, every command is the wrapped skill's.
+
+A third wrapper is for a skill learned by guided exploration: :class:`FromRest` starts it
+with the gripper at rest, as its exploration tries did (:func:`gripper_at_rest`).
 """
 
 from __future__ import annotations
 
 from collections import deque
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +38,7 @@ from sporadic.skills.base import Skill
 from sporadic.skills.handcrafted import ApproachBall, pose_from_landmarks
 from sporadic.world import CHARGER_CENTER, CONTROL_DT, PLATFORM_CENTER, Observation
 
-__all__ = ["SearchFirst", "Unstick"]
+__all__ = ["HELD_H_B", "REST_MAX", "FromRest", "SearchFirst", "Unstick", "gripper_at_rest"]
 
 
 def _seconds(name: str, value: float, least: float = 0.0) -> float:
@@ -270,3 +274,81 @@ class Unstick:
         if self.max_backoffs and self.futile >= self.max_backoffs:
             return True
         return bool(self.skill.done(obs))
+
+
+# ------------------------------------------------------------------ rest first
+REST_MAX: float = 3.0
+"""Longest rest between tries (s)."""
+REST_PADDLE: float = 0.95
+"""Measured paddle opening at which the gripper counts as at rest."""
+REST_LIFT: float = 0.02
+"""Measured lift height (m) below which the gripper counts as at rest."""
+HELD_H_B: float = 0.02
+"""``h_b`` (m) above which a ball counts as held up (no rest then: it would drop it)."""
+
+
+def gripper_at_rest(actuators: np.ndarray) -> bool:
+    """Whether the measured paddles are open and the lift is down (the rest posture)."""
+    return bool(actuators[2] >= REST_PADDLE and actuators[3] <= REST_LIFT)
+
+
+class FromRest:
+    """A learned gap skill that starts with the gripper at rest, as its tries did.
+
+    The explorers rest between tries (``sporadic.imitation.guided``: standing, paddles open, lift
+    down, until the gripper is there), so every trace began with the gripper at rest; the
+    imitator's other skills keep the gripper where they find it. When this skill starts
+    with the gripper elsewhere (after a failed try of its own: paddles shut, lift raised)
+    and no ball held up (``h_b`` at most :data:`HELD_H_B`), it first rests the same way
+    (at most :data:`REST_MAX` s), then runs ``skill``. Measured: without it, a lift that
+    failed once was retried from shut paddles and failed again until the test episode's
+    end (the commonest failure of guided seeds 6 and 7). ``error``, ``name``, ``save`` and
+    the rest are ``skill``'s; ``done`` is False while resting.
+
+    Parameters
+    ----------
+    skill : LearnedSkill
+    dt : float
+        Control step (s), to bound the rest (default the world's).
+    """
+
+    def __init__(self, skill: Any, dt: float = CONTROL_DT) -> None:
+        self.skill = skill
+        self.name = skill.name
+        self._max_steps = max(1, int(round(REST_MAX / dt)))
+        self._resting, self._steps, self._first = False, 0, True
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "skill":  # not set yet (while unpickling)
+            raise AttributeError(name)
+        return getattr(self.skill, name)
+
+    def error(self, obs: Any) -> Any:
+        """The skill's error."""
+        return self.skill.error(obs)
+
+    def start(self, obs: Any) -> None:
+        """Start; whether to rest first is decided at the first :meth:`act`."""
+        self._resting, self._steps, self._first = False, 0, True
+        self.skill.start(obs)
+
+    def act(self, obs: Any, actuators: np.ndarray) -> np.ndarray:
+        """The rest posture's command while resting, then the skill's."""
+        if self._first:
+            self._first = False
+            self._resting = not gripper_at_rest(actuators) and float(obs.h_b) <= HELD_H_B
+        if self._resting:
+            if gripper_at_rest(actuators) or self._steps >= self._max_steps:
+                self._resting = False
+                self.skill.start(obs)
+            else:
+                self._steps += 1
+                return np.array([0.0, 0.0, 1.0, 0.0])
+        return self.skill.act(obs, actuators)
+
+    def done(self, obs: Any) -> bool:
+        """False while resting, then the skill's stopping rule."""
+        return False if self._resting else self.skill.done(obs)
+
+    def __repr__(self) -> str:
+        return f"FromRest({self.skill!r})"

@@ -9,7 +9,7 @@ Teacher (:class:`Teacher`)
     The scripted demonstrator's rule (:class:`~sporadic.skills.ScriptedDemonstrator`:
     approach ball -> lift -> approach goal, again after each delivery) with the energy drive
     added as a rule: below ``low_battery`` it drives to the charger and stays until full
-    (:class:`~sporadic.strategy.ApproachCharger`). Not learned: the guided experiment's
+    (:class:`~sporadic.skills.ApproachCharger`). Not learned: the guided experiment's
     ablation shows that a strategy rarely finds lift -> approach goal -> delivery by itself.
 
 Learner (:class:`Learner`)
@@ -46,9 +46,9 @@ from typing import Any
 import numpy as np
 
 from sporadic.imitation import GapExplorationConfig, learn_gap_skill
-from sporadic.imitation.guided import gripper_at_rest
 from sporadic.skills import ScriptedDemonstrator, Traces
-from sporadic.strategy import ApproachCharger
+from sporadic.skills.charger import ApproachCharger
+from sporadic.skills.wrappers import gripper_at_rest
 from sporadic.strategy.agent import ball_edge_gaps
 from sporadic.strategy.credit import integrate_skill
 from sporadic.world import ACTUATOR_NAMES, Observation

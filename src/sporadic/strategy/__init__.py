@@ -48,8 +48,8 @@ __all__ = [
 ]
 
 # the agent living in the world (issue 4)
-from sporadic.strategy._training import ApproachCharger as ApproachCharger  # noqa: E402
-from sporadic.strategy._training import ChargeOnArrival as ChargeOnArrival  # noqa: E402
+from sporadic.skills.charger import ApproachCharger as ApproachCharger  # noqa: E402
+from sporadic.skills.charger import ChargeOnArrival as ChargeOnArrival  # noqa: E402
 from sporadic.strategy._training import imitator_skills as imitator_skills  # noqa: E402
 from sporadic.strategy._training import learned_charger as learned_charger  # noqa: E402
 from sporadic.strategy.agent import CHOICE_KINDS as CHOICE_KINDS  # noqa: E402
