@@ -19,6 +19,7 @@ from sporadic.imitation._kernels import DegreeBlocks, MaxPlusOperator
 
 # the module, not the function of the same name that sporadic.imitation re-exports
 R = importlib.import_module("sporadic.imitation.recognize")
+K = importlib.import_module("sporadic.imitation._kernels")
 
 
 # --------------------------------------------------------------------------- MaxPlusOperator
@@ -189,13 +190,13 @@ def _reference_joint_viterbi(model, u, v, ties=None):
 def _all_kernels(monkeypatch, model, u, v):
     """Stored scores, back-pointers on one padded table, back-pointers on degree blocks, and
     the compiled loop."""
-    out = [R._joint_viterbi(R._Prepared(model), u, v, check_dead=False)]
-    out.append(R._joint_viterbi(R._Prepared(model, "numba"), u, v, check_dead=False))
+    out = [K._joint_viterbi(K._Prepared(model), u, v, check_dead=False)]
+    out.append(K._joint_viterbi(K._Prepared(model, "numba"), u, v, check_dead=False))
     for call_cost in (DegreeBlocks.CALL_COST, 0.0):  # 0: as many blocks as the model allows
         with monkeypatch.context() as mp:
-            mp.setattr(R, "_STORED_BYTES", 0)
+            mp.setattr(K, "_STORED_BYTES", 0)
             mp.setattr(DegreeBlocks, "CALL_COST", call_cost)
-            out.append(R._joint_viterbi(R._Prepared(model), u, v, check_dead=False))
+            out.append(K._joint_viterbi(K._Prepared(model), u, v, check_dead=False))
     return out
 
 
@@ -227,7 +228,7 @@ def test_every_joint_viterbi_kernel_equals_the_dense_reference_bit_for_bit(
             if isinstance(ref, int):
                 assert got == ref
                 continue
-            assert isinstance(got, R._SegmentPath)
+            assert isinstance(got, K._SegmentPath)
             assert got.score == ref[0]  # exact, not approx
             np.testing.assert_array_equal(got.regions, ref[1])
             np.testing.assert_array_equal(got.skills, ref[2])
@@ -237,8 +238,8 @@ def test_every_joint_viterbi_kernel_equals_the_dense_reference_bit_for_bit(
 def test_compiled_kernel_finds_the_first_dead_step_like_the_numpy_kernels(seed, model_factory):
     for model in model_factory(seed):
         u, v = 0, model.n_steps - 1
-        numpy = R._joint_viterbi(R._Prepared(model), u, v, check_dead=True)
-        fused = R._joint_viterbi(R._Prepared(model, "numba"), u, v, check_dead=True)
+        numpy = K._joint_viterbi(K._Prepared(model), u, v, check_dead=True)
+        fused = K._joint_viterbi(K._Prepared(model, "numba"), u, v, check_dead=True)
         if isinstance(numpy, int):
             assert fused == numpy
         else:
@@ -267,7 +268,7 @@ def test_stored_and_pointer_paths_give_identical_recognitions(seed, helpers, mon
     )
     stored = recognize(model, kernel="numpy")
     with monkeypatch.context() as mp:
-        mp.setattr(R, "_STORED_BYTES", 0)
+        mp.setattr(K, "_STORED_BYTES", 0)
         pointers = recognize(model, kernel="numpy")
     fused = recognize(model, kernel="numba")
     for other in (pointers, fused):
@@ -282,12 +283,12 @@ def test_long_segment_uses_back_pointers_and_agrees(helpers, monkeypatch):
     # a segment over the memory budget takes the back-pointer path; the budget is only a
     # switch between two exact implementations
     model = helpers.random_model(7, 300, 6, 2, theta=0.0, zero_rows=0.0, unit_duration=0.0)
-    prep = R._Prepared(model)
+    prep = K._Prepared(model)
     calls = []
-    real = R._joint_viterbi_pointers
-    monkeypatch.setattr(R, "_STORED_BYTES", 1000)
-    monkeypatch.setattr(R, "_joint_viterbi_pointers", lambda *a: calls.append(a[1:3]) or real(*a))
-    got = R._joint_viterbi(prep, 0, 299, check_dead=False)
+    real = K._joint_viterbi_pointers
+    monkeypatch.setattr(K, "_STORED_BYTES", 1000)
+    monkeypatch.setattr(K, "_joint_viterbi_pointers", lambda *a: calls.append(a[1:3]) or real(*a))
+    got = K._joint_viterbi(prep, 0, 299, check_dead=False)
     assert calls == [(0, 299)]
     ref = _reference_joint_viterbi(model, 0, 299)
     assert got.score == ref[0]
@@ -330,7 +331,7 @@ def test_gains_equal_the_formula():
         log_prior=prior - logsumexp(prior),
         skill_names=["a", "b", "c"],
     )
-    prep = R._Prepared(model)
+    prep = K._Prepared(model)
     with np.errstate(divide="ignore"):
         expect = (
             np.log(np.maximum(votes[:, :, None] * app.T[None], VOTE_FLOOR))

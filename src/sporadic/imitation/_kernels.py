@@ -17,13 +17,34 @@ only the maxima in the hot loop and recover the arg-max of the few destinations 
 path afterwards (:meth:`MaxPlusOperator.maxima`, :meth:`MaxPlusOperator.best_source`): a gather,
 an add and one ``np.maximum.reduceat`` over the ``nnz`` edges instead of ``n_dest * K`` slots.
 Both layouts hold the same values, so the maxima are identical bit for bit.
+
+RECOGNIZE's exact decoder (:mod:`sporadic.imitation.recognize`) decodes each explained
+segment by a joint (region, skill) Viterbi over the arrays of :class:`_Prepared`; its three
+implementations of the same recursion -- stored scores, back-pointers and the compiled
+loop of :mod:`._jit` -- are here (:func:`_joint_viterbi` chooses), so that the public module
+reads as the algorithm.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, NamedTuple
+
 import numpy as np
 
-__all__ = ["DegreeBlocks", "MaxPlusOperator"]
+from sporadic.imitation import _jit
+
+if TYPE_CHECKING:
+    from sporadic.imitation.recognize import RecognitionModel
+
+__all__ = ["VOTE_FLOOR", "DegreeBlocks", "MaxPlusOperator"]
+
+VOTE_FLOOR: float = 1e-12
+"""Smallest full vote the decoders use: ``log(max(vote, VOTE_FLOOR))``.
+
+A vote of exactly 0 inside an explained segment (a single noisy step that the smoothing of
+:func:`explained_segments` kept) would otherwise make every path impossible.
+"""
+_LOG_FLOOR = float(np.log(VOTE_FLOOR))
 
 
 class MaxPlusOperator:
@@ -237,3 +258,367 @@ class DegreeBlocks:
                 (int(lo), int(hi), src, wb, g, rowoff, np.empty(hi - lo, dtype=np.intp))
             )
         self.n_blocks = best
+
+
+# ------------------------------------------------------------ the joint Viterbi of RECOGNIZE
+class _Prepared:
+    """Log-space arrays and the max-plus operator shared by the decoders.
+
+    Joint states are stored skill-major, shape (B, S) (flat index b * S + s), so that every
+    per-step operation broadcasts along contiguous rows of length S.
+    """
+
+    def __init__(self, model: RecognitionModel, kernel: str = "numpy") -> None:
+        n_regions, n_skills = model.n_regions, model.n_skills
+        self.S, self.B = n_regions, n_skills
+        self.model = model
+        self.kernel = kernel
+        self.log_e = model.log_emission
+        self.log_prior = model.log_prior
+        with np.errstate(divide="ignore"):
+            self.log_votes = np.log(model.step_votes)
+            self.log_app = np.ascontiguousarray(np.log(model.applicability).T)
+        dur = model.mean_duration.T
+        p = 1.0 - 1.0 / dur
+        l1mp = -np.log(dur)  # log(1 - p_stay)
+        diag = np.stack([t.diagonal() for t in model.transitions])
+        self.lp = -float(np.log(n_skills))
+        with np.errstate(divide="ignore"):
+            self.a_cont = np.log(p + (1.0 - p) * diag / n_skills)
+            self.a_fin = np.log(p + (1.0 - p) * diag)
+        dest, src, logw = [], [], []
+        for b, t in enumerate(model.transitions):
+            coo = t.tocoo()
+            keep = coo.data > 0
+            dest.append(coo.col[keep])
+            src.append(b * n_regions + coo.row[keep])
+            logw.append(np.log(coo.data[keep]) + l1mp[b, coo.row[keep]])
+        dest_a = np.concatenate(dest)
+        src_a = np.concatenate(src)
+        logw_a = np.concatenate(logw)
+        # an edge (s', b') -> s leaves s' under b' ((1 - p_stay) T) and, except on the last
+        # step, chooses the next skill (pi = 1/B)
+        self.op = MaxPlusOperator(dest_a, src_a, logw_a + self.lp, n_regions, n_regions * n_skills)
+        self.w_final = self.op.pad(logw_a)
+        self.chunk = max(1, 2**15 // (n_regions * n_skills))
+        self._gain_buf = np.empty((self.chunk, n_skills, n_regions))
+        self.map_regions = self._map_regions()
+        self._blocks: DegreeBlocks | None = None
+        self._fused: tuple[np.ndarray, ...] | None = None
+
+    def fused_arrays(self) -> tuple[np.ndarray, ...]:
+        """Contiguous flat arrays for the numba kernel (built once).
+
+        Log votes, log applicability (B * S,), log emissions, a_cont (B * S,), edge sources,
+        edge weights and row starts (S + 1,).
+        """
+        if self._fused is None:
+            op = self.op
+            self._fused = (
+                np.ascontiguousarray(self.log_votes),
+                np.ascontiguousarray(self.log_app).reshape(-1),
+                np.ascontiguousarray(self.log_e),
+                np.ascontiguousarray(self.a_cont).reshape(-1),
+                np.ascontiguousarray(op.flat_src),
+                np.ascontiguousarray(op.flat_w),
+                np.append(op.row_starts, op.flat_src.size).astype(np.intp),
+            )
+        return self._fused
+
+    def degree_blocks(self) -> DegreeBlocks:
+        """The leave operator's padded table in blocks of similar in-degree (built once)."""
+        if self._blocks is None:
+            self._blocks = DegreeBlocks(self.op)
+        return self._blocks
+
+    def _map_regions(self) -> np.ndarray:
+        """(T,) argmax of log_prior + log_emission, in cache-sized blocks (no (T, S) temporary)."""
+        n_obs = self.log_e.shape[0]
+        out = np.empty(n_obs, dtype=np.intp)
+        rows = max(1, 2**15 // self.S)
+        buf = np.empty((min(rows, n_obs), self.S))
+        for a in range(0, n_obs, rows):
+            b = min(n_obs, a + rows)
+            np.add(self.log_prior, self.log_e[a:b], out=buf[: b - a])
+            buf[: b - a].argmax(axis=1, out=out[a:b])
+        return out
+
+    def log_full_votes(self, k0: int, k1: int) -> np.ndarray:
+        """(k1-k0, B, S) log max(step_vote * applicability, VOTE_FLOOR)."""
+        lw = self.log_votes[k0:k1, :, None] + self.log_app[None]
+        np.maximum(lw, _LOG_FLOOR, out=lw)
+        return lw
+
+    def gains(self, k0: int, k1: int, out: np.ndarray | None = None) -> np.ndarray:
+        """(k1-k0, B, S) per-step gain G_k = log P(o_k | s) + log w_k(s, b).
+
+        Written into ``out`` if given, else into a shared buffer.
+        """
+        g = self._gain_buf[: k1 - k0] if out is None else out
+        np.add(self.log_votes[k0:k1, :, None], self.log_app[None], out=g)
+        np.maximum(g, _LOG_FLOOR, out=g)
+        np.add(g, self.log_e[k0:k1, None, :], out=g)
+        return g
+
+    def full_votes(self, k0: int, k1: int, region: int) -> np.ndarray:
+        """(k1-k0, B) unfloored full votes of the steps k0..k1-1 from ``region``."""
+        return self.model.step_votes[k0:k1] * self.model.applicability[region]
+
+
+class _SegmentPath(NamedTuple):
+    start: int
+    score: float
+    regions: np.ndarray  # (n+1,)
+    skills: np.ndarray  # (n,)
+
+
+_STORED_BYTES = 1 << 26
+"""Largest segment, in bytes of per-step scores, that :func:`_joint_viterbi` decodes with stored
+scores (64 MiB: S = 100, B = 5 up to T ~ 14,000); longer ones keep back-pointers instead."""
+
+
+def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
+    """Exact joint (region, skill) Viterbi on observations u..v (v > u).
+
+    Returns the path, or with ``check_dead`` the first step (index) no transition can make
+    when the best score is -inf.
+
+    Two implementations of the same recursion, with the same floating-point operations in the
+    same order, hence the same scores and the same path bit for bit (tests/imitation/
+    test_kernels.py checks both against a dense reference):
+
+    * *stored scores* (segments up to :data:`_STORED_BYTES`): the hot loop keeps only the
+      per-step scores delta_k (B, S) and the best leave score m_k (S,); one step is six
+      numpy calls (the max-plus product is a gather, an add and a ``reduceat`` over the nnz
+      edges, no padding, no arg-max). The back-track recomputes the arg-max only where the
+      path leaves a region, and tests "the skill kept running" from the stored scores.
+    * *back-pointers* (longer segments): per step the arg-max of the leave term (S,) and a
+      keep-running flag (B, S) are stored, 8 + B bytes per region instead of 8 (B + 1);
+      nine numpy calls a step.
+    """
+    n = v - u
+    if prep.kernel == "numba":
+        return _joint_viterbi_fused(prep, u, v, check_dead)
+    if n * prep.S * (prep.B + 1) * 8 <= _STORED_BYTES:
+        return _joint_viterbi_stored(prep, u, v, check_dead)
+    return _joint_viterbi_pointers(prep, u, v, check_dead)
+
+
+def _joint_viterbi_fused(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
+    """The back-pointer recursion as one compiled loop per step (:mod:`._jit`).
+
+    Stores per step the best leave edge into every region (int32) and the keep-running
+    flags (B * S bytes), 4 S + B S bytes a step, for any segment length.
+    """
+    n_regions, n_skills = prep.S, prep.B
+    n = v - u
+    log_votes, log_app, log_e, a_cont, src, w, starts = prep.fused_arrays()
+    delta = np.empty((n_skills, n_regions))
+    _start_scores(prep, u, delta)
+    pos = np.empty((max(n - 1, 0), n_regions), dtype=np.int32)
+    keep = np.empty((max(n - 1, 0), n_skills * n_regions), dtype=np.bool_)
+    dead = _jit.joint_forward(
+        delta.reshape(-1), log_votes, log_app, log_e, _LOG_FLOOR, a_cont, src, w, starts,
+        u, v, check_dead, pos, keep,
+    )  # fmt: skip
+    if check_dead and dead >= 0:
+        return int(dead)
+    score, s_last, (b, s) = _last_step(prep, delta, v)
+    if score == -np.inf:  # the numpy kernels' _dead_end: the first dead step, else v - 1
+        return int(dead) if dead >= 0 else v - 1
+    regions = np.empty(n + 1, dtype=np.int64)
+    skills = np.empty(n, dtype=np.int64)
+    _jit.joint_backtrack(pos, keep, src, n_regions, b, s, s_last, regions, skills)
+    return _SegmentPath(u, score, regions, skills)
+
+
+def _start_scores(prep: _Prepared, u: int, out: np.ndarray) -> None:
+    """delta_u = log P(s) + log pi + G_u, into ``out`` (B, S)."""
+    prep.gains(u, u + 1, out=out[None])
+    np.add(prep.log_prior[None, :] + prep.lp, out, out=out)
+
+
+def _last_step(prep: _Prepared, delta: np.ndarray, v: int) -> tuple[float, int, tuple[int, int]]:
+    """The final observation v: best score, its region, and the joint state at step v-1."""
+    n_regions = prep.S
+    op = prep.op
+    m = np.empty(n_regions)
+    fpos = np.empty(n_regions, dtype=np.intp)
+    op.argmax(delta.reshape(-1), fpos, m, w=prep.w_final)
+    selfv = delta + prep.a_fin
+    sb = np.argmax(selfv, axis=0)
+    sbest = selfv[sb, np.arange(n_regions)]
+    final = np.maximum(m, sbest) + prep.log_e[v]
+    s_last = int(np.argmax(final))
+    score = float(final[s_last])
+    if sbest[s_last] >= m[s_last]:
+        state = (int(sb[s_last]), s_last)
+    else:
+        state = divmod(op.source(s_last, int(fpos[s_last])), n_regions)
+    return score, s_last, state
+
+
+def _dead_end(prep: _Prepared, u: int, v: int, check_dead: bool) -> int:
+    """First step no transition can make, for a segment whose best score is -inf."""
+    if check_dead:
+        return v - 1
+    dead = _joint_viterbi(prep, u, v, check_dead=True)
+    assert isinstance(dead, int)
+    return dead
+
+
+def _joint_viterbi_stored(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
+    n_regions, n_skills = prep.S, prep.B
+    op = prep.op
+    n = v - u
+    # scores[i]: delta of observation u + i (B, S); leave[i - 1]: best leave score into each
+    # region at step i (the maximum over (s', b') of delta_{i-1} + w, times 1/B)
+    scores = np.empty((n, n_skills, n_regions))
+    leave = np.empty((max(n - 1, 0), n_regions))
+    _start_scores(prep, u, scores[0])
+    cont = np.empty((n_skills, n_regions))
+    buf = np.empty(op.flat_src.size)
+    a_cont = prep.a_cont
+    # the hot loop: MaxPlusOperator.maxima inlined, ufuncs and arrays bound to locals (the
+    # per-call overhead is most of the cost at small S)
+    add, maximum, reduceat = np.add, np.maximum, np.maximum.reduceat
+    src, w_leave, starts = op.flat_src, op.flat_w, op.row_starts
+    prev = scores[0]
+    i = 1
+    while i < n:
+        i1 = min(n, i + prep.chunk)
+        prep.gains(u + i, u + i1, out=scores[i:i1])  # scores[i] holds G until its step
+        for d_i, m_i in zip(scores[i:i1], leave[i - 1 : i1 - 1], strict=True):
+            add(prev, a_cont, out=cont)  # the skill keeps running in its region
+            prev.take(src, out=buf, mode="wrap")  # it ended: best (s', b') -> s, times 1/B
+            add(buf, w_leave, out=buf)
+            reduceat(buf, starts, out=m_i)
+            maximum(cont, m_i, out=cont)
+            add(cont, d_i, out=d_i)
+            if check_dead and d_i.max() == -np.inf:
+                return u + i - 1
+            prev = d_i
+            i += 1
+    score, s_last, (b, s) = _last_step(prep, prev, v)
+    if score == -np.inf:
+        return _dead_end(prep, u, v, check_dead)
+    regions = np.empty(n + 1, dtype=np.int64)
+    skills = np.empty(n, dtype=np.int64)
+    regions[n] = s_last
+    i = n - 1
+    while True:
+        # (b, s) holds at step i; find where its run starts: step t >= 1 kept running iff
+        # delta_{t-1}(b, s) + a_cont(b, s) >= m_t(s), the test the forward pass decided by
+        # (the skill keeps running on a tie)
+        a = float(a_cont[b, s])
+        start, hi, width = 0, i, 32
+        while hi > 0:
+            lo = max(0, hi - width)
+            d_col = scores[lo:hi, b, s].tolist()
+            m_col = leave[lo:hi, s].tolist()
+            j = hi - lo - 1
+            while j >= 0 and d_col[j] + a >= m_col[j]:
+                j -= 1
+            if j >= 0:
+                start = lo + j + 1
+                break
+            hi, width = lo, 2 * width
+        regions[start : i + 1] = s
+        skills[start : i + 1] = b
+        if start == 0:
+            break
+        b, s = divmod(op.best_source(scores[start - 1], s), n_regions)
+        i = start - 1
+    return _SegmentPath(u, score, regions, skills)
+
+
+def _joint_viterbi_pointers(
+    prep: _Prepared, u: int, v: int, check_dead: bool
+) -> _SegmentPath | int:
+    n_regions, n_skills = prep.S, prep.B
+    op = prep.op
+    n = v - u
+    pos = np.empty((max(n - 1, 0), n_regions), dtype=np.intp)
+    flags = np.empty((max(n - 1, 0), n_skills, n_regions), dtype=bool)
+    # delta[b, s]: best log-score of a path whose step k is made by skill b from region s
+    delta = np.empty((n_skills, n_regions))
+    _start_scores(prep, u, delta)
+    dflat = delta.reshape(-1)
+    cont = np.empty((n_skills, n_regions))
+    m = np.empty(n_regions)
+    a_cont = prep.a_cont
+    # the hot loop: op.argmax inlined, ufuncs and buffers bound to locals (per-call overhead
+    # is most of the cost at small S)
+    add, maximum, equal = np.add, np.maximum, np.equal
+    take, src, w_leave = dflat.take, op.src, op.w
+    g = op._g
+    g_argmax, g_take, rowoff, idx = g.argmax, op._gflat.take, op._rowoff, op._idx
+    blocks = prep.degree_blocks()
+    blocked, inverse = blocks.n_blocks > 1, blocks.inverse
+    m_blocks = np.empty(n_regions)
+    k = u + 1
+    while k < v:
+        k1 = min(v, k + prep.chunk)
+        gain = prep.gains(k, k1)
+        i = k - u - 1
+        rows = slice(i, i + k1 - k)
+        for p_i, f_i, g_j in zip(pos[rows], flags[rows], gain, strict=True):
+            add(delta, a_cont, out=cont)  # the skill keeps running in its region
+            # it ended: best (s', b') -> s, times 1/B (MaxPlusOperator.argmax)
+            if blocked:
+                # one padded table per block of similar in-degree (DegreeBlocks); p_i and
+                # m_blocks are in block order
+                for lo, hi, b_src, b_w, b_g, b_off, b_idx in blocks.blocks:
+                    take(b_src, out=b_g, mode="wrap")
+                    add(b_g, b_w, out=b_g)
+                    p_b = p_i[lo:hi]
+                    b_g.argmax(axis=1, out=p_b)
+                    add(p_b, b_off, out=b_idx)
+                    b_g.reshape(-1).take(b_idx, out=m_blocks[lo:hi], mode="wrap")
+                m_blocks.take(inverse, out=m)
+            else:
+                take(src, out=g, mode="wrap")
+                add(g, w_leave, out=g)
+                g_argmax(axis=1, out=p_i)
+                add(p_i, rowoff, out=idx)
+                g_take(idx, out=m, mode="wrap")
+            maximum(cont, m, out=delta)
+            equal(delta, cont, out=f_i)
+            add(delta, g_j, out=delta)
+            if check_dead and delta.max() == -np.inf:
+                return k - 1
+            k += 1
+    score, s_last, (b, s) = _last_step(prep, delta, v)
+    if score == -np.inf:
+        return _dead_end(prep, u, v, check_dead)
+    regions = np.empty(n + 1, dtype=np.int64)
+    skills = np.empty(n, dtype=np.int64)
+    regions[n] = s_last
+    i = n - 1
+    while True:
+        # (b, s) holds at step i; its run starts after the last step t <= i whose
+        # keep-running flag (flags[t - 1]) is False
+        start, hi, width = 0, i, 32
+        while hi > 0:
+            lo = max(0, hi - width)
+            f_col = flags[lo:hi, b, s].tolist()
+            j = hi - lo - 1
+            while j >= 0 and f_col[j]:
+                j -= 1
+            if j >= 0:
+                start = lo + j + 1
+                break
+            hi, width = lo, 2 * width
+        regions[start : i + 1] = s
+        skills[start : i + 1] = b
+        if start == 0:
+            break
+        b, s = divmod(op.source(s, int(pos[start - 1, inverse[s]])), n_regions)
+        i = start - 1
+    return _SegmentPath(u, score, regions, skills)
+
+
+def _single(prep: _Prepared, u: int) -> _SegmentPath:
+    scores = prep.log_prior + prep.log_e[u]
+    s = int(np.argmax(scores))
+    return _SegmentPath(u, float(scores[s]), np.array([s], dtype=np.int64), np.zeros(0, np.int64))
