@@ -277,11 +277,12 @@ def registered():
     return {line.split(":", 1)[0] for line in proc.stdout.splitlines() if ":" in line}
 
 
-def test_every_registered_stage_has_a_smoke_test(registered):
-    assert {"explore", "learn-skills", "learn-strategy", "demo"} <= registered
+def test_every_registered_stage_has_a_smoke_test_and_none_was_dropped(registered):
     mine = {"explore", "learn-skills", "learn-strategy"}
     assert registered - mine <= set(OTHER_STAGES), "give the new stage a tiny budget here"
     assert ISSUE_STAGES == mine | set(OTHER_STAGES)
+    # a stage dropped from the registry fails here (its smoke test below fails too)
+    assert not ISSUE_STAGES - registered, f"not registered: {sorted(ISSUE_STAGES - registered)}"
 
 
 @pytest.mark.parametrize(
@@ -289,8 +290,7 @@ def test_every_registered_stage_has_a_smoke_test(registered):
     [pytest.param(n, marks=pytest.mark.slow) if n in HEAVY else n for n in sorted(OTHER_STAGES)],
 )
 def test_other_registered_stage_runs_on_a_tiny_budget(tmp_path, registered, name):
-    if name not in registered:
-        pytest.skip(f"{name} is not registered (its module is not in EXPERIMENT_MODULES)")
+    assert name in registered, f"{name} is not registered (is its module in EXPERIMENT_MODULES?)"
     sets, figures = OTHER_STAGES[name]
     out = tmp_path / name
     run_stage(name, out, *sets)

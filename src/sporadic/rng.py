@@ -21,10 +21,23 @@ __all__ = ["STREAMS", "check_random_state", "stream"]
 
 #: Named streams of a trial: name -> the key of its SeedSequence child of the trial's seed.
 STREAMS: dict[str, int] = {
+    # the guided-exploration experiment (sporadic.experiments.guided), per trial seed
+    "guided.two_gap_demonstration": 2,
+    "guided.agent": 3,
+    "guided.unguided": 5,
+    "guided.gap1": 7,
+    "guided.gap2": 8,
     "guided.practice": 31,
+    "guided.video": 61,
     "guided.test": 97,
     "guided.final_test": 98,
-    "guided.video": 61,
+    # learn-strategy (sporadic.experiments.stages), per stage seed
+    "strategy.agent": 10,
+    "strategy.life": 11,
+    "strategy.edge_test": 12,
+    "strategy.living": 13,
+    # own moved dimensions (guided and society), per imitator seed
+    "imitator.own_moves": 11,
 }
 
 
@@ -65,6 +78,9 @@ def stream(seed: int, name: str, *keys: int) -> np.random.Generator:
     --------
     >>> a, b = stream(0, "guided.test"), stream(0, "guided.final_test")
     >>> bool(a.integers(2**32) != b.integers(2**32))
+    True
+    >>> names = {(n.split(".")[0], k) for n, k in STREAMS.items()}
+    >>> len(names) == len(STREAMS)  # no two names of one experiment share a key
     True
     >>> try:
     ...     stream(0, "guided.tset")

@@ -101,7 +101,7 @@ def test_the_initial_imitator_cannot_deliver(tiny_cache):
 
     cfg = G.GuidedConfig(**TINY)
     imi = G.with_held_ball_field(train_imitator(cfg.paper(), cache_dir=tiny_cache))
-    agent = G._agent(imi, cfg, salt=3)
+    agent = G._agent(imi, cfg)
     res = delivery_trials(agent, 2, seed=np.random.default_rng(0), time_limit=40.0,
                           reset=place_ball_in_view)
     assert not res.success.any()

@@ -54,6 +54,7 @@ import numpy as np
 from sporadic.experiments import limits as lim
 from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
+from sporadic.rng import STREAMS, stream
 from sporadic.skills.demonstrators import TwoGapDemonstrator
 from sporadic.skills.handcrafted import IDLE, HoldingApproach
 from sporadic.strategy.agent import Agent
@@ -268,7 +269,7 @@ def observe_two_gap_demonstration(seed: int, paper_cfg: Any, *, max_bearing: flo
 
     wcfg = WorldConfig(n_robots=2, n_balls=1)
     world = World(wcfg)
-    rng = np.random.default_rng([int(seed), 2])
+    rng = stream(int(seed), "guided.two_gap_demonstration")
     platform = np.asarray(wcfg.platform_center, dtype=float)
     for _ in range(1000):
         demo_pose, ball, imit_pose = _scenario(paper_cfg, wcfg, rng)
@@ -356,12 +357,12 @@ def task_test(agent: Any, config: GuidedConfig, *, final: bool = False) -> Any:
     from sporadic.strategy.episodes import delivery_trials
 
     if final:
-        n, salt, stop = config.n_final, 98, None
+        n, name, stop = config.n_final, "guided.final_test", None
     else:
         # a sequential test: stop as soon as the failures rule out the success goal
-        n, salt = config.n_test, 97
+        n, name = config.n_test, "guided.test"
         stop = config.n_test - math.ceil(config.success_goal * config.n_test - 1e-9) + 1
-    return delivery_trials(agent, n, seed=np.random.default_rng([config.seed, salt]),
+    return delivery_trials(agent, n, seed=stream(config.seed, name),
                            time_limit=config.test_time, reset=place_ball_in_view,
                            stop_after_failures=stop)
 
@@ -455,7 +456,7 @@ def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
         else:
             agent.skills[skill_id] = fit.skill
         seconds += practice(agent, config.practice_time,
-                            seed=np.random.default_rng([config.seed, 31, k]),
+                            seed=stream(config.seed, "guided.practice", k),
                             reset=place_ball_in_view)
         res = task_test(agent, config)
         curve.append(Point(seconds, n_traces, res.rate, True))
@@ -487,7 +488,7 @@ def _imitator(config: GuidedConfig, run: Any) -> Any:
     return with_held_ball_field(train_imitator(config.paper(), cache_dir=cache, log=run.logger))
 
 
-def _agent(imitator: Any, config: GuidedConfig, salt: int) -> Agent:
+def _agent(imitator: Any, config: GuidedConfig) -> Agent:
     """The imitator as an agent of the delivery task.
 
     A ball at the edge is neither an end nor a reward in this task (a carried ball crosses
@@ -502,7 +503,7 @@ def _agent(imitator: Any, config: GuidedConfig, salt: int) -> Agent:
                  fields=k.fields, skill_timeout=config.paper().skill_timeout,
                  novelty_radius=config.paper().region_radius, novel_regions=True,
                  rewards=RewardRule(edge=0.0), adapt_every=0, task=DELIVERY_TASK,
-                 seed=np.random.default_rng([config.seed, salt]))
+                 seed=stream(config.seed, "guided.agent"))
 
 
 def _region_vectors(sub: Any, fields: Sequence[str]) -> np.ndarray:
@@ -540,7 +541,7 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
     cfg = config.exploration()
     out: dict[str, Any] = {}
     if config.condition == "unguided":
-        explorer = UnguidedExplorer(agent, config=cfg, rng=np.random.default_rng([config.seed, 5]),
+        explorer = UnguidedExplorer(agent, config=cfg, rng=stream(config.seed, "guided.unguided"),
                                     follow_time=config.follow_time, reset=place_ball_in_view)
 
         def learn(traces: Any, errors: Any) -> Any:
@@ -568,7 +569,7 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
         path = [agent.skills[b] for b in hint.path] or [agent.skills[0]]
         own = list(agent.skills)  # its own skills, before anything is learned
         explorer = GapExplorer(_exploration_world(agent), path, hint.start, config=cfg,
-                               rng=np.random.default_rng([config.seed, 5]),
+                               rng=stream(config.seed, "guided.unguided"),
                                reset=place_ball_in_view, candidates=own)
         credit = config.condition == "guided"
         vectors = _region_vectors(sub, agent.fields)
@@ -640,7 +641,7 @@ def _video(agent: Any, config: GuidedConfig, run: Any) -> str:
 
     path = run.video_path("delivery")
     with VideoRecorder(agent.world, path) as video:
-        res = delivery_trials(agent, 1, seed=np.random.default_rng([config.seed, 61]),
+        res = delivery_trials(agent, 1, seed=stream(config.seed, "guided.video"),
                               time_limit=config.test_time, reset=place_ball_in_view,
                               on_step=lambda w: video.capture())
     run.set_caption(path, f"The imitator alone after guided learning (seed {config.seed}): "
@@ -681,7 +682,7 @@ def check_skill(world: Any, path: Sequence[Any], start: Any, skill: Any, goal: A
 
 
 def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
-                    config: GuidedConfig, salt: int,
+                    config: GuidedConfig, name: str,
                     candidates: Sequence[Any] | None = None) -> dict[str, Any]:
     """Explore one sub-gap until its skill reaches its goal in most checks, or the budget."""
     from sporadic.imitation.guided import GapExplorer, learn_gap_skill
@@ -690,7 +691,7 @@ def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
 
     cfg = config.exploration()
     explorer = GapExplorer(world, path, hint.start, config=cfg,
-                           rng=np.random.default_rng([config.seed, salt]),
+                           rng=stream(config.seed, name),
                            reset=place_ball_in_view, candidates=candidates)
     parts, seconds, fit, rate, k = [], 0.0, None, 0.0, 0
     while seconds < budget:
@@ -709,7 +710,7 @@ def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
             continue
         fit = new
         rate, _ = check_skill(world, path, hint.start, fit.skill, hint.goal,
-                              config.skill_checks, [config.seed, salt, k],
+                              config.skill_checks, [config.seed, STREAMS[name], k],
                               goal_error=2 * config.goal_error, reset=place_ball_in_view,
                               candidates=candidates)
         if rate >= 0.6:
@@ -756,7 +757,7 @@ def _two_gaps_arm(config: GuidedConfig, imitator: Any, agent: Any, moved: tuple,
         p = path + (extra if extra is not None else [learned[-1]])
         # the first skill to reach the start is chosen from the own skills and those
         # learned so far (the second gap begins where the learned lift ends)
-        res = _explore_subgap(hint, p, world, budget, config, salt=7 if name == "gap1" else 8,
+        res = _explore_subgap(hint, p, world, budget, config, name=f"guided.{name}",
                               candidates=[*own, *learned])
         ok = res["skill"] is not None and res["check"] >= 0.6
         out.update({f"{name}_learned": ok, f"{name}_check": res["check"],
@@ -790,9 +791,9 @@ def guided_trial(config: GuidedConfig, run: Any) -> dict[str, Any]:
         raise ValueError(f"condition must be one of {CONDITIONS}; got {config.condition!r}")
     t0 = time.perf_counter()
     imitator = _imitator(config, run)
-    agent = _agent(imitator, config, salt=3)
+    agent = _agent(imitator, config)
     moved = own_moved_dimensions(agent, config.own_time,
-                                 seed=np.random.default_rng([config.imitator_seed, 11]),
+                                 seed=stream(config.imitator_seed, "imitator.own_moves"),
                                  reset=place_ball_in_view)
     run.logger.info("own skills move %s", ", ".join(moved))
     if config.condition == "two_gaps":

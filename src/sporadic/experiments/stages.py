@@ -63,6 +63,7 @@ from sporadic.experiments.limits import (
 )
 from sporadic.experiments.registry import register
 from sporadic.experiments.rundir import RunDir, RunDirError, finished_input, load_checked
+from sporadic.rng import stream
 
 __all__ = [
     "GOALS",
@@ -888,10 +889,10 @@ def learn_strategy_stage(config: LearnStrategyConfig, run: RunDir) -> dict[str, 
     names = [s.name for s in skillset]
     agent = Agent(World(), skillset, novelty_radius=config.region_radius,
                   skill_timeout=config.skill_timeout, adapt_every=config.adapt_every,
-                  seed=np.random.default_rng([config.seed, 10]))
+                  seed=stream(config.seed, "strategy.agent"))
     log.info("living %.0f s simulated with skills %s", config.life_seconds, names)
     layer, life = train_agent(
-        None, skillset, config.life_seconds, seed=np.random.default_rng([config.seed, 11]),
+        None, skillset, config.life_seconds, seed=stream(config.seed, "strategy.life"),
         progress=_bars(config.progress), episode_s=config.episode_seconds,
         battery_range=tuple(config.battery_range), agent=agent,
     )
@@ -924,7 +925,7 @@ def learn_strategy_stage(config: LearnStrategyConfig, run: RunDir) -> dict[str, 
     _learning_figures_strategy(run, life, DRIVE_NAMES)
 
     if config.eval_episodes:
-        rng = np.random.default_rng([config.seed, 12])
+        rng = stream(config.seed, "strategy.edge_test")
         trials = []
         with _Bar("test episodes", config.eval_episodes, config.progress) as bar:
             for _ in range(config.eval_episodes):
@@ -938,7 +939,7 @@ def learn_strategy_stage(config: LearnStrategyConfig, run: RunDir) -> dict[str, 
 
     if config.drive_trace_seconds > 0:
         trace = _drive_trace(agent, config.drive_trace_seconds, config.drive_trace_battery,
-                             np.random.default_rng([config.seed, 13]), config.progress)
+                             stream(config.seed, "strategy.living"), config.progress)
         _drive_trace_figure(run, trace, names, DRIVE_NAMES)
         per_skill = dict.fromkeys(names, 0.0)
         for r in trace["runs"]:
