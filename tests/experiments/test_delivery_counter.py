@@ -19,8 +19,9 @@ from sporadic.imitation.guided import (
     UnguidedExplorer,
     learn_unguided_skill,
 )
+from sporadic.skills.demonstrators import ScriptedDemonstrator
 from sporadic.skills.explore import place_ball_in_view
-from sporadic.skills.handcrafted import ApproachBall, ScriptedDemonstrator
+from sporadic.skills.handcrafted import ApproachBall
 from sporadic.strategy.agent import Agent
 from sporadic.world import World
 

@@ -13,8 +13,8 @@ import pytest
 from sporadic.experiments import peers as P
 from sporadic.experiments.guided import GuidedConfig, task_test
 from sporadic.experiments.registry import run_experiment
+from sporadic.skills.demonstrators import ScriptedDemonstrator
 from sporadic.skills.explore import place_ball_in_view
-from sporadic.skills.handcrafted import ScriptedDemonstrator
 from sporadic.strategy.agent import Agent
 from sporadic.world import World
 

@@ -390,7 +390,7 @@ def test_guided_lift_learned_on_a_tiny_budget_lifts_the_ball():
 def test_the_start_is_reached_first_by_the_skill_whose_goal_it_is():
     """Gamma explained the last stretch before the gap by approach goal (path = [push]):
     the skill run first is the candidate with the lowest error at o_a, approach ball."""
-    from sporadic.imitation.guided import _closest_skill
+    from sporadic.imitation.explorers import _closest_skill
     from sporadic.skills.handcrafted import ApproachBall, PushBall
     from sporadic.world import World
 

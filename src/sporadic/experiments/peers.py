@@ -273,8 +273,8 @@ def demonstrations(n: int, seed: int, *, episode_time: float = 60.0,
     episodes that do not deliver within ``episode_time`` are drawn again (``tried`` counts
     all).
     """
+    from sporadic.skills.demonstrators import ScriptedDemonstrator
     from sporadic.skills.explore import place_ball_in_view
-    from sporadic.skills.handcrafted import ScriptedDemonstrator
     from sporadic.world import CONTROL_DT, World
 
     space = space if space is not None else make_env().observation_space

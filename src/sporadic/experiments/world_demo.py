@@ -1,6 +1,6 @@
 """The world part of ``make demo``: one scripted demonstration, recorded, filmed, plotted.
 
-:func:`run_world_demo` runs :class:`~sporadic.skills.handcrafted.ScriptedDemonstrator`
+:func:`run_world_demo` runs :class:`~sporadic.skills.demonstrators.ScriptedDemonstrator`
 (approach ball -> lift ball -> approach goal) for one robot and one ball from a seeded
 random start, records every control step (:class:`~sporadic.world.EpisodeRecorder`, with
 the demonstrator's active skill as the ground-truth label), and writes
