@@ -182,3 +182,50 @@ def test_the_real_command_refuses_a_foreign_directory(cli, sandbox, one_line):
     assert os.listdir(sandbox.run) == ["keep.txt"]
     assert (sandbox.run / "keep.txt").read_text() == "mine\n"
     assert sandbox.unchanged()
+
+
+def _killed_run(cli_start, sandbox):
+    """A real `sporadic` run into sandbox.run, SIGKILLed mid-way: an interrupted run."""
+    holder = cli_start("sleepy", "--out", sandbox.run, "--set", "seconds=120", "--no-report")
+    assert _wait_for(lambda: (sandbox.run / "run.log").exists(), 120), holder.communicate()
+    os.killpg(holder.pid, signal.SIGKILL)
+    holder.communicate()
+    assert not (sandbox.run / "COMPLETE").exists()
+    return json.loads((sandbox.run / "meta.json").read_text())["run_id"]
+
+
+def test_a_rerun_after_a_kill_takes_the_killed_runs_files_over_without_asking(
+    cli, cli_start, sandbox
+):
+    first = _killed_run(cli_start, sandbox)
+    sandbox.freeze()
+    proc = cli("sleepy", "--out", sandbox.run, "--no-report")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((sandbox.run / "meta.json").read_text())["run_id"] != first
+    assert json.loads((sandbox.run / "meta.json").read_text())["foreign"] == []
+    assert sandbox.unchanged()
+
+
+def test_a_user_file_dropped_into_an_interrupted_run_is_never_deleted_by_a_rerun(
+    cli, cli_start, sandbox, one_line
+):
+    _killed_run(cli_start, sandbox)
+    mine = {sandbox.run / "notes.md": b"what I saw before it died\n",
+            sandbox.run / "figures" / "mine.png": b"\x89PNG my own plot"}
+    for path, data in mine.items():
+        path.write_bytes(data)
+    sandbox.freeze()
+    proc = cli("sleepy", "--out", sandbox.run, "--no-report")
+    assert proc.returncode == 2
+    one_line(proc.stderr, "refusing to write", "2 file(s) no sporadic run wrote",
+             "figures/mine.png", "notes.md", "--force")
+    assert all(p.read_bytes() == data for p, data in mine.items())
+    assert not RunDir.open(sandbox.run).is_complete  # the refused run changed nothing
+    # --force runs beside them: the killed run's files replaced, the user's kept, unlisted
+    proc = cli("sleepy", "--out", sandbox.run, "--no-report", "--force")
+    assert proc.returncode == 0, proc.stderr
+    assert all(p.read_bytes() == data for p, data in mine.items())
+    listed = _complete(sandbox.run)["files"]
+    assert "notes.md" not in listed and "figures/mine.png" not in listed
+    assert "models/result.txt" in listed
+    assert sandbox.unchanged()

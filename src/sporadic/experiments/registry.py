@@ -452,7 +452,7 @@ def sweep_experiment(
     with RunDir(out_dir, console=console, force=force, resume=True) as run:
         run.save_config(config)
         atomic_write_json(
-            run.path / "sweep.json",
+            run.claim("sweep.json"),
             {
                 "experiment": exp.name,
                 "seeds": sorted({t.seed for t in trials}),
@@ -461,6 +461,8 @@ def sweep_experiment(
                 "trial_ids": [t.id for t in trials],
             },
         )
+        for t in trials:  # each trial's run directory is this sweep's (see RunDir.claim)
+            run.claim(f"runs/{t.id}")
         runner = TrialRunner(exp.fn, exp.config_cls, str(run.path / "runs"))
         result = run_sweep(
             runner,
@@ -471,6 +473,7 @@ def sweep_experiment(
             address=address,
             progress=progress,
             logger=run.logger,
+            claim=run.claim,
         )
         run.write_metrics(
             {

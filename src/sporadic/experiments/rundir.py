@@ -196,6 +196,73 @@ def _walk(root: Path) -> tuple[list[str], list[str]]:
     return sorted(files), sorted(links)
 
 
+def _read_json_file(path: Path) -> Any:
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+        with os.fdopen(fd, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
+def _ctime_ns(path: Path) -> int | None:
+    try:
+        return os.stat(path, follow_symlinks=False).st_ctime_ns
+    except OSError:
+        return None
+
+
+def _owned(root: Path, files: list[str]) -> set[str] | None:
+    """Which of ``files`` (relative to ``root``) the earlier run in ``root`` wrote.
+
+    None when no sporadic run wrote ``root`` (no valid ``meta.json``). A finished run's
+    files are those its ``COMPLETE`` lists. An interrupted run (killed, crashed) listed
+    nothing, so a file counts as its own only on positive evidence: its path is in the
+    run's journal (``.lock``: every path the run wrote or handed out for writing), or the
+    file's inode last changed (``st_ctime``, which no copy or ``touch`` can set back) no
+    later than the run's last sign of life (the ctime of its ``.lock``, bumped by each
+    journal entry and at exit, or of its ``run.log``). A file the user puts into the
+    directory after the run died is therefore never the run's, and neither is any file
+    the run found there (``meta.json``'s ``foreign``). A nested run directory (a sweep's
+    ``runs/TRIAL``) that the run claimed or that started while it was alive is judged
+    by the same rules, with its own ``COMPLETE`` and journal.
+    """
+    meta = _read_json_file(root / RunDir.META)
+    if not (isinstance(meta, dict) and "sporadic" in meta and "started_at" in meta):
+        return None
+    foreign = {str(f) for f in meta.get("foreign", []) if isinstance(f, str)}
+    done = _read_json_file(root / RunDir.COMPLETE)
+    listed = done.get("files") if isinstance(done, dict) else None
+    fixed = {RunDir.COMPLETE, RunDir.META, "report.html"}
+    if isinstance(listed, list):
+        owned = set(map(str, listed)) & set(files)
+    else:
+        try:
+            fd = os.open(root / RunDir.LOCK, os.O_RDONLY | os.O_NOFOLLOW)
+            with os.fdopen(fd, "rb") as fh:
+                journal = set(fh.read().decode("utf-8", "surrogateescape").splitlines())
+        except OSError:
+            journal = set()
+        alive = max((t for t in (_ctime_ns(root / n) for n in (RunDir.LOCK, RunDir.LOG,
+                                                                 RunDir.META)) if t), default=0)
+
+        def ours(rel: str) -> bool:
+            t = _ctime_ns(root / rel)
+            return rel in journal or (t is not None and t <= alive)
+
+        nested = sorted({str(Path(f).parent) for f in files
+                         if Path(f).name == RunDir.META and "/" in f})
+        nested = [d for d in nested if not any(d.startswith(o + "/") for o in nested)]
+        inside = {f for d in nested for f in files if f.startswith(d + "/")}
+        owned = {f for f in files if f not in inside and ours(f)}
+        for d in nested:
+            if d not in journal and not ours(f"{d}/{RunDir.META}"):
+                continue
+            sub = _owned(root / d, [f[len(d) + 1:] for f in files if f.startswith(d + "/")])
+            owned |= {f"{d}/{f}" for f in sub or ()}
+    return (owned - foreign) | (fixed & set(files))
+
+
 def _is_ours_hidden(relpath: str) -> bool:
     """The lock, and the temporary files of atomic writes (``.NAME.xxxx.tmpSUFFIX``)."""
     name = Path(relpath).name
@@ -405,6 +472,7 @@ class RunDir:
         self._level = level
         self._logger: logging.Logger | None = None
         self._lock_fh: IO[Any] | None = None
+        self._claimed: set[str] = set()
         if self.path.is_symlink():
             self.path = self.path.resolve()
         if self.path.exists() and not self.path.is_dir():
@@ -415,6 +483,7 @@ class RunDir:
         self._lock()
         try:
             self._foreign = self._take_over(force=force, resume=resume)
+            self._start_journal()
         except RunDirError:
             # refused: leave the directory as it was found
             if not had_lock:
@@ -485,6 +554,33 @@ class RunDir:
             return self._lock()
         self._lock_fh = fh
 
+    def _start_journal(self) -> None:
+        # the earlier run's journal was read by _take_over; this run's starts empty
+        assert self._lock_fh is not None
+        os.ftruncate(self._lock_fh.fileno(), 0)
+        os.lseek(self._lock_fh.fileno(), 0, os.SEEK_SET)
+
+    def claim(self, relpath: str | Path) -> Path:
+        """Record that this run writes ``relpath`` (a file, or a nested run's folder).
+
+        The writing methods and ``figure_path``/``video_path``/``model_path`` claim their
+        paths themselves; call it before writing a file of the run by other means (or
+        a folder another run directory will be made in), so that a rerun after a kill
+        knows the file for this run's and not the user's. Returns the checked path.
+        """
+        target = self._child(relpath)
+        rel = str(target.relative_to(self.path))
+        if self._lock_fh is not None and not self._readonly and rel not in self._claimed:
+            self._claimed.add(rel)
+            os.write(self._lock_fh.fileno(), (rel + "\n").encode("utf-8", "surrogateescape"))
+        return target
+
+    def _heartbeat(self) -> None:
+        # the lock's ctime is the run's last sign of life (see _owned)
+        if self._lock_fh is not None:
+            with contextlib.suppress(OSError):
+                os.utime(self._lock_fh.fileno())
+
     def _owner(self) -> str:
         try:
             meta = json.loads((self.path / self.META).read_text(encoding="utf-8"))
@@ -519,14 +615,8 @@ class RunDir:
                 "reads nor writes through links in a run directory: remove it"
             )
         files = [f for f in files if not _is_ours_hidden(f)]
-        earlier = self._earlier_run()
-        if earlier is None:
-            owned: set[str] = set()
-        else:
-            listed, foreign_then = earlier
-            owned = (set(files) - foreign_then) if listed is None else (set(listed) & set(files))
-            owned |= {f for f in files if f in (self.COMPLETE, self.META, "report.html")}
-            owned |= {f for f in files if self._kept(f)}
+        earlier = _owned(self.path, files)
+        owned = set() if earlier is None else earlier | {f for f in files if self._kept(f)}
         foreign = set(files) - owned
         if foreign and not force:
             shown = ", ".join(sorted(foreign)[:3]) + (", ..." if len(foreign) > 3 else "")
@@ -552,22 +642,6 @@ class RunDir:
         _fsync_dir(self.path)
         return foreign
 
-    def _earlier_run(self) -> tuple[list[str] | None, set[str]] | None:
-        """(files listed by its COMPLETE or None, files foreign to it) of an earlier run here."""
-        try:
-            meta = json.loads((self.path / self.META).read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return None
-        if not (isinstance(meta, dict) and "sporadic" in meta and "started_at" in meta):
-            return None
-        foreign = {str(f) for f in meta.get("foreign", []) if isinstance(f, str)}
-        try:
-            done = json.loads((self.path / self.COMPLETE).read_text(encoding="utf-8"))
-            listed = [str(f) for f in done["files"]]
-        except (OSError, ValueError, KeyError, TypeError):
-            listed = None
-        return listed, foreign
-
     def _prune_empty_dirs(self) -> None:
         for folder, dirs, names in os.walk(self.path, topdown=False):
             if Path(folder) != self.path and not dirs and not names:
@@ -587,6 +661,7 @@ class RunDir:
         self._level = logging.INFO
         self._logger = None
         self._lock_fh = None
+        self._claimed = set()
         self._foreign = set()
         return self
 
@@ -604,6 +679,7 @@ class RunDir:
                 self._logger.error("run interrupted by %s: %s", exc_type.__name__, exc)
         finally:
             self.close()
+            self._heartbeat()
             self.release()
 
     # ------------------------------------------------------------------ paths
@@ -704,15 +780,15 @@ class RunDir:
 
         Write it with :meth:`save_figure`, or through ``atomic_path(run.figure_path(n))``.
         """
-        return self._child(Path(self.FIGURES) / self._name(name, ".png", "figure"))
+        return self.claim(Path(self.FIGURES) / self._name(name, ".png", "figure"))
 
     def video_path(self, name: str) -> Path:
         """Path of video ``name`` in ``video/`` (``.mp4`` added when there is no suffix)."""
-        return self._child(Path(self.VIDEO) / self._name(name, ".mp4", "video"))
+        return self.claim(Path(self.VIDEO) / self._name(name, ".mp4", "video"))
 
     def model_path(self, name: str) -> Path:
         """Path of model file ``name`` in ``models/`` (no suffix added)."""
-        return self._child(Path(self.MODELS) / self._name(name, "", "model"))
+        return self.claim(Path(self.MODELS) / self._name(name, "", "model"))
 
     # ------------------------------------------------------------------ writing
 
@@ -722,26 +798,24 @@ class RunDir:
                 f"{self!r} was opened read-only with RunDir.open; construct RunDir(path) to write"
             )
 
+    def _target(self, relpath: str | Path) -> Path:
+        """The checked, claimed path of a file to write (its parents created)."""
+        self._writable()
+        target = self.claim(relpath)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        return target
+
     def write_bytes(self, relpath: str | Path, data: bytes) -> Path:
         """Atomically write ``data`` to ``relpath`` inside the run (parents created)."""
-        self._writable()
-        target = self._child(relpath)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        return atomic_write_bytes(target, data)
+        return atomic_write_bytes(self._target(relpath), data)
 
     def write_text(self, relpath: str | Path, text: str) -> Path:
         """Atomically write ``text`` (UTF-8) to ``relpath`` inside the run."""
-        self._writable()
-        target = self._child(relpath)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        return atomic_write_text(target, text)
+        return atomic_write_text(self._target(relpath), text)
 
     def write_json(self, relpath: str | Path, obj: Any) -> Path:
         """Atomically write ``obj`` as JSON to ``relpath`` inside the run."""
-        self._writable()
-        target = self._child(relpath)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        return atomic_write_json(target, obj)
+        return atomic_write_json(self._target(relpath), obj)
 
     def read_json(self, relpath: str | Path) -> Any:
         """Parse JSON file ``relpath`` of the run.
@@ -762,10 +836,7 @@ class RunDir:
     @contextlib.contextmanager
     def atomic_path(self, relpath: str | Path) -> Iterator[Path]:
         """:func:`atomic_path` for a file inside the run (parents created)."""
-        self._writable()
-        target = self._child(relpath)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_path(target) as tmp:
+        with atomic_path(self._target(relpath)) as tmp:
             yield tmp
 
     def save_config(self, config: Any) -> Path:

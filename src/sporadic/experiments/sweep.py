@@ -303,6 +303,7 @@ def run_sweep(
     address: str | None = None,
     progress: bool = True,
     logger: logging.Logger | None = None,
+    claim: Callable[[Path], Any] | None = None,
 ) -> "SweepResult":
     """Run every trial not yet finished in ``out_dir``, then tabulate all of them.
 
@@ -328,6 +329,9 @@ def run_sweep(
         Show a rich progress bar on stderr.
     logger : logging.Logger, optional
         Where to log (default ``logging.getLogger("sporadic.sweep")``).
+    claim : callable, optional
+        Called with each file's path before the sweep writes it (``RunDir.claim`` of the
+        run directory ``out_dir`` is, so that a rerun after a kill knows them for its own).
 
     Returns
     -------
@@ -382,8 +386,12 @@ def run_sweep(
     )
     failures: dict[str, str] = {}
 
+    own = claim or (lambda path: path)
+
     def finish(trial: Trial, status: str, payload: Any, elapsed: float) -> None:
         error_path = out / TRIALS_DIR / f"{trial.id}.error.txt"
+        own(error_path)
+        own(_record_path(out, trial))
         if status == "ok":
             record = {
                 "trial": {"id": trial.id, **trial.to_dict()},
@@ -417,6 +425,8 @@ def run_sweep(
     if failures:
         raise SweepError(failures, len(trials))
     result = SweepResult(tuple(records[i] for i in ids), n_run=len(pending), n_skipped=n_skipped)
+    for name in (RESULTS_CSV, SUMMARY_CSV, SUMMARY_JSON):
+        own(out / name)
     result.write(out)
     return result
 
