@@ -55,7 +55,8 @@ from scipy.special import logsumexp
 
 from sporadic.imitation import RecognitionModel, recognize, resolve_kernel, viterbi
 
-# the module (the package re-exports a function of the same name)
+# the module of the decoder's kernels (where the stored-score budget lives)
+kernels_module = importlib.import_module("sporadic.imitation._kernels")
 recognize_module = importlib.import_module("sporadic.imitation.recognize")
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -97,12 +98,12 @@ def best_of(fn, repeat):
 
 def back_pointer_kernel(model):
     """recognize() in numpy with the stored-score budget at 0: every segment on back-pointers."""
-    saved = recognize_module._STORED_BYTES
-    recognize_module._STORED_BYTES = 0
+    saved = kernels_module._STORED_BYTES
+    kernels_module._STORED_BYTES = 0
     try:
         return recognize(model, decoding="viterbi", kernel="numpy")
     finally:
-        recognize_module._STORED_BYTES = saved
+        kernels_module._STORED_BYTES = saved
 
 
 _FIRST_CALL = """

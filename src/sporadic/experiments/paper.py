@@ -98,6 +98,7 @@ from sporadic.imitation.perspective import (
     perspective_transform,
 )
 from sporadic.imitation.recognize import Recognition, RecognitionModel
+from sporadic.imitation.segments import true_runs
 from sporadic.imitation.smoothing import MotionModel
 from sporadic.skills.demonstrators import (
     PushDemonstrator,
@@ -811,12 +812,6 @@ def recognize_episode(
     return out
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    padded = np.concatenate(([False], mask, [False]))
-    edges = np.flatnonzero(padded[1:] != padded[:-1])
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
-
-
 def step_classes(labels: np.ndarray) -> np.ndarray:
     """True class of every step t -> t+1 (the label that produced observation t+1), (T-1,)."""
     lab = np.asarray(labels)
@@ -841,7 +836,7 @@ def episode_metrics(rec: Recognition, labels: np.ndarray) -> dict[str, Any]:
         sel = truth == c
         if sel.any():
             per_class[c] = float(np.mean(pred[sel] == c))
-    lift = _runs(truth == "link")
+    lift = true_runs(truth == "link")
     links = [(g.t_start, g.t_end) for g in rec.missing_links]
     out: dict[str, Any] = {
         "agreement": float(np.mean(list(per_class.values()))) if per_class else float("nan"),

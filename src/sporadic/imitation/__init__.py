@@ -14,22 +14,24 @@ Public API::
 """
 
 from sporadic.imitation.baselines import recognize_argmax, recognize_greedy
+from sporadic.imitation.model import RecognitionModel
 from sporadic.imitation.recognize import (
     DECODER_ALGORITHMS,
     KERNELS,
-    MIN_EXPLAINED,
-    MIN_GAP,
     VOTE_FLOOR,
     MissingLink,
     Recognition,
-    RecognitionModel,
-    SubGap,
     Transition,
-    explained_segments,
-    homogeneous_subgaps,
     recognize,
     resolve_kernel,
     worth_imitating,
+)
+from sporadic.imitation.segments import (
+    MIN_EXPLAINED,
+    MIN_GAP,
+    SubGap,
+    explained_segments,
+    homogeneous_subgaps,
 )
 from sporadic.imitation.viterbi import viterbi
 
@@ -86,24 +88,26 @@ __all__ += [
     "window_changes",
 ]
 
-# --- guided exploration (beyond the paper): hints -> exploration -> a new skill ---
-from sporadic.imitation.guided import (  # noqa: E402
+# --- guided exploration (beyond the paper; imitation.guided): hints -> exploration -> skill ---
+from sporadic.imitation.explorers import (  # noqa: E402
     ExplorationBatch,
-    ExplorationGoal,
     GapExplorationConfig,
     GapExplorer,
-    GapHint,
     GapSkillFit,
-    StartCondition,
     UnguidedExplorer,
-    exploration_goal,
-    gap_hints,
     learn_gap_skill,
     learn_unguided_skill,
-    moved_dimensions,
-    noise_scale,
     own_moved_dimensions,
     reach_start,
+)
+from sporadic.imitation.gaps import (  # noqa: E402
+    ExplorationGoal,
+    GapHint,
+    StartCondition,
+    exploration_goal,
+    gap_hints,
+    moved_dimensions,
+    noise_scale,
     start_condition,
     subgap_links,
 )

@@ -34,7 +34,7 @@ import numpy as np
 from sporadic.imitation import _jit
 
 if TYPE_CHECKING:
-    from sporadic.imitation.recognize import RecognitionModel
+    from sporadic.imitation.model import RecognitionModel
 
 __all__ = ["VOTE_FLOOR", "DegreeBlocks", "MaxPlusOperator"]
 

@@ -19,16 +19,11 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from sporadic.imitation.recognize import (
-    Recognition,
-    RecognitionModel,
-    _assemble,
-    _check_theta,
-    _collapse,
-    _Prepared,
-    _runs,
-    _SegmentPath,
-)
+from sporadic._checks import check_theta
+from sporadic.imitation._kernels import _Prepared, _SegmentPath
+from sporadic.imitation.model import RecognitionModel
+from sporadic.imitation.recognize import Recognition, _assemble, _collapse
+from sporadic.imitation.segments import true_runs
 from sporadic.imitation.viterbi import viterbi
 
 __all__ = ["recognize_argmax", "recognize_greedy"]
@@ -67,17 +62,17 @@ def recognize_argmax(model: RecognitionModel, *, theta: float | None = None) -> 
     [0, -1, 1, 1]
     """
     model = _check_model(model)
-    theta = model.theta if theta is None else _check_theta(theta)
+    theta = model.theta if theta is None else check_theta(theta)
     prep = _Prepared(model)
     regions = prep.map_regions.astype(np.int64)
     full = model.step_votes * model.applicability[regions[:-1]]
     skills = np.argmax(full, axis=1).astype(np.int64)
     low = model.step_votes.max(axis=1) < theta
     transitions = []
-    for a, b in _runs(~low):
+    for a, b in true_runs(~low):
         path = _SegmentPath(a, 0.0, regions[a : b + 1], skills[a:b])
         transitions.extend(_collapse(prep, path))
-    gaps = [(a, b, "votes") for a, b in _runs(low)]
+    gaps = [(a, b, "votes") for a, b in true_runs(low)]
     return _assemble(prep, transitions, gaps, "argmax", theta, None)
 
 

@@ -19,59 +19,12 @@ task (:func:`sporadic.strategy.delivery_trials`, :func:`sporadic.strategy.practi
 :mod:`sporadic.strategy`. This module gathers the two imitation modules' names.
 """
 
-from sporadic.imitation.explorers import (
-    ExplorationBatch,
-    GapExplorationConfig,
-    GapExplorer,
-    GapSkillFit,
-    UnguidedExplorer,
-    learn_gap_skill,
-    learn_unguided_skill,
-    own_moved_dimensions,
-    reach_start,
-)
-from sporadic.imitation.gaps import (
-    ANGLE_FIELDS,
-    FIELD_RESOLUTION,
-    GOAL_THRESHOLD,
-    START_DIMS,
-    START_TOLERANCE,
-    ExplorationGoal,
-    GapHint,
-    StartCondition,
-    exploration_goal,
-    gap_hints,
-    moved_dimensions,
-    noise_scale,
-    start_condition,
-    subgap_links,
-)
-from sporadic.skills.wrappers import FromRest, gripper_at_rest
+# a facade: its names are the two modules' (and the explorers' rest wrapper)
+from sporadic.imitation import explorers as _explorers
+from sporadic.imitation import gaps as _gaps
+from sporadic.imitation.explorers import *  # noqa: F403
+from sporadic.imitation.gaps import *  # noqa: F403
+from sporadic.skills.wrappers import FromRest as FromRest
+from sporadic.skills.wrappers import gripper_at_rest as gripper_at_rest
 
-__all__ = [
-    "ANGLE_FIELDS",
-    "FIELD_RESOLUTION",
-    "GOAL_THRESHOLD",
-    "START_DIMS",
-    "START_TOLERANCE",
-    "ExplorationBatch",
-    "ExplorationGoal",
-    "FromRest",
-    "GapExplorationConfig",
-    "GapExplorer",
-    "GapHint",
-    "GapSkillFit",
-    "StartCondition",
-    "UnguidedExplorer",
-    "exploration_goal",
-    "gap_hints",
-    "gripper_at_rest",
-    "learn_gap_skill",
-    "learn_unguided_skill",
-    "moved_dimensions",
-    "noise_scale",
-    "own_moved_dimensions",
-    "reach_start",
-    "start_condition",
-    "subgap_links",
-]
+__all__ = sorted([*_gaps.__all__, *_explorers.__all__, "FromRest", "gripper_at_rest"])

@@ -62,6 +62,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sporadic.imitation.segments import true_runs
 from sporadic.imitation.smoothing import MotionModel, rts_smooth
 from sporadic.world import BALL_RADIUS, ObservedEpisode, PinholeCamera, WorldConfig
 from sporadic.world.arena import platform_occludes
@@ -157,12 +158,6 @@ class SubjectiveEpisode:
             f"field {name!r} cannot be seen from outside; observable fields are "
             f"{OBS_FIELDS + ('ball_in_view', 'd_c', 'theta_c')}"
         )
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    padded = np.concatenate(([False], mask, [False]))
-    edges = np.flatnonzero(padded[1:] != padded[:-1])
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def _moving_average(x: np.ndarray, window: int) -> np.ndarray:
@@ -338,11 +333,11 @@ def perspective_transform(
             times, seen, pose, balls, observed.config, motion or MotionModel(), max_std, rng)
     else:
         valid = seen.copy()
-        for a, b in _runs(~seen):
+        for a, b in true_runs(~seen):
             if a > 0 and b < n and b - a <= max_gap:
                 valid[a:b] = True
         if smooth > 1:
-            for a, b in _runs(valid):
+            for a, b in true_runs(valid):
                 pose[a:b] = _moving_average(pose[a:b], smooth)
                 balls[a:b] = _moving_average(balls[a:b], smooth)
 

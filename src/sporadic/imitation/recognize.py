@@ -6,7 +6,8 @@ and asks which of *its own* regions :math:`s_t` (strategy layer) and skills :mat
 :math:`\langle s', b, s\rangle` transitions with their time spans; what none of its skills
 can explain becomes :math:`\Psi`, the *missing links* where exploration should go.
 
-Input contract (:class:`RecognitionModel`); everything is an array, no layer is imported:
+Input contract (:class:`RecognitionModel`, validated in :mod:`sporadic.imitation.model`);
+everything is an array, no layer is imported:
 
 ============== ============ =================================================================
 field          shape        meaning
@@ -53,8 +54,9 @@ Decoders (``decoding=``, checked against :data:`DECODER_ALGORITHMS`):
 
 ``"viterbi"`` (default)
     The model decoded exactly. The episode is split at the missing links
-    (:func:`explained_segments`), and each explained segment is decoded by log-space Viterbi
-    with back-pointers over the joint hidden state (region, skill) -- see
+    (:func:`explained_segments`, :mod:`sporadic.imitation.segments`), and each explained
+    segment is decoded by log-space Viterbi with back-pointers over the joint hidden state
+    (region, skill) -- see
     :func:`recognize` for the model -- then the path is collapsed into
     :math:`\langle s', b, s\rangle` transitions.
 ``"online"``
@@ -67,16 +69,13 @@ Decoders (``decoding=``, checked against :data:`DECODER_ALGORITHMS`):
 
 from __future__ import annotations
 
-import numbers
 import os
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.special import logsumexp
 
+from sporadic._checks import check_count, check_reach, check_theta, readonly
 from sporadic.imitation import _jit
 from sporadic.imitation._kernels import VOTE_FLOOR as VOTE_FLOOR
 from sporadic.imitation._kernels import (
@@ -85,21 +84,23 @@ from sporadic.imitation._kernels import (
     _SegmentPath,
     _single,
 )
+from sporadic.imitation.model import RecognitionModel as RecognitionModel
 from sporadic.imitation.rise import RISE_LEVEL, RISE_STRETCH, RiseTest, rise_test
+from sporadic.imitation.segments import MIN_EXPLAINED as MIN_EXPLAINED
+from sporadic.imitation.segments import MIN_GAP as MIN_GAP
+from sporadic.imitation.segments import SubGap as SubGap
+from sporadic.imitation.segments import drop_unsupported
+from sporadic.imitation.segments import explained_segments as explained_segments
+from sporadic.imitation.segments import homogeneous_subgaps as homogeneous_subgaps
 
+# the model (model.py) and the segmentation (segments.py) are imported from here as well
 __all__ = [
     "DECODER_ALGORITHMS",
     "KERNELS",
-    "MIN_EXPLAINED",
-    "MIN_GAP",
     "VOTE_FLOOR",
     "MissingLink",
     "Recognition",
-    "RecognitionModel",
-    "SubGap",
     "Transition",
-    "explained_segments",
-    "homogeneous_subgaps",
     "recognize",
     "resolve_kernel",
     "worth_imitating",
@@ -136,15 +137,6 @@ def resolve_kernel(kernel: str = "auto") -> str:
             "(pip install 'sporadic[fast]'; or use kernel='numpy')"
         )
     return kernel
-
-MIN_GAP: int = 3
-"""Default shortest run of unexplained steps that counts as a missing link (0.3 s at 10 Hz)."""
-
-MIN_EXPLAINED: int = 3
-"""Default shortest explained run between two missing links that is not swallowed by them."""
-
-_ROW_SUM_TOL = 1e-6
-_OWNER = "RecognitionModel"
 
 
 # --------------------------------------------------------------------------- records
@@ -194,80 +186,6 @@ class MissingLink(NamedTuple):
     """``"votes"``: no skill votes >= theta; ``"transitions"``: the SMDP has no transition."""
 
 
-class SubGap(NamedTuple):
-    """One epsilon-homogeneous run inside a missing link (see :func:`homogeneous_subgaps`)."""
-
-    start: int
-    """First step of the run, relative to the gap (index into ``deltas``)."""
-    end: int
-    """One past the last step of the run."""
-    signature: tuple[int, ...]
-    """Per observation dimension: +1 rises, -1 falls, 0 does not change (the run's majority)."""
-    purity: float
-    """Fraction of the run's steps that have the majority signature (>= 1 - epsilon)."""
-
-
-# --------------------------------------------------------------------------- validation
-
-
-def _fail(name: str, message: str) -> ValueError:
-    return ValueError(f"{_OWNER}.{name} {message}")
-
-
-def _float_array(name: str, value: object, ndim: int) -> np.ndarray:
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(
-            f"{_OWNER}.{name} must be a numeric array; got {type(value).__name__}"
-        ) from exc
-    if arr.ndim != ndim:
-        raise _fail(name, f"must be a {ndim}-D array; got shape {arr.shape}")
-    bad = np.isnan(arr)
-    if bad.any():
-        where = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise _fail(name, f"contains NaN at index {where}; every entry must be a number")
-    return arr
-
-
-def _check_unit_interval(name: str, arr: np.ndarray) -> None:
-    bad = (arr < 0.0) | (arr > 1.0)
-    if bad.any():
-        where = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise _fail(
-            name, f"must lie in [0, 1] (probabilities); got {arr[where]!r} at index {where}"
-        )
-
-
-def _check_theta(value: object, name: str = "theta") -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number in [0, 1]; got {type(value).__name__}")
-    theta = float(value)
-    if not 0.0 <= theta <= 1.0:
-        raise ValueError(f"{name} must lie in [0, 1] (it is compared with votes); got {value!r}")
-    return theta
-
-
-def _check_steps(name: str, value: object, least: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer >= {least}; got {type(value).__name__}")
-    if int(value) < least:
-        raise ValueError(f"{name} must be >= {least} (a number of steps); got {value}")
-    return int(value)
-
-
-def _check_count(name: str, value: object) -> int:
-    return _check_steps(name, value, 1)
-
-
-def _check_reach(name: str, value: object) -> int:
-    return _check_steps(name, value, 0)
-
-
-def _readonly(arr: np.ndarray) -> np.ndarray:
-    arr.flags.writeable = False
-    return arr
-
 
 def worth_imitating(
     wellbeing: object,
@@ -307,251 +225,6 @@ def worth_imitating(
     """
     return rise_test(wellbeing, seen, noise_std, level=level, stretch=stretch).accepted
 
-
-@dataclass(frozen=True, eq=False)
-class RecognitionModel:
-    """The arrays RECOGNIZE needs, validated (see the module docstring for the contract).
-
-    Arrays are copied to float64 and made read-only; ``transitions`` become
-    ``scipy.sparse.csr_array``. Every check names the field that failed.
-
-    Examples
-    --------
-    >>> import numpy as np, scipy.sparse as sp
-    >>> m = RecognitionModel(
-    ...     log_emission=np.log(np.full((3, 2), 0.5)),
-    ...     step_votes=np.array([[0.9], [0.8]]),
-    ...     applicability=np.ones((2, 1)),
-    ...     transitions=[sp.csr_array(np.array([[0.0, 1.0], [0.0, 1.0]]))],
-    ...     mean_duration=np.full((2, 1), 2.0),
-    ...     log_prior=np.log([0.5, 0.5]),
-    ...     skill_names=["approach ball"],
-    ... )
-    >>> m.n_steps, m.n_regions, m.n_skills
-    (3, 2, 1)
-    >>> m.observation_transition(0).toarray().tolist()
-    [[0.5, 0.5], [0.0, 1.0]]
-    """
-
-    log_emission: np.ndarray
-    """(T, S) :math:`\\log P(o_t | s)`; finite (T >= 2)."""
-    step_votes: np.ndarray
-    """(T-1, B) in [0, 1]: skill b's vote that it could have made step t -> t+1."""
-    applicability: np.ndarray
-    """(S, B) in [0, 1]: how well skill b is known in region s."""
-    transitions: Sequence[sp.csr_array]
-    """B sparse (S, S) matrices T(s', b, s); each row sums to 1 or to 0."""
-    mean_duration: np.ndarray
-    """(S, B) mean number of observation steps skill b stays in region s (>= 1)."""
-    log_prior: np.ndarray
-    """(S,) :math:`\\log P(s)`, summing to one in probability."""
-    skill_names: Sequence[str]
-    """B distinct skill names."""
-    theta: float = 0.5
-    """Missing-link threshold: a step no skill votes >= theta for is unexplained."""
-    wellbeing: np.ndarray | None = field(default=None)
-    """(T,) the demonstrator's well-being :math:`e_t`, or None if not observed."""
-    wellbeing_noise: float = 0.0
-    """Standard deviation of the noise on each seen :math:`e_t` (the rise test's sigma)."""
-    wellbeing_seen: np.ndarray | None = field(default=None)
-    """(T,) bool: frames where :math:`e_t` was seen (others are filled in); None: all."""
-    novelty: np.ndarray | None = field(default=None)
-    """(T-1,) bool: step t -> t+1 shows a change none of the imitator's skills ever made (the
-    evidence a missing link needs, see :func:`explained_segments`), or None: no evidence is
-    required (every run of unexplained steps is a missing link)."""
-
-    def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        log_e = _float_array("log_emission", self.log_emission, 2)
-        n_obs, n_regions = log_e.shape
-        if n_obs < 2:
-            raise _fail(
-                "log_emission",
-                f"has {n_obs} observation(s) (rows); RECOGNIZE needs at least 2 (one step)",
-            )
-        if n_regions < 1:
-            raise _fail("log_emission", "has no columns; expected one column per region (S >= 1)")
-        if not np.isfinite(log_e).all():
-            where = tuple(int(i) for i in np.argwhere(~np.isfinite(log_e))[0])
-            raise _fail(
-                "log_emission",
-                f"must be finite (a nearest-neighbour likelihood never reaches 0); got "
-                f"{log_e[where]} at index {where}",
-            )
-        set_(self, "log_emission", _readonly(log_e))
-
-        votes = _float_array("step_votes", self.step_votes, 2)
-        if votes.shape[0] != n_obs - 1 or votes.shape[1] < 1:
-            raise _fail(
-                "step_votes",
-                f"has shape {votes.shape}; expected (T-1, B) = ({n_obs - 1}, B >= 1): one row "
-                f"per step of the {n_obs} observations in log_emission",
-            )
-        _check_unit_interval("step_votes", votes)
-        n_skills = votes.shape[1]
-        set_(self, "step_votes", _readonly(votes))
-
-        app = _float_array("applicability", self.applicability, 2)
-        if app.shape != (n_regions, n_skills):
-            raise _fail(
-                "applicability",
-                f"has shape {app.shape}; expected (S, B) = ({n_regions}, {n_skills}) "
-                "(S from log_emission's columns, B from step_votes' columns)",
-            )
-        _check_unit_interval("applicability", app)
-        set_(self, "applicability", _readonly(app))
-
-        set_(self, "transitions", self._validated_transitions(n_regions, n_skills))
-
-        dur = _float_array("mean_duration", self.mean_duration, 2)
-        if dur.shape != (n_regions, n_skills):
-            raise _fail(
-                "mean_duration",
-                f"has shape {dur.shape}; expected (S, B) = ({n_regions}, {n_skills})",
-            )
-        bad = ~np.isfinite(dur) | (dur < 1.0)
-        if bad.any():
-            where = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise _fail(
-                "mean_duration",
-                f"must be finite and >= 1 (observation steps per skill run); got {dur[where]} "
-                f"at index {where}",
-            )
-        set_(self, "mean_duration", _readonly(dur))
-
-        prior = _float_array("log_prior", self.log_prior, 1)
-        if prior.shape != (n_regions,):
-            raise _fail("log_prior", f"has shape {prior.shape}; expected (S,) = ({n_regions},)")
-        if np.isposinf(prior).any() or (prior > 1e-12).any():
-            raise _fail("log_prior", "must hold log-probabilities (<= 0, no +inf)")
-        total = float(logsumexp(prior))
-        if not abs(total) <= 1e-6:
-            raise _fail(
-                "log_prior",
-                f"must sum to 1 in probability; logsumexp is {total:.3g} "
-                "(normalise with log_prior - scipy.special.logsumexp(log_prior))",
-            )
-        set_(self, "log_prior", _readonly(prior))
-
-        names = self.skill_names
-        if isinstance(names, str) or not isinstance(names, Sequence):
-            raise TypeError(
-                f"{_OWNER}.skill_names must be a sequence of str; got {type(names).__name__}"
-            )
-        names = tuple(names)
-        if len(names) != n_skills or not all(isinstance(n, str) for n in names):
-            raise _fail(
-                "skill_names",
-                f"must be {n_skills} strings (one per column of step_votes); got {names!r}",
-            )
-        if len(set(names)) != len(names):
-            raise _fail("skill_names", f"must be distinct; got {names!r}")
-        set_(self, "skill_names", names)
-
-        set_(self, "theta", _check_theta(self.theta, f"{_OWNER}.theta"))
-
-        if self.wellbeing is not None:
-            e = _float_array("wellbeing", self.wellbeing, 1)
-            if e.shape != (n_obs,) or not np.isfinite(e).all():
-                raise _fail(
-                    "wellbeing",
-                    f"must be a finite array of shape (T,) = ({n_obs},); got shape {e.shape}",
-                )
-            set_(self, "wellbeing", _readonly(e))
-        if self.wellbeing_seen is not None:
-            ws = np.asarray(self.wellbeing_seen)
-            if ws.dtype != np.bool_ or ws.shape != (n_obs,):
-                raise _fail("wellbeing_seen", f"must be a bool array of shape ({n_obs},) or "
-                            f"None; got dtype {ws.dtype} and shape {ws.shape}")
-            set_(self, "wellbeing_seen", _readonly(ws.copy()))
-        wn = self.wellbeing_noise
-        if isinstance(wn, bool) or not isinstance(wn, numbers.Real) or not (
-                np.isfinite(wn) and wn >= 0):
-            raise _fail("wellbeing_noise", f"must be a finite standard deviation >= 0; got {wn!r}")
-        set_(self, "wellbeing_noise", float(wn))
-
-        if self.novelty is not None:
-            nov = np.asarray(self.novelty)
-            if nov.dtype != np.bool_ or nov.shape != (n_obs - 1,):
-                raise _fail(
-                    "novelty",
-                    f"must be a bool array of shape (T-1,) = ({n_obs - 1},) or None; got dtype "
-                    f"{nov.dtype} and shape {nov.shape}",
-                )
-            set_(self, "novelty", _readonly(nov.copy()))
-
-    def _validated_transitions(self, n_regions: int, n_skills: int) -> tuple[sp.csr_array, ...]:
-        value = self.transitions
-        if isinstance(value, np.ndarray) and value.ndim == 3:
-            value = list(value)
-        if sp.issparse(value) or not isinstance(value, Sequence):
-            raise TypeError(
-                f"{_OWNER}.transitions must be a sequence of B = {n_skills} (S, S) matrices "
-                f"(one per skill); got {type(value).__name__}"
-            )
-        if len(value) != n_skills:
-            raise _fail(
-                "transitions",
-                f"has {len(value)} matrices; expected B = {n_skills} (one per column of "
-                "step_votes)",
-            )
-        out = []
-        for b, mat in enumerate(value):
-            name = f"transitions[{b}]"
-            try:
-                csr = sp.csr_array(mat, dtype=np.float64)
-            except (TypeError, ValueError) as exc:
-                raise TypeError(
-                    f"{_OWNER}.{name} must be a scipy.sparse matrix or 2-D array; got "
-                    f"{type(mat).__name__}"
-                ) from exc
-            if csr.shape != (n_regions, n_regions):
-                raise _fail(
-                    name, f"has shape {csr.shape}; expected (S, S) = ({n_regions}, {n_regions})"
-                )
-            csr.sum_duplicates()
-            if not np.isfinite(csr.data).all() or (csr.data < 0).any():
-                raise _fail(name, "must hold finite probabilities >= 0")
-            rows = np.asarray(csr.sum(axis=1)).ravel()
-            bad = (np.abs(rows - 1.0) > _ROW_SUM_TOL) & (np.abs(rows) > _ROW_SUM_TOL)
-            if bad.any():
-                s = int(np.flatnonzero(bad)[0])
-                raise _fail(
-                    name,
-                    f"row {s} sums to {rows[s]:.6g}; each row T({s}, {b}, .) must sum to 1 "
-                    "(or to 0 if the skill was never tried there)",
-                )
-            csr.data.flags.writeable = False
-            out.append(csr)
-        return tuple(out)
-
-    @property
-    def n_steps(self) -> int:
-        """T, the number of observations."""
-        return int(self.log_emission.shape[0])
-
-    @property
-    def n_regions(self) -> int:
-        """S, the number of regions."""
-        return int(self.log_emission.shape[1])
-
-    @property
-    def n_skills(self) -> int:
-        """B, the number of skills."""
-        return int(self.step_votes.shape[1])
-
-    def p_stay(self) -> np.ndarray:
-        """(S, B) probability that skill b is still running in region s after one step."""
-        return 1.0 - 1.0 / self.mean_duration
-
-    def observation_transition(self, skill: int) -> sp.csr_array:
-        r"""(S, S) observation-scale transition :math:`A_b(s', s)` of skill ``skill``.
-
-        :math:`A_b = \mathrm{diag}(p_\mathrm{stay}) + \mathrm{diag}(1 - p_\mathrm{stay}) T_b`.
-        """
-        p = self.p_stay()[:, skill]
-        out = sp.diags_array(1.0 - p) @ self.transitions[skill] + sp.diags_array(p)
-        return sp.csr_array(out)
 
 
 # --------------------------------------------------------------------------- results
@@ -602,122 +275,6 @@ class Recognition:
         """Per-observation skill names, ``"missing link"`` for -1."""
         return [self.skill_names[i] if i >= 0 else "missing link" for i in self.labels]
 
-
-# --------------------------------------------------------------------------- segmentation
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """Maximal runs [start, end) of True in a 1-D boolean array."""
-    padded = np.concatenate(([False], mask, [False]))
-    edges = np.flatnonzero(padded[1:] != padded[:-1])
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
-
-
-def _drop_unsupported(low: np.ndarray, evidence: np.ndarray, reach: int) -> None:
-    """Clear (in place) every run of ``low`` with no ``evidence`` step within ``reach`` of it."""
-    n = low.shape[0]
-    for a, b in _runs(low):
-        if not evidence[max(0, a - reach):min(n, b + reach)].any():
-            low[a:b] = False
-
-
-def explained_segments(
-    step_votes: np.ndarray,
-    theta: float,
-    *,
-    min_gap: int = MIN_GAP,
-    min_explained: int = MIN_EXPLAINED,
-    evidence: np.ndarray | None = None,
-    reach: int = 0,
-) -> tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]:
-    r"""Split an episode at its missing links: runs of steps no skill votes for.
-
-    A step t (from :math:`o_t` to :math:`o_{t+1}`) is *unexplained* when
-    :math:`\max_b P_b(o_{t+1} | o_t) < \theta` (Alg. 1 line 22). Smoothing, in this order:
-
-    1. an unexplained run shorter than ``min_gap`` steps becomes explained (one noisy step is
-       not a missing link; the decoders floor its votes at :data:`VOTE_FLOOR`);
-    2. then an explained run shorter than ``min_explained`` steps *between* two missing links
-       becomes unexplained (one lucky step does not split a gap in two);
-    3. with ``evidence``, a run that has no evidence step within ``reach`` steps of it
-       becomes explained. A vote only says "my skill rather than standing still"; a skill
-       that stalls or creeps (turning against a ball, pushing into the platform) looks like
-       standing still as well, so low votes alone do not tell an unknown skill from a known
-       one that makes no progress. The evidence is a change that none of the imitator's own
-       skills ever made (``RecognitionModel.novelty``); the run's low-vote steps around it
-       form the missing link. Runs without it are the current skill going on.
-
-    ``min_gap = min_explained = 1`` (no ``evidence``) is the raw rule.
-
-    Parameters
-    ----------
-    step_votes : ndarray of shape (T-1, B)
-        Skill votes per step, in [0, 1].
-    theta : float in [0, 1]
-        Missing-link threshold.
-    min_gap : int >= 1
-        Shortest unexplained run that counts as a missing link.
-    min_explained : int >= 1
-        Shortest explained run between two missing links that survives.
-    evidence : ndarray of shape (T-1,) of bool, optional
-        Steps that show a behaviour none of the skills shows; None: not required.
-    reach : int >= 0
-        How many steps from a run its evidence may lie (a vote looks at a window of steps,
-        so a run's ends are uncertain by about half of it).
-
-    Returns
-    -------
-    segments : tuple of (first, last)
-        Explained stretches as inclusive observation ranges; a missing link is always
-        flanked by two of them (possibly a single observation).
-    gaps : tuple of (a, b)
-        Missing links as observation indices: steps a .. b-1 are unexplained.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> v = np.array([[.9], [.9], [.1], [.1], [.1], [.9], [.2], [.9]])
-    >>> explained_segments(v, 0.5, min_gap=2, min_explained=1)
-    (((0, 2), (5, 8)), ((2, 5),))
-    >>> explained_segments(v, 0.5, min_gap=2, min_explained=1, evidence=np.zeros(8, bool))
-    (((0, 8),), ())
-    >>> ev = np.zeros(8, bool); ev[3] = True
-    >>> explained_segments(v, 0.5, min_gap=2, min_explained=1, evidence=ev)
-    (((0, 2), (5, 8)), ((2, 5),))
-    """
-    votes = np.asarray(step_votes, dtype=np.float64)
-    if votes.ndim != 2 or votes.shape[1] < 1:
-        raise ValueError(f"step_votes must have shape (T-1, B >= 1); got {votes.shape}")
-    theta = _check_theta(theta)
-    min_gap = _check_count("min_gap", min_gap)
-    min_explained = _check_count("min_explained", min_explained)
-    n_step = votes.shape[0]
-    low = votes.max(axis=1) < theta if n_step else np.zeros(0, dtype=bool)
-    if min_gap > 1:
-        for a, b in _runs(low):
-            if b - a < min_gap:
-                low[a:b] = False
-    if min_explained > 1 and low.any():
-        for a, b in _runs(~low):
-            between = a > 0 and b < n_step  # a run at either end has no gap on one side
-            if b - a < min_explained and between:
-                low[a:b] = True
-    if evidence is not None:
-        ev = np.asarray(evidence)
-        if ev.dtype != np.bool_ or ev.shape != (n_step,):
-            raise ValueError(
-                f"evidence must be a bool array of shape (T-1,) = ({n_step},); got dtype "
-                f"{ev.dtype} and shape {ev.shape}"
-            )
-        _drop_unsupported(low, ev, _check_reach("reach", reach))
-    gaps = tuple((a, b) for a, b in _runs(low))
-    segments = []
-    start = 0
-    for a, b in gaps:
-        segments.append((start, a))
-        start = b
-    segments.append((start, n_step))
-    return tuple(segments), gaps
 
 
 # --------------------------------------------------------------------------- decoders
@@ -798,8 +355,8 @@ def _assemble(
     return Recognition(
         transitions=tuple(sorted(transitions, key=lambda t: t.t_start)),
         missing_links=links,
-        labels=_readonly(labels),
-        regions=_readonly(regions),
+        labels=readonly(labels),
+        regions=readonly(regions),
         segments=tuple(zip(starts, ends, strict=True)),
         log_likelihood=log_likelihood,
         decoding=decoding,
@@ -836,7 +393,7 @@ def _decode_online(prep: _Prepared, theta: float, evidence_reach: int | None = N
     if evidence_reach is not None and model.novelty is not None:
         # the evidence condition on the missing links (as the viterbi decoder's): a run of
         # low votes with no evidence step within reach is the current skill going on
-        _drop_unsupported(low, np.asarray(model.novelty, dtype=bool), evidence_reach)
+        drop_unsupported(low, np.asarray(model.novelty, dtype=bool), evidence_reach)
     rows = np.arange(n_regions)
     transitions: list[Transition] = []
     gaps: list[tuple[int, int, str]] = []
@@ -1046,135 +603,11 @@ def recognize(
         raise TypeError(f"decoding must be a str, one of {DECODER_ALGORITHMS}; got {decoding!r}")
     if decoding not in DECODER_ALGORITHMS:
         raise ValueError(f"decoding={decoding!r} is not one of {DECODER_ALGORITHMS}")
-    theta = model.theta if theta is None else _check_theta(theta)
-    min_gap = _check_count("min_gap", min_gap)
-    min_explained = _check_count("min_explained", min_explained)
-    evidence_reach = _check_reach("evidence_reach", evidence_reach)
+    theta = model.theta if theta is None else check_theta(theta)
+    min_gap = check_count("min_gap", min_gap)
+    min_explained = check_count("min_explained", min_explained)
+    evidence_reach = check_reach("evidence_reach", evidence_reach)
     prep = _Prepared(model, resolve_kernel(kernel))
     if decoding == "online":
         return _decode_online(prep, theta, evidence_reach if online_evidence else None)
     return _decode_viterbi(prep, theta, min_gap, min_explained, evidence_reach)
-
-
-# --------------------------------------------------------------------------- future work
-
-
-def _noise_tolerance(deltas: np.ndarray) -> np.ndarray:
-    """Per-dimension change threshold: 4 robust sigmas of the step-to-step jitter."""
-    if deltas.shape[0] < 3:
-        return np.full(deltas.shape[1], 1e-12)
-    second = np.diff(deltas, axis=0)
-    mad = np.median(np.abs(second - np.median(second, axis=0)), axis=0)
-    sigma = 1.4826 * mad / np.sqrt(2.0)
-    return np.maximum(4.0 * sigma, 1e-12)
-
-
-def homogeneous_subgaps(
-    deltas: np.ndarray,
-    epsilon: float = 0.1,
-    min_len: int = 3,
-    *,
-    tol: float | np.ndarray | None = None,
-) -> tuple[SubGap, ...]:
-    r"""Split a missing link into consecutive :math:`\epsilon`-homogeneous runs (Sec. 6).
-
-    Eq. 6 cannot tell that a gap needs *two* new skills. The paper's remedy: look for
-    consecutive :math:`\epsilon`-homogeneous sequences, each holding "actions of the same
-    type with probability :math:`1 - \epsilon`". The type of a step is which observation
-    dimensions change and in which direction: its *signature*
-    :math:`\mathrm{sign}(\Delta o_j)` where :math:`|\Delta o_j| >` ``tol[j]``, else 0. The gap is
-    cut into the fewest runs, each at least ``min_len`` steps long, in which one signature
-    covers at least :math:`1 - \epsilon` of the steps (dynamic programming, ties broken
-    towards the purer split). A gap where no such split exists (shorter than ``min_len``, or
-    too mixed) comes back as one run with its majority signature and its true purity.
-
-    Parameters
-    ----------
-    deltas : ndarray of shape (T_gap, d)
-        Observation changes inside the gap, ``np.diff(observations[a:b + 1], axis=0)`` for a
-        :class:`MissingLink` (a, b).
-    epsilon : float in [0, 1)
-        Allowed fraction of steps of another type in a run.
-    min_len : int >= 1
-        Shortest run, in steps.
-    tol : float or ndarray of shape (d,), optional
-        Change below which a dimension counts as unchanged. Default: four robust standard
-        deviations of the step-to-step jitter of each dimension (median absolute deviation of
-        the second differences), which ignores sensor noise but not a steady change.
-
-    Returns
-    -------
-    tuple of SubGap
-        Runs in time order, covering ``0 .. T_gap``; steps are relative to the gap.
-
-    Examples
-    --------
-    A lift (dimension 0 rises) followed by a turn (dimension 1 falls):
-
-    >>> import numpy as np
-    >>> d = np.zeros((10, 2)); d[:6, 0] = 0.1; d[6:, 1] = -0.2
-    >>> [(g.start, g.end, g.signature) for g in homogeneous_subgaps(d, 0.1, 3)]
-    [(0, 6, (1, 0)), (6, 10, (0, -1))]
-    """
-    try:
-        arr = np.asarray(deltas, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"deltas must be a numeric array; got {type(deltas).__name__}") from exc
-    if arr.ndim != 2:
-        raise ValueError(f"deltas must have shape (T_gap, d); got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError("deltas must be finite (no NaN or inf)")
-    if isinstance(epsilon, bool) or not isinstance(epsilon, numbers.Real):
-        raise TypeError(f"epsilon must be a real number in [0, 1); got {type(epsilon).__name__}")
-    if not 0.0 <= float(epsilon) < 1.0:
-        raise ValueError(f"epsilon must lie in [0, 1); got {epsilon!r}")
-    min_len = _check_count("min_len", min_len)
-    n, d = arr.shape
-    if n == 0:
-        return ()
-    if tol is None:
-        tol_arr = _noise_tolerance(arr)
-    else:
-        tol_arr = np.broadcast_to(np.asarray(tol, dtype=np.float64), (d,))
-        if (tol_arr < 0).any() or not np.isfinite(tol_arr).all():
-            raise ValueError(f"tol must be finite and >= 0; got {tol!r}")
-    signs = np.where(np.abs(arr) > tol_arr, np.sign(arr), 0.0).astype(np.int64)
-    patterns, codes = np.unique(signs, axis=0, return_inverse=True)
-    codes = codes.ravel()
-    onehot = np.zeros((n, patterns.shape[0]), dtype=np.int64)
-    onehot[np.arange(n), codes] = 1
-    prefix = np.vstack((np.zeros((1, patterns.shape[0]), np.int64), np.cumsum(onehot, axis=0)))
-    need = 1.0 - float(epsilon)
-    big = n + 1
-    runs = np.full(n + 1, big, dtype=np.int64)
-    pure = np.full(n + 1, -1, dtype=np.int64)
-    parent = np.full(n + 1, -1, dtype=np.int64)
-    runs[0], pure[0] = 0, 0
-    for i in range(min_len, n + 1):
-        j = np.arange(0, i - min_len + 1)
-        counts = prefix[i] - prefix[j]
-        maj = counts.max(axis=1)
-        ok = (maj >= need * (i - j) - 1e-9) & (runs[j] < big)
-        if not ok.any():
-            continue
-        cand_runs = np.where(ok, runs[j] + 1, big)
-        best_runs = cand_runs.min()
-        sel = np.flatnonzero(cand_runs == best_runs)
-        score = pure[j[sel]] + maj[sel]
-        pick = int(sel[np.argmax(score)])
-        runs[i], pure[i], parent[i] = best_runs, int(score.max()), int(j[pick])
-    if runs[n] >= big:
-        counts = prefix[n]
-        top = int(np.argmax(counts))
-        return (SubGap(0, n, tuple(int(x) for x in patterns[top]), float(counts[top] / n)),)
-    bounds = []
-    i = n
-    while i > 0:
-        bounds.append((int(parent[i]), i))
-        i = int(parent[i])
-    out = []
-    for a, b in reversed(bounds):
-        counts = prefix[b] - prefix[a]
-        top = int(np.argmax(counts))
-        out.append(SubGap(a, b, tuple(int(x) for x in patterns[top]), float(counts[top] / (b - a))))
-    return tuple(out)

@@ -1,0 +1,153 @@
+r"""Novelty: the evidence that an observed step shows a skill the imitator does not have.
+
+A vote weighs "my skill" against "standing still", and a skill that stalls (turning
+against a ball in its paddles, pushing into the platform's side) is also seen standing
+still: low votes alone do not tell an unknown skill from a known one that makes no
+progress. The evidence of an unknown skill is progress the imitator's own skills never
+made: over its own executions it records, for every one of its error functions, the
+smallest and largest change over ``span`` steps (:func:`change_range`); an observed step
+whose error falls over the ``span`` steps around it by more than the imitator's own
+largest fall, beyond ``tolerance`` noise standard deviations
+(:func:`~sporadic.imitation.step_votes.change_noise` with ``span``), is *novel*
+(:func:`novel_steps`). A span, not a single step, because an error with a step (approach
+goal's held-ball penalty) is as sensitive to noise as its step is high right at the step,
+but not a few frames before and after it. A run of low votes is a missing link only if it
+holds a novel step (:func:`~sporadic.imitation.explained_segments`). In the paper's
+experiment the lift is such a step: the approach-goal error drops by its held-ball
+penalty, which no approach of the imitator's (it cannot lift) ever did.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from sporadic.imitation.step_votes import span_changes
+
+__all__ = ["NOVELTY_TOLERANCE", "change_range", "novel_steps"]
+
+NOVELTY_TOLERANCE: float = 4.0
+"""Noise standard deviations by which a step's change must leave the own range to be novel."""
+
+
+def change_range(errors: Any, lengths: Any = None, span: int = 1) -> np.ndarray:
+    """Smallest and largest change of every error over ``span`` steps of the imitator's own life.
+
+    Parameters
+    ----------
+    errors : array-like of shape (N, B)
+        Every error function's value at every observation of each of its own executions,
+        concatenated (whichever skill acted; NaN entries are ignored).
+    lengths : array-like of int, optional
+        Observations per execution (HMM style); None: one execution.
+    span : int >= 1
+        Steps over which the change is taken (only whole spans inside an execution).
+
+    Returns
+    -------
+    ndarray of shape (B, 2)
+        ``[min, max]`` of ``e[t + span] - e[t]`` per error function.
+
+    Examples
+    --------
+    >>> change_range([[1.0, 2.0], [0.9, 2.0], [0.7, 1.5]]).round(2).tolist()
+    [[-0.2, -0.1], [-0.5, 0.0]]
+    >>> change_range([[1.0, 2.0], [0.9, 2.0], [0.7, 1.5]], span=2).round(2).tolist()
+    [[-0.3, -0.3], [-0.5, -0.5]]
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    if e.ndim != 2:
+        raise ValueError(f"errors must have shape (N, B); got {e.shape}")
+    n = np.asarray([e.shape[0]] if lengths is None else lengths, dtype=np.int64)
+    if n.sum() != e.shape[0] or (n < 1).any():
+        raise ValueError(f"lengths must be positive and sum to len(errors) = {e.shape[0]}")
+    if isinstance(span, bool) or not isinstance(span, int | np.integer) or span < 1:
+        raise ValueError(f"span must be an int >= 1; got {span!r}")
+    parts = [e[a + span:b] - e[a:b - span]
+             for a, b in zip(np.r_[0, np.cumsum(n)[:-1]], np.cumsum(n), strict=True)
+             if b - a > span]
+    if not parts:
+        raise ValueError(f"no execution is longer than span = {span} steps")
+    d = np.concatenate(parts)
+    ok = np.isfinite(d)
+    if not ok.any(axis=0).all():
+        raise ValueError("every error function needs at least one finite own change")
+    lo = np.where(ok, d, np.inf).min(axis=0)
+    hi = np.where(ok, d, -np.inf).max(axis=0)
+    return np.column_stack([lo, hi])
+
+
+def novel_steps(
+    errors: Any,
+    valid: Any,
+    own_range: Any,
+    noise: Any,
+    tolerance: float = NOVELTY_TOLERANCE,
+    span: int = 1,
+    both_ways: bool = False,
+) -> np.ndarray:
+    r"""Steps whose error progress none of the imitator's own executions ever made (see Novelty).
+
+    Step t is novel when, for some error b, its change over the ``span`` steps centred on it
+    (:func:`span_changes`) lies below ``own_range[b, 0] - tolerance * noise[t, b]`` (more
+    progress than the imitator ever made: the demonstrator got somewhere its skills do not
+    get), and both ends of the span are valid frames (an invalid frame carries no
+    information). An error that rises faster than ever in the imitator's life (a ball lost
+    from view, seen from another robot's side) is a failure, not a skill, and counts only
+    with ``both_ways``: then also a change above ``own_range[b, 1] + tolerance * noise[t, b]``
+    is novel.
+
+    Parameters
+    ----------
+    errors : array-like of shape (T, B)
+        The error functions on the observed episode.
+    valid : array-like of shape (T,) of bool
+        Which frames were seen.
+    own_range : array-like of shape (B, 2)
+        :func:`change_range` of the imitator's own executions over the same ``span``.
+    noise : float or array-like of shape (T - 1, B)
+        Noise standard deviation of each span change (:func:`change_noise` with ``span``).
+    tolerance : float >= 0
+        Noise standard deviations by which a change must leave the own range.
+    span : int >= 1
+        Steps of each change (the ``span`` of ``own_range`` and ``noise``).
+    both_ways : bool
+        Also count changes above the own range.
+
+    Returns
+    -------
+    ndarray of shape (T - 1,) of bool
+
+    Examples
+    --------
+    An error that falls by 0.1 per own step at most, then drops by 1 at once:
+
+    >>> e = np.array([[3.0], [2.95], [2.9], [1.9], [1.85]])
+    >>> novel_steps(e, np.ones(5, bool), [[-0.1, 0.1]], 0.01).tolist()
+    [False, False, True, False]
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    if e.ndim != 2 or e.shape[0] < 2:
+        raise ValueError(f"errors must have shape (T >= 2, B); got {e.shape}")
+    T, B = e.shape
+    ok = np.asarray(valid, dtype=bool).reshape(-1)
+    if ok.shape != (T,):
+        raise ValueError(f"valid must have shape (T,) = ({T},); got {ok.shape}")
+    lim = np.asarray(own_range, dtype=np.float64)
+    if lim.shape != (B, 2) or not np.all(lim[:, 0] <= lim[:, 1]):
+        raise ValueError(f"own_range must be (B, 2) = ({B}, 2) [min, max] rows; got {lim}")
+    sd = np.broadcast_to(np.asarray(noise, dtype=np.float64), (T - 1, B))
+    if not (np.all(np.isfinite(sd)) and np.all(sd >= 0)):
+        raise ValueError("noise must be finite and >= 0")
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be a finite number >= 0; got {tolerance!r}")
+    d = span_changes(e, span)
+    t = np.arange(T - 1)
+    a = np.clip(t - span // 2, 0, T - 1)
+    b = np.clip(a + span, 0, T - 1)
+    out = d < lim[:, 0] - tolerance * sd
+    if both_ways:
+        out |= d > lim[:, 1] + tolerance * sd
+    return out.any(axis=1) & ok[a] & ok[b]
