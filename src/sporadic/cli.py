@@ -24,7 +24,12 @@ from typing import Annotated, Any
 import typer
 
 from sporadic.experiments import registry
-from sporadic.experiments.config import ConfigError, describe, resolve_config
+from sporadic.experiments.config import (
+    ConfigError,
+    describe,
+    example_override,
+    resolve_config,
+)
 from sporadic.experiments.rundir import RunDirError
 from sporadic.experiments.sweep import BACKENDS, SweepError
 
@@ -66,22 +71,11 @@ _SET_HELP = (
 )
 
 
-def _set_example(config_cls: type) -> str:
-    """``KEY=VALUE`` of a real field of ``config_cls``: a budget (traces, seconds...) doubled."""
-    fields = [f for f in describe(config_cls) if f.has_default]
-    numbers = [f for f in fields if isinstance(f.default, int | float)
-               and not isinstance(f.default, bool) and "seed" not in f.key]
-    budgets = [f for f in numbers if re.search(r"traces|seconds|budget|steps|episodes", f.key)]
-    pick = (budgets or numbers or fields)[0]
-    value = pick.default * 2 if pick in numbers else pick.default
-    return f"{pick.key}={value if not isinstance(value, list) else ','.join(map(str, value))}"
-
-
 def _set_opt(config_cls: type) -> Any:
     """The ``--set`` option of an experiment's command, its example a field of its config."""
     return typer.Option(
         "--set", "-s", metavar="KEY=VALUE", show_default=False,
-        help=f"Override one config field, e.g. --set {_set_example(config_cls)} (repeatable; "
+        help=f"Override one config field, e.g. --set {example_override(config_cls)} (repeatable; "
         "later wins). List the fields with --show-config.",
     )
 _CONFIG_HELP = "TOML file of config values ([section] tables); --set wins over it."

@@ -9,12 +9,19 @@ it changes.
 
 import dataclasses
 import math
+import re
 import typing
 
 import pytest
 
 from sporadic.experiments import registry
-from sporadic.experiments.config import ConfigError, _fields, resolve_config
+from sporadic.experiments.config import (
+    ConfigError,
+    _fields,
+    describe,
+    example_override,
+    resolve_config,
+)
 from sporadic.experiments.limits import limit_of
 
 registry.load_experiment_modules()
@@ -128,4 +135,22 @@ def test_the_real_command_refuses_before_any_work(cli, sandbox, one_line, args, 
     assert proc.returncode == 2, proc.stderr
     one_line(proc.stderr, *needles)
     assert proc.stdout == ""
+    assert not sandbox.run.exists() and sandbox.unchanged()
+
+
+@pytest.mark.parametrize("exp", PACKAGE_EXPERIMENTS, ids=lambda e: e.name)
+def test_the_example_a_malformed_set_names_is_a_field_of_that_command(main, sandbox, one_line,
+                                                                      exp):
+    from sporadic import cli as cli_module
+
+    sandbox.freeze()
+    code, err = main(exp.name, "--out", sandbox.run, "--set", "no-equals-sign")
+    assert code == 2
+    line = one_line(err, "expected KEY=VALUE", "'no-equals-sign'")
+    example = re.search(r"\(e\.g\. (\S+)\)", line).group(1)
+    assert example == example_override(exp.config_cls) != "KEY=VALUE"
+    key = example.split("=", 1)[0]
+    assert key in {f.key for f in describe(exp.config_cls)}
+    resolve_config(exp.config_cls, overrides=[example])  # parses, builds, within the limits
+    assert f"--set {example} " in cli_module._set_opt(exp.config_cls).help  # --help says it too
     assert not sandbox.run.exists() and sandbox.unchanged()

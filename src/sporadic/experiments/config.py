@@ -73,6 +73,7 @@ __all__ = [
     "ConfigError",
     "FieldInfo",
     "describe",
+    "example_override",
     "field_help",
     "from_dict",
     "load_toml",
@@ -604,9 +605,49 @@ def parse_override(cls: type, text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise ConfigError(f"expected KEY=VALUE (e.g. train.lr=0.1), got {text!r}", source="--set")
+        raise ConfigError(
+            f"expected KEY=VALUE (e.g. {example_override(cls)}), got {text!r}", source="--set"
+        )
     tp = _field_type(cls, key, source)
     return key, _checked(cls, key, _parse_text(value, tp, key, source), source)
+
+
+def example_override(cls: type) -> str:
+    """A ``KEY=VALUE`` that ``--set`` accepts for ``cls``: preferably a budget, doubled.
+
+    For help texts and error messages, so that the example is a real field of the command.
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> @dataclass(frozen=True)
+    ... class Cfg:
+    ...     seed: int = 0
+    ...     n_traces: int = 100
+    >>> example_override(Cfg)
+    'n_traces=200'
+    """
+    fields = [f for f in describe(cls) if f.has_default and f.default is not None]
+    numbers = [f for f in fields if isinstance(f.default, int | float)
+               and not isinstance(f.default, bool) and "seed" not in f.key]
+    budgets = [f for f in numbers if re.search(r"traces|seconds|budget|steps|episodes", f.key)]
+    for pick in [*budgets, *numbers, *fields]:
+        for value in ([pick.default * 2] if pick in numbers else []) + [pick.default]:
+            if isinstance(value, bool):
+                text = "true" if value else "false"
+            elif isinstance(value, list) and all(isinstance(v, int | float | str) for v in value):
+                text = ",".join(map(str, value))
+            elif isinstance(value, int | float | str):
+                text = str(value)
+            else:
+                continue
+            example = f"{pick.key}={text}"
+            try:
+                parse_override(cls, example)
+            except ConfigError:
+                continue
+            return example
+    return "KEY=VALUE"
 
 
 def _nest(key: str, value: Any) -> dict[str, Any]:
