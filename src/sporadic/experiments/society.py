@@ -172,7 +172,16 @@ def _kind(config: SocietyConfig, cache: Path, log: Any = None) -> _Kind:
 
 def build_society(config: SocietyConfig, kind: _Kind) -> Any:
     """The arena with its robots at random start poses, ready to live."""
-    from sporadic.society import Learner, LearnerSettings, LifeConfig, SightConfig, Society, Teacher
+    from sporadic.society import (
+        LIFE_TASK,
+        Learner,
+        LearnerSettings,
+        LifeConfig,
+        SightConfig,
+        Society,
+        Teacher,
+        life_rewards,
+    )
     from sporadic.strategy import Agent
     from sporadic.world import World, WorldConfig
 
@@ -194,7 +203,8 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
         agent = Agent(world, copy.deepcopy(kind.skills), robot=i, layer=copy.deepcopy(k.layer),
                       fields=k.fields, skill_timeout=pc.skill_timeout,
                       novelty_radius=pc.region_radius, novel_regions=True,
-                      seed=np.random.default_rng(a_seed))
+                      seed=np.random.default_rng(a_seed), task=LIFE_TASK,
+                      rewards=life_rewards(settings), record_steps=False)
         agent.age = float(kind.imitator.stats.get("life_sim_s", 0.0))  # it lives on
         robots.append(Learner(agent, k, settings, np.random.default_rng(l_seed),
                               seed=config.seed * 1000 + i))

@@ -22,10 +22,19 @@ from sporadic.society.recognition import (
     gap_kind,
     recognize_window,
 )
-from sporadic.society.robots import REPERTOIRE, Learner, LearnerSettings, Teacher
+from sporadic.society.robots import (
+    LIFE_TASK,
+    REPERTOIRE,
+    Learner,
+    LearnerSettings,
+    Teacher,
+    life_rewards,
+)
 from sporadic.society.sight import SightBuffers, SightConfig, SightWindow, sight_matrix
 
 __all__ = [
+    "LIFE_TASK",
+    "life_rewards",
     "REPERTOIRE",
     "Acquisition",
     "ArenaConfig",

@@ -174,7 +174,6 @@ class Society:
         cmds[:, 2] = 1.0
         for i in np.flatnonzero(self.active):
             cmds[i] = self.robots[i].command(self._obs[i], w.actuator_values(int(i)))
-        battery0 = np.array([e.battery for e in w.energy_drives])
         t1 = clock()
         rep = w.step(cmds)
         for i in np.flatnonzero(rep.tipped & self.active):
@@ -186,7 +185,7 @@ class Society:
         for i in np.flatnonzero(self.active):
             r = self.robots[i]
             if isinstance(r, Learner):
-                r.after_step(rep, self._obs[i], w, float(battery0[i]))
+                r.after_step(rep, self._obs[i], w)
         self.c.battery_empty_steps += rep.battery_empty & self.active
         self.c.robot_seconds += self.active * w.config.control_dt
         for _, r in rep.deliveries:

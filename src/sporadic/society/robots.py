@@ -15,10 +15,13 @@ Teacher (:class:`Teacher`)
 Learner (:class:`Learner`)
     The paper's imitator (its trained :class:`~sporadic.strategy.Agent`: learned approach
     ball, approach goal to the platform's edge, its strategy; a copy per robot) living on.
-    Its skill runs are the guided experiment's runs (``sporadic.imitation.run_skill``: the
-    agent's rewards, the run logged as one SMDP experience and the strategy re-solved when
-    it ends, a ball at the edge not ending it) cut into control steps: :class:`_SkillRun`
-    is that adapter (the step-wise agent of issue 13 was not on main when this was written).
+    Its skill runs are the agent's own step-wise runs (:meth:`~sporadic.strategy.Agent.act`
+    / :meth:`~sporadic.strategy.Agent.observe_step`, the one loop's interface: the run
+    logged as one SMDP experience and the strategy re-solved when it ends) with the task
+    :data:`LIFE_TASK` (a delivery, a tip or an empty battery ends a run; a ball at the edge
+    does not, and living goes on after each), rewards :func:`life_rewards` (a ball at the
+    edge rewards only a robot within ``edge_reach`` of it) and no per-step records
+    (``record_steps=False``: a life of hours is not used to fit votes).
     The approach ball searches while no ball is in view (:class:`~sporadic.skills.SearchFirst`).
     The energy drive is served by the same charger rule as the teacher's, outside the
     strategy (a reflex, not an SMDP action: the imitator's trained knowledge has two skills,
@@ -49,15 +52,19 @@ from sporadic.imitation import GapExplorationConfig, learn_gap_skill
 from sporadic.skills import ScriptedDemonstrator, Traces
 from sporadic.skills.charger import ApproachCharger
 from sporadic.skills.wrappers import gripper_at_rest
-from sporadic.strategy.agent import ball_edge_gaps
+from sporadic.strategy.agent import Agent
 from sporadic.strategy.credit import integrate_skill
+from sporadic.strategy.rules import RewardRule, Task
 from sporadic.world import ACTUATOR_NAMES, Observation
 from sporadic.world.perception import OBS_ALL_FIELDS
 
-__all__ = ["LearnerSettings", "Learner", "Teacher", "REPERTOIRE"]
+__all__ = ["LIFE_TASK", "LearnerSettings", "Learner", "Teacher", "REPERTOIRE", "life_rewards"]
 
 REST = np.array([0.0, 0.0, 1.0, 0.0])
 """Standing, paddles open, lift down."""
+
+LIFE_TASK = Task(ends=("delivered", "tipped", "empty"), goals=("delivered",))
+"""What ends a learner's skill run in the society; after each such event it lives on."""
 
 REPERTOIRE = frozenset({"approach_ball", "approach_goal", "charge", "idle", "rest"})
 """What every naive robot can do: a window whose true labels are all in it has nothing to
@@ -144,76 +151,9 @@ class LearnerSettings:
     """Action ranges and hold times of the random actions."""
 
 
-class _SkillRun:
-    """One skill run of an agent, one control step at a time (see the module docstring)."""
-
-    def __init__(self, agent: Any, skill: int, obs: Observation, *, learn: bool = True,
-                 max_time: float | None = None) -> None:
-        self.agent, self.b, self.learn = agent, int(skill), learn
-        self.sk = agent.skills[self.b]
-        self.vec0 = agent.vector(obs)
-        agent._ensure_prototype(self.vec0)
-        self.region0 = int(agent.layer.region_of(self.vec0))
-        self.sk.start(obs)
-        limit = agent.skill_timeout if max_time is None else min(agent.skill_timeout, max_time)
-        self.n_max = max(1, int(math.ceil(limit / agent.dt - 1e-9)))
-        self.n = 0
-        self.rewards = np.zeros(2)
-        self.end: str | None = None
-        self.at_edge = ball_edge_gaps(agent.world) <= agent.rewards.edge_gap
-
-    def command(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
-        return self.sk.act(obs, actuators)
-
-    def after_step(self, report: Any, obs: Observation, battery0: float,
-                   edge_reach: float) -> str | None:
-        a, w, i = self.agent, self.agent.world, self.agent.robot
-        self.n += 1
-        b1 = w.energy_drives[i].battery
-        empty = b1 <= 0.0 < battery0
-        self.rewards[1] += a.rewards.energy(battery0, b1, a.dt, empty)
-        delivered = sum(1 for _, r in report.deliveries if r == i)
-        self.rewards[0] += a.rewards.delivery * delivered
-        gaps = ball_edge_gaps(w)
-        at_edge = gaps <= a.rewards.edge_gap
-        near = np.hypot(*(w.ball_positions()[:, :2] - w.robot_pose(i)[:2]).T) <= edge_reach
-        self.rewards[0] += a.rewards.edge * int((at_edge & ~self.at_edge & near).sum())
-        self.at_edge = at_edge
-        if report.tipped[i]:
-            self.end = "tipped"
-        elif empty:
-            self.end = "empty"
-        elif delivered:
-            self.end = "delivered"
-        elif self.sk.done(obs):
-            self.end = "done"
-        elif self.n >= self.n_max:
-            self.end = "timeout"
-        if self.end is not None:
-            self._finish(obs)
-        return self.end
-
-    def abort(self, obs: Observation) -> None:
-        """End the run now (a reflex took over); it is logged as a timeout."""
-        if self.end is None and self.n > 0:
-            self.end = "timeout"
-            self._finish(obs)
-
-    def _finish(self, obs: Observation) -> None:
-        a = self.agent
-        duration = max(self.n, 1) * a.dt
-        a.age += duration
-        vec1 = a.vector(obs)
-        if self.learn:
-            a.layer.record(self.vec0, self.b, vec1, self.rewards, duration)
-            if not a.layer.extend_on_record:
-                a.layer.abstraction.extend(np.stack([self.vec0, vec1]),
-                                           new_region=bool(a.novel_regions))
-            a.layer.replan()
-        region1 = int(a.region(obs))
-        idle = (self.end in ("done", "timeout") and region1 == self.region0
-                and bool(np.all(self.rewards <= 0)))
-        a._noop = self.b if idle else None
+def life_rewards(settings: LearnerSettings) -> RewardRule:
+    """The reward rule of a learner's agent in the society (edge rewards within reach)."""
+    return RewardRule(edge_reach=settings.edge_reach)
 
 
 def _closest_skill(skills: list, start: Any, now: Observation) -> int:
@@ -356,8 +296,11 @@ class Learner:
 
     kind = "learner"
 
-    def __init__(self, agent: Any, knowledge: Any, settings: LearnerSettings,
+    def __init__(self, agent: Agent, knowledge: Any, settings: LearnerSettings,
                  rng: np.random.Generator, seed: int = 0) -> None:
+        if agent.task != LIFE_TASK or agent.record_steps:
+            raise ValueError("a learner's agent lives with task=LIFE_TASK and "
+                             "record_steps=False (see build_society)")
         self.agent = agent
         self.robot = int(agent.robot)
         self.knowledge = knowledge
@@ -367,7 +310,6 @@ class Learner:
         self.own_skills = list(range(agent.n_skills))
         self.charger = ApproachCharger()
         self.mode = "live"
-        self.run: _SkillRun | None = None
         self.bout: _Bout | None = None
         self.hints: Any = None  # a HintPool, set by the society
         self.kind_explored: tuple | None = None
@@ -392,9 +334,10 @@ class Learner:
             return "charge"
         if self.mode == "bout":
             return "explore"
-        if self.run is None:
+        run = self.agent.current
+        if run is None:
             return "idle"
-        return self.agent.skill_names[self.run.b]
+        return self.agent.skill_names[run.skill]
 
     def wants_to_explore(self, now: float) -> bool:
         """Whether its next choice is a bout: a hint queued, budget left, rested long enough."""
@@ -419,16 +362,14 @@ class Learner:
             self.mode = "live"
         if self.mode == "bout":
             return self.bout.command(obs, actuators)
-        if self.run is None:
+        if self.agent.current is None:
             self._next(obs)
             if self.mode != "live":
                 return self.command(obs, actuators)
-        return self.run.command(obs, actuators)
+        return self.agent.act(obs, actuators)
 
     def _to_charge(self, obs: Observation) -> None:
-        if self.run is not None:
-            self.run.abort(obs)
-            self.run = None
+        self.agent.interrupt()  # the run so far is an experience (a timeout)
         if self.bout is not None:
             self._end_bout()
         self.mode = "charge"
@@ -449,23 +390,25 @@ class Learner:
             self.bout = _Bout(self, hint, obs)
             self.n_bouts += 1
             return
-        b, _ = self.agent.choose(obs, explore=True)
-        self.run = _SkillRun(self.agent, b, obs)
+        b, how = self.agent.choose(obs, explore=True)
+        self.agent.start_skill(b, chosen=how, obs=obs)
         self.n_runs += 1
 
-    def after_step(self, report: Any, obs: Observation, world: Any, battery0: float) -> None:
+    def after_step(self, report: Any, obs: Observation, world: Any) -> None:
         """Take the world's step report and the new perception."""
         self.last_obs = obs
         if self.mode == "bout":
             if self.bout.after_step(report, obs, world.actuator_values(self.robot)):
                 self._end_bout()
             return
-        if self.mode == "live" and self.run is not None:
-            end = self.run.after_step(report, obs, battery0, self.settings.edge_reach)
-            if end is not None:
-                if end == "delivered" and self.skill_id is not None:
+        a = self.agent
+        if self.mode == "live" and a.current is not None:
+            done = a.observe_step(report, obs)
+            if done is not None:
+                if done.end == "delivered" and self.skill_id is not None:
                     self.deliveries_with_skill += 1
-                self.run = None
+                if a.episode_end is not None:  # no episodes in a life: it lives on
+                    a.begin_episode()
 
     def _end_bout(self) -> None:
         bout, self.bout = self.bout, None

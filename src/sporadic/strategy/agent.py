@@ -203,6 +203,11 @@ class Agent:
         Which events end a skill run (and the episode) unless a run is given its own.
     seed : int, Generator or None
         Randomness of the exploration.
+    record_steps : bool, default True
+        Keep every control step (:meth:`step_arrays`: every skill's error before and after,
+        the observations) for the skills' vote models. A long life that is not used to fit
+        votes (the society's robots) switches it off: the records grow by a few hundred
+        bytes a step.
 
     Attributes
     ----------
@@ -243,6 +248,7 @@ class Agent:
         drives: Sequence[str] = DRIVE_NAMES,
         task: Task = EDGE_TASK,
         seed: int | np.random.Generator | None = None,
+        record_steps: bool = True,
     ) -> None:
         if not isinstance(world, World):
             raise TypeError(f"world: expected a sporadic.world.World; got {type(world).__name__}")
@@ -328,6 +334,7 @@ class Agent:
         self.runs: list[SkillRun] = []
         self._own_since_adapt = 0
         self.steps = _steplog.StepLog()  # per control step records (see step_arrays)
+        self.record_steps = bool(record_steps)
         self.begin_episode()
 
     # ------------------------------------------------------------------ basics
@@ -510,7 +517,8 @@ class Agent:
         region = int(self.layer.region_of(vec))
         self.skills[b].start(obs)
         self.current = RunningSkill(
-            b, chosen, bool(learn), task, obs, vec, region, self._errors(obs),
+            b, chosen, bool(learn), task, obs, vec, region,
+            self._errors(obs) if self.record_steps else None,
             max_steps=max(1, int(math.ceil(limit / self.dt - 1e-9))),
             first_record=len(self.steps),
         )
@@ -603,13 +611,19 @@ class Agent:
         gaps = ball_edge_gaps(w)
         on_floor = np.array([not w.ball_on_platform(j) for j in range(w.n_balls)], bool)
         at_edge = (gaps <= rule.edge_gap) & on_floor
-        new_edge = int((at_edge & ~self._at_edge).sum())
+        arrived = at_edge & ~self._at_edge
         self._at_edge = at_edge
+        if rule.edge_reach is not None and arrived.any():
+            d = np.hypot(*(w.ball_positions()[:, :2] - w.robot_pose(i)[:2]).T)
+            arrived &= d <= rule.edge_reach
+        new_edge = int(arrived.sum())
         run.rewards[0] += rule.edge * new_edge
-        errs1 = self._errors(obs1)
-        self.steps.append(len(self.runs), run.skill, run.errors, errs1, run.obs.full_vector(),
-                          obs1.full_vector())
-        run.obs, run.errors = obs1, errs1
+        if self.record_steps:
+            errs1 = self._errors(obs1)
+            self.steps.append(len(self.runs), run.skill, run.errors, errs1,
+                              run.obs.full_vector(), obs1.full_vector())
+            run.errors = errs1
+        run.obs = obs1
         happened = {
             "tipped": bool(report.tipped[i]),
             "empty": ran_empty,
@@ -643,6 +657,23 @@ class Agent:
         if reason not in ("done", "timeout"):
             self.episode_end = reason
         return self._finish(reason)
+
+    def interrupt(self) -> SkillRun | None:
+        """End the current run now because something else takes over (e.g. a reflex).
+
+        A run that has stepped ends as a ``"timeout"`` and is learned from (if its
+        ``learn``) like any other; one that has not stepped yet is cancelled
+        (:meth:`cancel_run`). Returns the finished run, or None.
+        """
+        run = self.current
+        if run is None:
+            return None
+        if run.awaiting_step:
+            raise RuntimeError("interrupt() between act() and observe_step(): step the world first")
+        if run.n_steps == 0:
+            self.cancel_run()
+            return None
+        return self._finish("timeout")
 
     def cancel_run(self) -> None:
         """Forget the current run as if it had not started (its step records too)."""

@@ -124,6 +124,10 @@ class RewardRule:
         Energy cost per second at an empty battery; linear up to 0 at ``low_battery``.
     empty_penalty : float
         Energy reward -``empty_penalty`` when the battery runs empty.
+    edge_reach : float or None
+        If set, a ball that comes to the edge earns the edge reward only if it is within
+        this distance (m) of the robot: in a world of several robots, one robot's push is
+        not everyone's reward (None: every ball at the edge counts, as with one robot).
     """
 
     delivery: float = 1.0
@@ -132,12 +136,16 @@ class RewardRule:
     low_battery: float = 0.3
     low_battery_cost: float = 0.02
     empty_penalty: float = 1.0
+    edge_reach: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("delivery", "edge", "edge_gap", "low_battery_cost", "empty_penalty"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"RewardRule.{name}: expected a finite number >= 0; got {v!r}")
+        r = self.edge_reach
+        if r is not None and not (isinstance(r, int | float) and math.isfinite(r) and r > 0):
+            raise ValueError(f"RewardRule.edge_reach: expected None or metres > 0; got {r!r}")
         if not 0.0 < self.low_battery <= 1.0:
             raise ValueError(
                 f"RewardRule.low_battery: expected a battery level in (0, 1]; "
