@@ -142,3 +142,25 @@ def test_a_learner_with_a_hint_explores_in_the_shared_world_while_the_others_liv
     assert learner.explore_seconds > 0 or phases
     assert soc.robots[2].n_runs > 0 and soc.robots[2].n_bouts == 0  # the other one lives on
     assert soc.time == pytest.approx(60.0)
+
+
+def test_alone_learners_explore_without_hints_and_learn_only_from_their_own_deliveries(kind):
+    """The alone arm: no sight, bouts of random held actions from wherever the robot is."""
+    soc = build_society(SocietyConfig(**TINY, arm="alone", bout_every=5.0), kind)
+    assert not soc.config.observe
+    soc.run_until(40.0)
+    learners = soc.learners()
+    assert all(r.settings.unguided for r in learners)
+    assert sum(r.n_bouts for r in learners) >= len(learners)
+    assert all(r.explore_seconds > 0 for r in learners)
+    assert soc.sightings == [] and soc.c.recognize_calls.sum() == 0
+    traces = [t for r in learners for t in r.parts]
+    errors = [e for r in learners for e in r.part_errors]
+    assert traces and sum(len(t) for t in traces) > 0
+    for t, e in zip(traces, errors, strict=True):
+        assert e.shape == (int(t.lengths.sum()),)
+    # a learner that delivered nothing has nothing improving: no skill is acquired
+    delivered = soc.c.deliveries[[r.robot for r in learners]].sum()
+    if delivered == 0:
+        assert all(np.all(e == 1.0) for e in errors)
+        assert soc.acquisitions == [] and all(r.skill_id is None for r in learners)

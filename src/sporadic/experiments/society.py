@@ -3,7 +3,9 @@
 One run is one society for one seed and one arm (:data:`ARMS`):
 
 * ``society`` -- the learners watch the others; hints from what they see are explored;
-* ``alone`` -- observation off: the same robots live on their own task reward only;
+* ``alone`` -- observation off: the same robots live on their own task reward only, and
+  explore in bouts without hints (the guided experiment's unguided learner in life:
+  random held actions from wherever they are, learned from their own deliveries);
 * ``teacher_leaves`` -- as ``society``, but the teachers leave the arena after
   ``leave_after`` of their deliveries were seen by someone.
 
@@ -193,7 +195,8 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
     pc = config.paper()
     settings = LearnerSettings(tries_per_bout=config.tries_per_bout,
                                bout_every=config.bout_every,
-                               explore_budget=config.explore_budget)
+                               explore_budget=config.explore_budget,
+                               unguided=config.arm == "alone")
     robots: list = []
     for i, s in enumerate(s_robots.spawn(config.n_robots)):
         if i < config.n_teachers:

@@ -283,15 +283,17 @@ class Society:
         self.sightings.append(s)
         self.recognize_wall += time.process_time() - t0
 
-    def _acquired(self, learner: Learner, kind: tuple) -> None:
-        idx = learner.hints.sightings(kind)
+    def _acquired(self, learner: Learner, kind: tuple | None) -> None:
+        # kind None: learned without a hint (the alone arm's unguided bouts)
+        idx = learner.hints.sightings(kind) if kind is not None else []
         targets = [self.sightings[k].target for k in idx]
         depths = [self.sightings[k].target_depth for k in idx]
         known = [d for d in depths if d >= 0]
         learner.depth = 1 + min(known) if known else -1
         self.acquisitions.append(Acquisition(
             learner=learner.robot, time=self.time, sightings=idx, targets=targets,
-            target_depths=depths, depth=learner.depth, kind=",".join(kind[0]),
+            target_depths=depths, depth=learner.depth,
+            kind=",".join(kind[0]) if kind is not None else "unguided",
             explore_seconds=learner.explore_seconds))
 
     def _teachers_leave(self) -> None:

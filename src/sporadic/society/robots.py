@@ -38,6 +38,13 @@ Learner (:class:`Learner`)
     of that gap; the first fit joins its skills and strategy with Gamma credited
     (:func:`~sporadic.strategy.integrate_skill`), later fits with more improving traces
     replace it. Others keep living around it; nothing is reset.
+
+    Without observation (the ``alone`` arm, ``LearnerSettings.unguided``) the bouts are the
+    guided experiment's unguided learner in life (:class:`~sporadic.imitation.UnguidedExplorer`'s
+    tries: its life between bouts is the "follow its own strategy" part): no hint, no
+    reach, the random held actions from wherever it is, a trace improving only if the robot
+    delivered a ball during it; :func:`~sporadic.imitation.learn_unguided_skill` on all its
+    traces after each bout, the first fit added to its skills (nothing to credit).
 """
 
 from __future__ import annotations
@@ -48,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from sporadic.imitation import GapExplorationConfig, learn_gap_skill
+from sporadic.imitation import GapExplorationConfig, learn_gap_skill, learn_unguided_skill
 from sporadic.skills import ScriptedDemonstrator, Traces
 from sporadic.skills.charger import ApproachCharger
 from sporadic.skills.wrappers import gripper_at_rest
@@ -149,6 +156,9 @@ class LearnerSettings:
     """Goal error at which a learned skill is done."""
     exploration: GapExplorationConfig = GapExplorationConfig()
     """Action ranges and hold times of the random actions."""
+    unguided: bool = False
+    """Explore without hints (the ``alone`` arm): bouts of random actions from wherever it
+    is, learned from its own deliveries only."""
 
 
 def life_rewards(settings: LearnerSettings) -> RewardRule:
@@ -173,9 +183,12 @@ class _Bout:
     def __init__(self, learner: Learner, hint: Any, obs: Observation) -> None:
         self.l, self.hint = learner, hint
         own = learner.own_skills
-        first = _closest_skill([learner.agent.skills[b] for b in own], hint.start, obs)
-        path = [b for b in hint.path if b in own] or [own[0]]
-        self.reach_order = [own[first], *path]
+        if hint is None:  # unguided: act from wherever it is
+            self.reach_order: list[int] = []
+        else:
+            first = _closest_skill([learner.agent.skills[b] for b in own], hint.start, obs)
+            path = [b for b in hint.path if b in own] or [own[0]]
+            self.reach_order = [own[first], *path]
         self.tries = 0
         self.failed_reaches = 0
         self.phase = ""
@@ -183,6 +196,7 @@ class _Bout:
         self.seconds = 0.0
         self.n_reached = 0
         self.traces: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.delivered: list[np.ndarray] = []  # per trace: its deliveries so far, per step
         self._begin_try(obs, first=True)
 
     # -- phases, in GapExplorer's order: rest (not before the first try), reach, act
@@ -194,7 +208,7 @@ class _Bout:
             self._begin_rest()
 
     def _after_rest(self, obs: Observation) -> None:
-        if self.hint.start.matches(obs):
+        if self.hint is None or self.hint.start.matches(obs):
             self.phase = ""  # act from the next step on
         else:
             self._begin_reach(obs)
@@ -215,6 +229,7 @@ class _Bout:
         self.n_act = max(1, int(round(rng.uniform(*cfg.hold) / self.l.agent.dt)))
         self.I = [np.asarray(actuators, dtype=float).copy()]
         self.O = [obs.full_vector()]
+        self.got = [0]
 
     def command(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
         if self.phase == "reach":
@@ -259,8 +274,10 @@ class _Bout:
         # acting: record the step
         self.I.append(np.asarray(actuators, dtype=float).copy())
         self.O.append(obs.full_vector())
+        self.got.append(self.got[-1] + sum(1 for _, r in report.deliveries if r == i))
         if len(self.I) - 1 >= self.n_act:
             self.traces.append((self.A.copy(), np.array(self.I), np.array(self.O)))
+            self.delivered.append(np.array(self.got))
             return self._try_done(obs)
         return False
 
@@ -271,11 +288,13 @@ class _Bout:
         self._begin_try(obs)
         return False
 
-    def take(self) -> Traces | None:
+    def take(self) -> tuple[Traces, np.ndarray] | None:
+        """The bout's traces and, per step, the unguided learner's error (1, 0 once delivered)."""
         if not self.traces:
             return None
-        return Traces.from_list(self.traces, act_names=ACTUATOR_NAMES, obs_names=OBS_ALL_FIELDS,
-                                action_kind="delta")
+        tr = Traces.from_list(self.traces, act_names=ACTUATOR_NAMES, obs_names=OBS_ALL_FIELDS,
+                              action_kind="delta")
+        return tr, np.where(np.concatenate(self.delivered) > 0, 0.0, 1.0)
 
 
 class Learner:
@@ -314,6 +333,7 @@ class Learner:
         self.hints: Any = None  # a HintPool, set by the society
         self.kind_explored: tuple | None = None
         self.parts: list[Traces] = []
+        self.part_errors: list[np.ndarray] = []
         self.fit: Any = None
         self.skill_id: int | None = None
         self.explore_seconds = 0.0
@@ -342,7 +362,7 @@ class Learner:
     def wants_to_explore(self, now: float) -> bool:
         """Whether its next choice is a bout: a hint queued, budget left, rested long enough."""
         s = self.settings
-        if self.hints is None or self.hints.best_kind() is None:
+        if not s.unguided and (self.hints is None or self.hints.best_kind() is None):
             return False
         if self.explore_seconds >= s.explore_budget:
             return False
@@ -381,6 +401,11 @@ class Learner:
             self.mode = "charge"
             self.charger.start(obs)
             return
+        if self.wants_to_explore(now) and self.settings.unguided:
+            self.mode = "bout"
+            self.bout = _Bout(self, None, obs)
+            self.n_bouts += 1
+            return
         if self.wants_to_explore(now):
             kind = self.hints.best_kind()
             hint, _ = self.hints.combined(kind)
@@ -416,10 +441,32 @@ class Learner:
         self.explore_seconds += bout.seconds
         self.agent.age += bout.seconds
         self.last_bout_end = self.agent.world.time
-        tr = bout.take()
-        if tr is not None:
-            self.parts.append(tr)
-        self._learn(bout.hint)
+        got = bout.take()
+        if got is not None:
+            self.parts.append(got[0])
+            self.part_errors.append(got[1])
+        if bout.hint is None:
+            self._learn_unguided()
+        else:
+            self._learn(bout.hint)
+
+    def _learn_unguided(self) -> None:
+        if not self.parts:
+            return
+        fit = learn_unguided_skill(Traces.concatenate(self.parts),
+                                   np.concatenate(self.part_errors),
+                                   config=self.settings.exploration, random_state=self.seed)
+        if fit is None or (self.fit is not None and fit.n_improving <= self.fit.n_improving):
+            return
+        self.fit = fit
+        if self.skill_id is None:
+            self.skill_id = self.agent.add_skill(fit.skill)
+            self.can_lift = True
+            self.acquired_at = self.agent.world.time
+            if self.on_acquire is not None:
+                self.on_acquire(self, None)
+        else:
+            self.agent.skills[self.skill_id] = fit.skill
 
     def _learn(self, hint: Any) -> None:
         s = self.settings
