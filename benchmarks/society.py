@@ -1,8 +1,11 @@
 """Society benchmark: diffusion over seeds and arms, and the society's speed (issue 14).
 
-Diffusion: one ``sporadic society`` run per (arm, seed) into ``OUT/<arm>-s<seed>/`` (each
-resumable from its checkpoint: run the same command again after a kill and it goes on);
-f(t), t50, t8of9, attribution and the depth ratio from their metrics, means over seeds.
+Diffusion: one society per (arm, seed), run as the sweep ``sporadic sweep society`` into
+``OUT`` (``--workers`` at once; finished trials are kept and an unfinished society resumes
+from its last checkpoint: run the same command again after a kill and it goes on); f(t)
+with 95 % bands per arm in ``--figure``; ``f_end``, attribution and the depth ratio are
+means over seeds; ``t50`` and ``t8of9`` are Kaplan-Meier medians over seeds (a seed that
+never got there is censored at the horizon; ``inf`` when fewer than half got there).
 
 Speed, in one process: a society of N robots (default 10 and 20, arm ``society``) lives
 ``--warmup`` simulated s, then ``--speed-seconds`` more are timed, recording the actuator
@@ -13,7 +16,7 @@ loops alternating in ``--chunks`` chunks so that both see the same machine. ``ov
 = society / raw at N = 10; ``rtf_N`` = simulated s per CPU s of the whole society; where the
 time goes per part (:attr:`sporadic.society.Society.wall`).
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/society.py --seeds 0 --arms society \\
+    OPENBLAS_NUM_THREADS=1 python benchmarks/society.py --seeds 0 1 2 3 4 --workers 2 \\
         --n 10 --horizon 3600 --out runs/bench-society
 
 Ends with ``t50=... t8of9=... f_end=... f_end_alone=... f_end_teacher_leaves=...
@@ -24,7 +27,6 @@ attribution=... depth2_success_ratio=... overhead_ratio=... rtf_10=... rtf_20=..
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -32,8 +34,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from sporadic.experiments.registry import get, run_experiment
+from sporadic.experiments.censored import time_to_goal
+from sporadic.experiments.registry import sweep_experiment
 from sporadic.experiments.society import ARMS, SocietyConfig, _kind, build_society
+from sporadic.report.fig_diffusion import plot_diffusion
 
 
 def _fmt(v) -> str:
@@ -41,26 +45,40 @@ def _fmt(v) -> str:
 
 
 def diffusion(args) -> dict[str, list[dict]]:
+    """One society per (arm, seed) through the resumable sweep; the metrics per arm."""
+    base = SocietyConfig(n_robots=args.n, horizon=args.horizon, cache_dir=str(args.cache_dir),
+                         approach_ball_traces=args.traces, life_seconds=args.life)
+    # the learners' kind is trained once, before the workers start (they read the cache)
+    _kind(base, Path(args.cache_dir))
+    t = time.perf_counter()
+    res = sweep_experiment("society", base, args.seeds, Path(args.out), conditions=args.arms,
+                           n_workers=args.workers, progress=False, console=False)
     out: dict[str, list[dict]] = {a: [] for a in args.arms}
-    exp = get("society")
-    for arm in args.arms:
-        for seed in args.seeds:
-            cfg = SocietyConfig(seed=seed, arm=arm, n_robots=args.n, horizon=args.horizon,
-                                cache_dir=str(args.cache_dir),
-                                approach_ball_traces=args.traces, life_seconds=args.life)
-            d = Path(args.out) / f"{arm}-s{seed}"
-            if (d / "COMPLETE").is_file() and (d / "metrics.json").is_file():
-                m = json.loads((d / "metrics.json").read_text())
-                if m.get("sim_seconds", 0) >= args.horizon - 1e-6:
-                    out[arm].append(m)
-                    continue
-            t = time.perf_counter()
-            m = run_experiment(exp, cfg, d, console=False)
-            print(f"{arm} seed {seed}: f_end={m['f_end']:.2f} acquisitions={m['acquisitions']} "
-                  f"windows={m['recognized_windows']} with links={m['windows_with_links']} "
-                  f"wall={time.perf_counter() - t:.0f} s", flush=True)
-            out[arm].append(m)
+    for r in res.records:
+        m = r["metrics"]
+        out[r["trial"]["condition"]].append(m)
+        print(f"{r['trial']['condition']} seed {r['trial']['seed']}: f_end={m['f_end']:.2f} "
+              f"acquisitions={m['acquisitions']} windows={m['recognized_windows']} "
+              f"with links={m['windows_with_links']} t8of9={m['t8of9']}", flush=True)
+    print(f"diffusion: {len(res.records)} societies ({res.n_run} run now) in "
+          f"{time.perf_counter() - t:.0f} s wall", flush=True)
+    curves = {arm: [[{"time": t_, "f": f} for t_, f in m["f_t"]] for m in ms]
+              for arm, ms in out.items()}
+    fig = Path(args.figure)
+    fig.parent.mkdir(parents=True, exist_ok=True)
+    plot_diffusion(curves, fig, n_robots=args.n, test_pass=base.test_pass,
+                   test_starts=base.test_starts)
+    print(f"figure: {fig}")
     return out
+
+
+def _time_to(ms: list[dict], key: str, horizon: float) -> float | None:
+    """Kaplan-Meier median of a time that a seed may never reach (censored at the horizon)."""
+    if not ms:
+        return None
+    times = [m[key] if m.get(key) is not None else horizon for m in ms]
+    reached = [m.get(key) is not None for m in ms]
+    return time_to_goal(times, reached).median
 
 
 def speed(n: int, args, kind) -> dict:
@@ -116,6 +134,8 @@ def main() -> None:
     p.add_argument("--speed-seconds", type=float, default=60.0)
     p.add_argument("--chunks", type=int, default=6, help="alternations society / raw")
     p.add_argument("--no-diffusion", action="store_true", help="only the speed")
+    p.add_argument("--workers", type=int, default=1, help="societies run at once")
+    p.add_argument("--figure", default="docs/figures/diffusion.png", help="f(t) per arm")
     args = p.parse_args()
 
     res = {} if args.no_diffusion else diffusion(args)
@@ -138,7 +158,11 @@ def main() -> None:
         print(f"{arm}: f_end per seed {[m['f_end'] for m in ms]}, t50 {[m['t50'] for m in ms]}, "
               f"t8of9 {[m['t8of9'] for m in ms]}, acquisitions {[m['acquisitions'] for m in ms]}"
               f", depth {[m['depth_histogram'] for m in ms]}")
-    print(f"t50={_fmt(mean('society', 't50'))} t8of9={_fmt(mean('society', 't8of9'))} "
+    # t50 and t8of9: Kaplan-Meier medians over seeds (a seed that never got there is
+    # censored at the horizon; inf when fewer than half of the seeds got there)
+    t50 = _time_to(res.get("society", []), "t50", args.horizon)
+    t8 = _time_to(res.get("society", []), "t8of9", args.horizon)
+    print(f"t50={_fmt(t50)} t8of9={_fmt(t8)} "
           f"f_end={_fmt(mean('society', 'f_end'))} f_end_alone={_fmt(mean('alone', 'f_end'))} "
           f"f_end_teacher_leaves={_fmt(mean('teacher_leaves', 'f_end'))} "
           f"attribution={_fmt(mean('society', 'attribution'))} "

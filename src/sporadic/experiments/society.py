@@ -316,23 +316,14 @@ def summarize_society(soc: Any, curve: list[dict], config: SocietyConfig) -> dic
 
 
 def _plot(curve: list[dict], config: SocietyConfig, run: Any) -> None:
-    import matplotlib
+    from sporadic.report.fig_diffusion import plot_diffusion
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5, 3.2))
-    t = [p["time"] / 3600 for p in curve]
-    ax.step(t, [p["f"] for p in curve], where="post", label=config.arm)
-    ax.set_xlabel("simulated hours")
-    ax.set_ylabel("f(t): naive robots that pass")
-    ax.set_ylim(-0.02, 1.02)
-    ax.legend()
-    run.save_figure(fig, "diffusion", caption=(
+    fig = plot_diffusion({config.arm: [curve]}, n_robots=config.n_robots,
+                         test_pass=config.test_pass, test_starts=config.test_starts)
+    run.save_figure(fig, "diffusion", dpi=120, caption=(
         f"Diffusion f(t), arm {config.arm}, seed {config.seed}, N={config.n_robots}: fraction "
         f"of the initially naive robots whose own skill passes the standalone test "
         f"(>= {config.test_pass} of {config.test_starts} deliveries)."))
-    plt.close(fig)
 
 
 def _tint(world: Any, soc: Any) -> None:
