@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sporadic.experiments._provenance import _commit
 from sporadic.experiments.config import resolve_config
 from sporadic.experiments.rundir import (
     RunDir,
-    _commit,
     atomic_open,
     atomic_path,
     atomic_write_bytes,

@@ -136,10 +136,10 @@ def test_complete_is_written_only_by_the_run_that_holds_the_directory(tmp_path):
         run.mark_complete()
     other = RunDir(tmp_path / "r", console=False)  # a new run took the directory over
     assert not (tmp_path / "r" / "COMPLETE").exists()
-    run._lock_fh = other._lock_fh  # even with a lock in hand, another run's meta is not ours
+    run._lock = other._lock  # even with a lock in hand, another run's meta is not ours
     with pytest.raises(RunDirError, match="written by another run"):
         run.mark_complete()
-    run._lock_fh = None
+    run._lock = None
     other.mark_complete()
     assert RunDir.open(tmp_path / "r").is_complete
     other.release()

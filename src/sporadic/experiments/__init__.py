@@ -1,67 +1,58 @@
 """experiments layer: configs, run directories, sweeps and the registry of experiments.
 
 Public names are loaded lazily from their modules on first use, so importing the package
-is cheap and a broken sibling module does not break the others.
+is cheap and a broken sibling module does not break the others. Each module's
+``__all__`` (its first, literal assignment) is the one list of its public names: the
+package reads it from the module's source, without importing the module.
 
 - :mod:`~sporadic.experiments.config`: ``resolve_config``, ``from_dict``, ``to_dict``,
   ``to_toml``, ``with_overrides``, ``describe``, ``ConfigError``.
-- :mod:`~sporadic.experiments.rundir`: ``RunDir`` and the ``atomic_*`` writers.
+- :mod:`~sporadic.experiments.rundir`: ``RunDir``; :mod:`~sporadic.experiments.atomic`:
+  the ``atomic_*`` writers; :mod:`~sporadic.experiments.integrity`: the checks of another
+  run's output (``finished_input``, ``load_checked``).
 - :mod:`~sporadic.experiments.sweep`: ``Trial``, ``make_trials``, ``run_sweep``,
   ``SweepResult``, ``SweepError``, ``summarize``.
 - :mod:`~sporadic.experiments.registry`: ``register``, ``Experiment``,
   ``run_experiment``, ``sweep_experiment``.
 """
 
+import ast
+import functools
 import importlib
+import importlib.util
+from pathlib import Path
 from typing import Any
 
-_EXPORTS = {
-    "sporadic.experiments.config": (
-        "ConfigError",
-        "FieldInfo",
-        "describe",
-        "field_help",
-        "from_dict",
-        "load_toml",
-        "parse_override",
-        "resolve_config",
-        "to_dict",
-        "to_toml",
-        "with_overrides",
-    ),
-    "sporadic.experiments.rundir": (
-        "RunDir",
-        "atomic_open",
-        "atomic_path",
-        "atomic_write_bytes",
-        "atomic_write_json",
-        "atomic_write_text",
-        "json_ready",
-    ),
-    "sporadic.experiments.sweep": (
-        "BACKENDS",
-        "SweepError",
-        "SweepResult",
-        "Trial",
-        "load_records",
-        "make_trials",
-        "run_sweep",
-        "summarize",
-    ),
-    "sporadic.experiments.registry": (
-        "Experiment",
-        "register",
-        "run_experiment",
-        "sweep_experiment",
-    ),
-}
-_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+_MODULES = ("config", "rundir", "atomic", "integrity", "sweep", "registry")
 
-__all__ = sorted(_WHERE)
+
+def _declared(module: str) -> list[str]:
+    """The ``__all__`` of ``sporadic.experiments.<module>``, read from its source."""
+    spec = importlib.util.find_spec(f"{__name__}.{module}")
+    if spec is None or spec.origin is None:
+        return []
+    tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(
+            isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets
+        ):
+            return list(ast.literal_eval(node.value))
+    return []
+
+
+@functools.cache
+def _where() -> dict[str, str]:
+    out: dict[str, str] = {}
+    for module in _MODULES:
+        for name in _declared(module):
+            out.setdefault(name, f"{__name__}.{module}")
+    return out
 
 
 def __getattr__(name: str) -> Any:
-    module = _WHERE.get(name)
+    if name == "__all__":
+        return sorted(_where())
+    module = _where().get(name)
     if module is None:
         raise AttributeError(f"module 'sporadic.experiments' has no attribute {name!r}")
     value = getattr(importlib.import_module(module), name)
@@ -70,4 +61,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(globals()) | set(_where()))

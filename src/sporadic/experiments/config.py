@@ -245,6 +245,16 @@ def _got(value: Any) -> str:
 # ----------------------------------------------------------------------------- coercion
 
 
+def _first_arm(arms: list[Any], attempt: Any, fail: Any) -> Any:
+    """``attempt(arm)`` of the first arm of a union that takes the value, else ``fail()``."""
+    for arm in arms:
+        try:
+            return attempt(arm)
+        except ConfigError:
+            continue
+    return fail()
+
+
 def _coerce(value: Any, tp: Any, key: str, source: str) -> Any:
     """Check a typed value (from TOML, JSON or Python) against ``tp``; return it converted."""
 
@@ -297,14 +307,8 @@ def _coerce(value: Any, tp: Any, key: str, source: str) -> Any:
             if type(None) in args:
                 return None
             fail()
-        for arm in args:
-            if arm is type(None):
-                continue
-            try:
-                return _coerce(value, arm, key, source)
-            except ConfigError:
-                continue
-        fail()
+        arms = [a for a in args if a is not type(None)]
+        return _first_arm(arms, lambda arm: _coerce(value, arm, key, source), fail)
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
             fail()
@@ -397,12 +401,7 @@ def _parse_text(text: str, tp: Any, key: str, source: str) -> Any:
         arms = [a for a in args if a is not type(None)]
         # A str arm would swallow any text, so try the others first.
         arms.sort(key=lambda a: a is str)
-        for arm in arms:
-            try:
-                return _parse_text(text, arm, key, source)
-            except ConfigError:
-                continue
-        fail()
+        return _first_arm(arms, lambda arm: _parse_text(text, arm, key, source), fail)
     if origin is tuple:
         if stripped.startswith("["):
             try:
@@ -848,19 +847,14 @@ def to_toml(config: Any) -> str:
 
     Examples
     --------
-    >>> from dataclasses import dataclass, field
+    >>> from dataclasses import dataclass
     >>> @dataclass(frozen=True)
-    ... class Train:
-    ...     lr: float = 0.01
-    >>> @dataclass(frozen=True)
-    ... class Exp:
-    ...     name: str = "a"
-    ...     train: Train = field(default_factory=Train)
-    >>> print(to_toml(Exp()))
-    name = "a"
-    <BLANKLINE>
-    [train]
-    lr = 0.01
+    ... class Run:
+    ...     note: str | None = None
+    ...     episodes: int = 4
+    >>> print(to_toml(Run()))
+    # note = none  (unset; TOML has no null)
+    episodes = 4
     <BLANKLINE>
     """
     if not (dataclasses.is_dataclass(config) and not isinstance(config, type)):

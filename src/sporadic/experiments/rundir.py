@@ -30,9 +30,10 @@ Nothing follows a link out of a run directory: a directory holding a symbolic li
 refused, and every path a :class:`RunDir` reads or writes is checked to be a plain path
 inside it (no link on the way, nothing resolving outside).
 
-Every file is written atomically: to a temporary file in the same directory, flushed and
-fsync'ed, then renamed over the target with :func:`os.replace`. A reader therefore sees
-either the old file or the new one, never half of one, even if the writer is killed.
+Every file is written atomically (:mod:`~sporadic.experiments.atomic`): a reader sees the
+old file or the new one, never half of one, even if the writer is killed. The lock, the
+journal and what a rerun may take over are in :mod:`~sporadic.experiments._ownership`; the
+checks of another run's output a stage reads, in :mod:`~sporadic.experiments.integrity`.
 
 Examples
 --------
@@ -45,378 +46,35 @@ True
 """
 
 import contextlib
-import datetime as _dt
-import errno
-import fcntl
-import fnmatch
-import importlib.metadata
 import json
 import logging
-import math
 import os
-import platform
-import socket
-import subprocess
-import sys
-import tempfile
 import uuid
-import zipfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
-__all__ = [
-    "CORRUPT_ERRORS",
-    "RunDir",
-    "RunDirBusy",
-    "RunDirError",
-    "check_archives",
-    "finished_input",
-    "load_checked",
-    "atomic_open",
-    "atomic_path",
-    "atomic_write_bytes",
-    "atomic_write_json",
-    "atomic_write_text",
-    "json_ready",
-]
+from sporadic.experiments import _ownership, atomic, integrity
+from sporadic.experiments._ownership import RunDirBusy, RunDirError, RunLock, take_over, walk
+from sporadic.experiments._provenance import now, run_meta
 
-_UMASK = os.umask(0)
-os.umask(_UMASK)
+# the writers and the input checks were split out of this module; still importable from it
+from sporadic.experiments.atomic import *  # noqa: E402, F403
+from sporadic.experiments.integrity import *  # noqa: E402, F403
+
+__all__ = ["RunDir", "RunDirBusy", "RunDirError"]
+__all__ += atomic.__all__ + integrity.__all__
 
 
-class RunDirError(ValueError):
-    """A run directory cannot be used as asked; ``str(err)`` is one line fit to print."""
+class _In:
+    """A path of the run directory, as a read-only attribute: ``run.path / name``."""
 
-    def __init__(self, message: str) -> None:
-        super().__init__(" ".join(message.split()))
+    def __init__(self, attr: str, doc: str) -> None:
+        self.attr = attr
+        self.__doc__ = doc
 
-
-class RunDirBusy(RunDirError):
-    """Another live process holds the run directory's lock."""
-
-
-CORRUPT_ERRORS: tuple[type[BaseException], ...] = (
-    OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile,
-)
-"""What loading a truncated or corrupt ``.npz``/``.json`` file raises."""
-
-
-def load_checked(load: Any, path: str | Path, what: str, fix: str) -> Any:
-    """``load(path)``, or one line naming the file if it is truncated or corrupt.
-
-    Parameters
-    ----------
-    load : callable
-        Reads the file (``Traces.load``, ``json.loads(Path.read_text)``...).
-    path : path
-        The file.
-    what : str
-        The config field or input it is for (``"traces"``), named first in the message.
-    fix : str
-        What the user can do (``"run explore again"``).
-
-    Raises
-    ------
-    RunDirError
-        ``"{what}: '{path}' is truncated or corrupt (BadZipFile: ...); {fix}"``.
-    """
-    try:
-        check_archives(path)
-        return load(path)
-    except CORRUPT_ERRORS as err:
-        detail = " ".join(f"{type(err).__name__}: {err}".split())
-        detail = detail if len(detail) <= 160 else detail[:157] + "..."
-        raise RunDirError(
-            f"{what}: {str(path)!r} is truncated or corrupt ({detail}); {fix}"
-        ) from None
-
-
-def check_archives(path: str | Path) -> None:
-    """Check the zip checksums of ``path`` (an ``.npz``) or of every ``.npz`` under a folder.
-
-    Run before ``np.load``, which leaks its open file when it meets a broken archive.
-
-    Raises
-    ------
-    zipfile.BadZipFile
-        Naming the archive (and the member) that is truncated or corrupt.
-    """
-    p = Path(path)
-    archives = sorted(p.rglob("*.npz")) if p.is_dir() else [p] if p.suffix == ".npz" else []
-    for archive in archives:
-        try:
-            with zipfile.ZipFile(archive) as zf:
-                bad = zf.testzip()
-        except zipfile.BadZipFile as err:
-            raise zipfile.BadZipFile(f"{archive.name}: {err}") from None
-        if bad is not None:
-            raise zipfile.BadZipFile(f"{archive.name}: member {bad} fails its CRC check")
-
-
-def finished_input(path: str | Path, what: str) -> Path:
-    """``path``, checked as the output of a finished run when it lies in a run directory.
-
-    A run directory (or a file up to two levels inside one, ``RUN/models/x.npz``) must hold
-    a valid ``COMPLETE`` and the file must be reached without a symbolic link inside it.
-
-    Raises
-    ------
-    RunDirError
-        One line naming ``what`` and the run that is not finished.
-    """
-    p = Path(path).absolute()
-    for root in (p, *list(p.parents)[:2]):
-        run = RunDir.open(root) if root.is_dir() else None
-        if run is not None and run.is_run_dir:
-            if not run.is_complete:
-                raise RunDirError(
-                    f"{what}: {str(root)!r} is an unfinished run (no valid COMPLETE: it was "
-                    "interrupted or is still running); run it again or wait for it to finish"
-                )
-            return p if root == p else run.child(p.relative_to(root))
-    return p
-
-
-def _walk(root: Path) -> tuple[list[str], list[str]]:
-    """Relative paths of the regular files and of the symbolic links under ``root``.
-
-    Links are never followed (``os.walk`` does not descend into linked directories).
-    """
-    files: list[str] = []
-    links: list[str] = []
-    for folder, dirs, names in os.walk(root):
-        base = Path(folder)
-        for name in [*dirs, *names]:
-            p = base / name
-            if p.is_symlink():
-                links.append(str(p.relative_to(root)))
-            elif name in names:
-                files.append(str(p.relative_to(root)))
-    return sorted(files), sorted(links)
-
-
-def _read_json_file(path: Path) -> Any:
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
-        with os.fdopen(fd, encoding="utf-8") as fh:
-            return json.load(fh)
-    except (OSError, ValueError):
-        return None
-
-
-def _ctime_ns(path: Path) -> int | None:
-    try:
-        return os.stat(path, follow_symlinks=False).st_ctime_ns
-    except OSError:
-        return None
-
-
-def _owned(root: Path, files: list[str]) -> set[str] | None:
-    """Which of ``files`` (relative to ``root``) the earlier run in ``root`` wrote.
-
-    None when no sporadic run wrote ``root`` (no valid ``meta.json``). A finished run's
-    files are those its ``COMPLETE`` lists. An interrupted run (killed, crashed) listed
-    nothing, so a file counts as its own only on positive evidence: its path is in the
-    run's journal (``.lock``: every path the run wrote or handed out for writing), or the
-    file's inode last changed (``st_ctime``, which no copy or ``touch`` can set back) no
-    later than the run's last sign of life (the ctime of its ``.lock``, bumped by each
-    journal entry and at exit, or of its ``run.log``). A file the user puts into the
-    directory after the run died is therefore never the run's, and neither is any file
-    the run found there (``meta.json``'s ``foreign``). A nested run directory (a sweep's
-    ``runs/TRIAL``) that the run claimed or that started while it was alive is judged
-    by the same rules, with its own ``COMPLETE`` and journal.
-    """
-    meta = _read_json_file(root / RunDir.META)
-    if not (isinstance(meta, dict) and "sporadic" in meta and "started_at" in meta):
-        return None
-    foreign = {str(f) for f in meta.get("foreign", []) if isinstance(f, str)}
-    done = _read_json_file(root / RunDir.COMPLETE)
-    listed = done.get("files") if isinstance(done, dict) else None
-    fixed = {RunDir.COMPLETE, RunDir.META, "report.html"}
-    if isinstance(listed, list):
-        owned = set(map(str, listed)) & set(files)
-    else:
-        try:
-            fd = os.open(root / RunDir.LOCK, os.O_RDONLY | os.O_NOFOLLOW)
-            with os.fdopen(fd, "rb") as fh:
-                journal = set(fh.read().decode("utf-8", "surrogateescape").splitlines())
-        except OSError:
-            journal = set()
-        alive = max((t for t in (_ctime_ns(root / n) for n in (RunDir.LOCK, RunDir.LOG,
-                                                                 RunDir.META)) if t), default=0)
-
-        def ours(rel: str) -> bool:
-            t = _ctime_ns(root / rel)
-            return rel in journal or (t is not None and t <= alive)
-
-        nested = sorted({str(Path(f).parent) for f in files
-                         if Path(f).name == RunDir.META and "/" in f})
-        nested = [d for d in nested if not any(d.startswith(o + "/") for o in nested)]
-        inside = {f for d in nested for f in files if f.startswith(d + "/")}
-        owned = {f for f in files if f not in inside and ours(f)}
-        for d in nested:
-            if d not in journal and not ours(f"{d}/{RunDir.META}"):
-                continue
-            sub = _owned(root / d, [f[len(d) + 1:] for f in files if f.startswith(d + "/")])
-            owned |= {f"{d}/{f}" for f in sub or ()}
-    return (owned - foreign) | (fixed & set(files))
-
-
-def _is_ours_hidden(relpath: str) -> bool:
-    """The lock, and the temporary files of atomic writes (``.NAME.xxxx.tmpSUFFIX``)."""
-    name = Path(relpath).name
-    return name == RunDir.LOCK or (name.startswith(".") and ".tmp" in name)
-
-
-def _fsync_dir(path: Path) -> None:
-    # The rename is durable only once the directory entry is on disk.
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def _temp_in(path: Path) -> tuple[int, Path]:
-    # The suffix is kept last so tools that pick a format by extension (savefig) still can.
-    fd, tmp = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}"
-    )
-    os.fchmod(fd, 0o666 & ~_UMASK)
-    return fd, Path(tmp)
-
-
-@contextlib.contextmanager
-def atomic_open(
-    path: str | Path, mode: str = "w", encoding: str | None = "utf-8"
-) -> Iterator[IO[Any]]:
-    """Open ``path`` for writing so that it appears whole, or not at all.
-
-    Yields a file object on a temporary file beside ``path``; on a clean exit the data is
-    flushed, fsync'ed and the temporary file renamed over ``path``. On an exception the
-    temporary file is removed and ``path`` is left as it was.
-
-    Parameters
-    ----------
-    path : path
-        Target file; its directory must exist.
-    mode : {"w", "wb"}
-        Text or binary.
-    encoding : str, optional
-        Text encoding (ignored in binary mode).
-    """
-    if mode not in ("w", "wb"):
-        raise ValueError(f"mode must be 'w' or 'wb', got {mode!r}")
-    path = Path(path)
-    fd, tmp = _temp_in(path)
-    try:
-        if mode == "wb":
-            fh: IO[Any] = os.fdopen(fd, "wb")
-        else:
-            fh = os.fdopen(fd, "w", encoding=encoding, newline="")
-        with fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
-    _fsync_dir(path.parent)
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path to write ``path`` through, for writers that want a filename.
-
-    For example ``with atomic_path(p) as tmp: fig.savefig(tmp)``. The temporary name ends
-    with the same suffix as ``path``. On a clean exit it is fsync'ed and renamed over
-    ``path``; on an exception it is removed.
-    """
-    path = Path(path)
-    fd, tmp = _temp_in(path)
-    os.close(fd)
-    try:
-        yield tmp
-        if not tmp.exists():
-            raise FileNotFoundError(f"nothing was written to the temporary file {tmp} for {path}")
-        with tmp.open("rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
-    _fsync_dir(path.parent)
-
-
-def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns ``path``."""
-    if not isinstance(data, (bytes, bytearray, memoryview)):
-        raise TypeError(f"data must be bytes, got {type(data).__name__}")
-    with atomic_open(path, "wb") as fh:
-        fh.write(data)
-    return Path(path)
-
-
-def atomic_write_text(path: str | Path, text: str, encoding: str = "utf-8") -> Path:
-    """Write ``text`` to ``path`` atomically; returns ``path``."""
-    if not isinstance(text, str):
-        raise TypeError(f"text must be str, got {type(text).__name__}")
-    with atomic_open(path, "w", encoding=encoding) as fh:
-        fh.write(text)
-    return Path(path)
-
-
-def json_ready(obj: Any) -> Any:
-    """``obj`` with numpy scalars/arrays, tuples, paths and non-finite floats made JSON-safe.
-
-    NaN and infinities become ``None`` (JSON has no such numbers).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> json_ready({"a": np.float64(0.5), "b": (1, float("nan")), "c": np.arange(2)})
-    {'a': 0.5, 'b': [1, None], 'c': [0, 1]}
-    """
-    if obj is None or isinstance(obj, (bool, str)):
-        return obj
-    if isinstance(obj, int):
-        return int(obj)
-    if isinstance(obj, float):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, Mapping):
-        out = {}
-        for k, v in obj.items():
-            if not isinstance(k, (str, int)):
-                raise TypeError(f"JSON keys must be str, got {k!r} ({type(k).__name__})")
-            out[str(k)] = json_ready(v)
-        return out
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, os.PathLike):
-        return os.fspath(obj)
-    tolist = getattr(obj, "tolist", None)
-    if callable(tolist) and type(obj).__module__ == "numpy":
-        return json_ready(tolist())
-    raise TypeError(f"cannot write {type(obj).__name__} as JSON: {obj!r:.60}")
-
-
-def atomic_write_json(path: str | Path, obj: Any) -> Path:
-    """Write ``obj`` as indented JSON to ``path`` atomically (see :func:`json_ready`)."""
-    text = json.dumps(json_ready(obj), indent=2, allow_nan=False) + "\n"
-    return atomic_write_text(path, text)
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    def __get__(self, run: Any, owner: type) -> Any:
+        return self if run is None else run.path / getattr(run, self.attr)
 
 
 class RunDir:
@@ -449,10 +107,10 @@ class RunDir:
     CONFIG_TOML = "config.toml"
     CONFIG_JSON = "config.json"
     METRICS = "metrics.json"
-    META = "meta.json"
-    LOG = "run.log"
-    COMPLETE = "COMPLETE"
-    LOCK = ".lock"
+    META = _ownership.META
+    LOG = _ownership.LOG
+    COMPLETE = _ownership.COMPLETE
+    LOCK = _ownership.LOCK
     FIGURES = "figures"
     VIDEO = "video"
     MODELS = "models"
@@ -471,7 +129,7 @@ class RunDir:
         self._console = console
         self._level = level
         self._logger: logging.Logger | None = None
-        self._lock_fh: IO[Any] | None = None
+        self._lock: RunLock | None = None
         self._claimed: set[str] = set()
         if self.path.is_symlink():
             self.path = self.path.resolve()
@@ -480,10 +138,11 @@ class RunDir:
         created = not self.path.exists()
         self.path.mkdir(parents=True, exist_ok=True)
         had_lock = (self.path / self.LOCK).exists()
-        self._lock()
+        self._lock = RunLock(self.path)
         try:
-            self._foreign = self._take_over(force=force, resume=resume)
-            self._start_journal()
+            self._foreign = take_over(self.path, force=force, resume=resume, keep=self.KEEP,
+                                      checkpoints=self.CHECKPOINTS)
+            self._lock.restart_journal()
         except RunDirError:
             # refused: leave the directory as it was found
             if not had_lock:
@@ -498,22 +157,7 @@ class RunDir:
             for sub in (self.FIGURES, self.VIDEO, self.MODELS):
                 (self.path / sub).mkdir(exist_ok=True)
             self.run_id = uuid.uuid4().hex
-            meta = {
-                "run_id": self.run_id,
-                "started_at": _now(),
-                "host": socket.gethostname(),
-                "pid": os.getpid(),
-                "argv": list(sys.argv),
-                "python": platform.python_version(),
-                "sporadic": _version(),
-                "commit": _commit(),
-                "packages": _package_versions(),
-                # recognize(kernel="auto") reads it; numba (in "packages") decides otherwise
-                "SPORADIC_KERNEL": os.environ.get("SPORADIC_KERNEL"),
-                # files that were there before this run and are not its own (--force)
-                "foreign": sorted(self._foreign),
-            }
-            self.write_json(self.META, meta)
+            self.write_json(self.META, run_meta(self.run_id, self._foreign))
         except BaseException:
             self.release()
             raise
@@ -525,41 +169,6 @@ class RunDir:
     CHECKPOINTS = ("checkpoint*",)
     """File names (glob) a rerun keeps: checkpoints, used only when they match the config."""
 
-    def _lock(self) -> None:
-        lock = self.path / self.LOCK
-        try:
-            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
-        except OSError as err:
-            if err.errno == errno.ELOOP:
-                raise RunDirError(
-                    f"run directory {str(self.path)!r}: {self.LOCK} is a symbolic link; a run "
-                    "directory may not hold links (remove it)"
-                ) from None
-            raise
-        fh = os.fdopen(fd, "r+")
-        try:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            fh.close()
-            raise RunDirBusy(
-                f"run directory {str(self.path)!r} is in use by another run"
-                f"{self._owner()}; wait for it to end or choose another --out"
-            ) from None
-        try:
-            same = os.stat(lock, follow_symlinks=False).st_ino == os.fstat(fh.fileno()).st_ino
-        except FileNotFoundError:
-            same = False
-        if not same:  # a refused run removed the file we locked: lock the new one
-            fh.close()
-            return self._lock()
-        self._lock_fh = fh
-
-    def _start_journal(self) -> None:
-        # the earlier run's journal was read by _take_over; this run's starts empty
-        assert self._lock_fh is not None
-        os.ftruncate(self._lock_fh.fileno(), 0)
-        os.lseek(self._lock_fh.fileno(), 0, os.SEEK_SET)
-
     def claim(self, relpath: str | Path) -> Path:
         """Record that this run writes ``relpath`` (a file, or a nested run's folder).
 
@@ -570,83 +179,21 @@ class RunDir:
         """
         target = self._child(relpath)
         rel = str(target.relative_to(self.path))
-        if self._lock_fh is not None and not self._readonly and rel not in self._claimed:
+        if self._lock is not None and not self._readonly and rel not in self._claimed:
             self._claimed.add(rel)
-            os.write(self._lock_fh.fileno(), (rel + "\n").encode("utf-8", "surrogateescape"))
+            self._lock.record(rel)
         return target
-
-    def _heartbeat(self) -> None:
-        # the lock's ctime is the run's last sign of life (see _owned)
-        if self._lock_fh is not None:
-            with contextlib.suppress(OSError):
-                os.utime(self._lock_fh.fileno())
-
-    def _owner(self) -> str:
-        try:
-            meta = json.loads((self.path / self.META).read_text(encoding="utf-8"))
-            return f" (pid {meta['pid']} on {meta['host']}, started {meta['started_at']})"
-        except (OSError, ValueError, KeyError, TypeError):
-            return ""
 
     def release(self) -> None:
         """Give up the directory's lock (done on exit; the OS does it if the process dies)."""
-        if self._lock_fh is not None:
-            self._lock_fh.close()
-            self._lock_fh = None
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
 
     def __del__(self) -> None:
         # a RunDir dropped without a with-block gives its lock back with it
-        if getattr(self, "_lock_fh", None) is not None:
+        if getattr(self, "_lock", None) is not None:
             self.release()
-
-    def _kept(self, relpath: str) -> bool:
-        parts = Path(relpath).parts
-        return any(fnmatch.fnmatch(part, pat) for part in parts[:-1] for pat in self.KEEP) or any(
-            fnmatch.fnmatch(parts[-1], pat) for pat in self.CHECKPOINTS)
-
-    def _take_over(self, *, force: bool, resume: bool) -> set[str]:
-        """Check what the directory holds, clear an earlier run's files; returns the foreign."""
-        files, links = _walk(self.path)
-        if links:
-            target = os.readlink(self.path / links[0])
-            raise RunDirError(
-                f"run directory {str(self.path)!r} holds a symbolic link {links[0]} -> {target}"
-                f"{f' (and {len(links) - 1} more)' if len(links) > 1 else ''}; sporadic neither "
-                "reads nor writes through links in a run directory: remove it"
-            )
-        files = [f for f in files if not _is_ours_hidden(f)]
-        earlier = _owned(self.path, files)
-        owned = set() if earlier is None else earlier | {f for f in files if self._kept(f)}
-        foreign = set(files) - owned
-        if foreign and not force:
-            shown = ", ".join(sorted(foreign)[:3]) + (", ..." if len(foreign) > 3 else "")
-            what = "a run directory of sporadic that holds" if earlier else "a directory holding"
-            raise RunDirError(
-                f"refusing to write into {str(self.path)!r}: it is {what} {len(foreign)} "
-                f"file(s) no sporadic run wrote ({shown}); choose a new or empty --out, or "
-                "pass --force to write beside them (they are kept; files of the same name are "
-                "replaced)"
-            )
-        if not resume:
-            for rel in sorted(owned):
-                if not self._kept(rel):
-                    (self.path / rel).unlink()
-        else:
-            with contextlib.suppress(FileNotFoundError):
-                (self.path / self.COMPLETE).unlink()
-        for f in files:
-            if _is_ours_hidden(f):
-                with contextlib.suppress(FileNotFoundError):
-                    (self.path / f).unlink()
-        self._prune_empty_dirs()
-        _fsync_dir(self.path)
-        return foreign
-
-    def _prune_empty_dirs(self) -> None:
-        for folder, dirs, names in os.walk(self.path, topdown=False):
-            if Path(folder) != self.path and not dirs and not names:
-                with contextlib.suppress(OSError):
-                    Path(folder).rmdir()
 
     @classmethod
     def open(cls, path: str | Path) -> "RunDir":
@@ -660,7 +207,7 @@ class RunDir:
         self._console = False
         self._level = logging.INFO
         self._logger = None
-        self._lock_fh = None
+        self._lock = None
         self._claimed = set()
         self._foreign = set()
         return self
@@ -679,40 +226,18 @@ class RunDir:
                 self._logger.error("run interrupted by %s: %s", exc_type.__name__, exc)
         finally:
             self.close()
-            self._heartbeat()
+            if self._lock is not None:
+                self._lock.heartbeat()
             self.release()
 
     # ------------------------------------------------------------------ paths
 
-    @property
-    def figures_dir(self) -> Path:
-        """Figures folder."""
-        return self.path / self.FIGURES
-
-    @property
-    def video_dir(self) -> Path:
-        """Videos folder."""
-        return self.path / self.VIDEO
-
-    @property
-    def models_dir(self) -> Path:
-        """Models folder."""
-        return self.path / self.MODELS
-
-    @property
-    def log_path(self) -> Path:
-        """The run's log file."""
-        return self.path / self.LOG
-
-    @property
-    def metrics_path(self) -> Path:
-        """``metrics.json``."""
-        return self.path / self.METRICS
-
-    @property
-    def config_path(self) -> Path:
-        """``config.toml``."""
-        return self.path / self.CONFIG_TOML
+    figures_dir = _In("FIGURES", "Figures folder.")
+    video_dir = _In("VIDEO", "Videos folder.")
+    models_dir = _In("MODELS", "Models folder.")
+    log_path = _In("LOG", "The run's log file.")
+    metrics_path = _In("METRICS", "``metrics.json``.")
+    config_path = _In("CONFIG_TOML", "``config.toml``.")
 
     def _child(self, relpath: str | Path) -> Path:
         """``relpath`` inside the run: no '..', no link on the way, nothing outside."""
@@ -747,7 +272,7 @@ class RunDir:
 
     def links(self) -> list[str]:
         """Relative paths of the symbolic links in the run (which nothing reads or writes)."""
-        return _walk(self.path)[1]
+        return walk(self.path)[1]
 
     def read_text(self, relpath: str | Path) -> str:
         """The UTF-8 text of file ``relpath`` of the run (never through a link)."""
@@ -807,15 +332,15 @@ class RunDir:
 
     def write_bytes(self, relpath: str | Path, data: bytes) -> Path:
         """Atomically write ``data`` to ``relpath`` inside the run (parents created)."""
-        return atomic_write_bytes(self._target(relpath), data)
+        return atomic.atomic_write_bytes(self._target(relpath), data)
 
     def write_text(self, relpath: str | Path, text: str) -> Path:
         """Atomically write ``text`` (UTF-8) to ``relpath`` inside the run."""
-        return atomic_write_text(self._target(relpath), text)
+        return atomic.atomic_write_text(self._target(relpath), text)
 
     def write_json(self, relpath: str | Path, obj: Any) -> Path:
         """Atomically write ``obj`` as JSON to ``relpath`` inside the run."""
-        return atomic_write_json(self._target(relpath), obj)
+        return atomic.atomic_write_json(self._target(relpath), obj)
 
     def read_json(self, relpath: str | Path) -> Any:
         """Parse JSON file ``relpath`` of the run.
@@ -836,7 +361,7 @@ class RunDir:
     @contextlib.contextmanager
     def atomic_path(self, relpath: str | Path) -> Iterator[Path]:
         """:func:`atomic_path` for a file inside the run (parents created)."""
-        with atomic_path(self._target(relpath)) as tmp:
+        with atomic.atomic_path(self._target(relpath)) as tmp:
             yield tmp
 
     def save_config(self, config: Any) -> Path:
@@ -845,7 +370,7 @@ class RunDir:
 
         cls = type(config)
         header = (
-            f"# {cls.__module__}.{cls.__qualname__}, saved {_now()}\n"
+            f"# {cls.__module__}.{cls.__qualname__}, saved {now()}\n"
             "# Load with resolve_config(cls, toml_path=...); config.json is the exact copy.\n"
         )
         self.write_text(self.CONFIG_TOML, header + to_toml(config))
@@ -943,7 +468,7 @@ class RunDir:
     def mark_complete(self) -> Path:
         """Write the ``COMPLETE`` marker; call it last, after every other file is written."""
         self._writable()
-        if self._lock_fh is None:
+        if self._lock is None:
             raise RunDirError(
                 f"{self!r} no longer holds its lock; only the run that wrote a directory marks "
                 "it complete"
@@ -954,14 +479,14 @@ class RunDir:
                 f"{self.path / self.META} was written by another run; not marking "
                 f"{str(self.path)!r} complete"
             )
-        files = [f for f in _walk(self.path)[0]
+        files = [f for f in walk(self.path)[0]
                  if f != self.COMPLETE and not f.startswith(".") and "/." not in f
                  and f not in self._foreign]
         if self._logger is not None:
             self._logger.info("run complete: %s", self.path)
             for handler in self._logger.handlers:
                 handler.flush()
-        return self.write_json(self.COMPLETE, {"completed_at": _now(), "files": files})
+        return self.write_json(self.COMPLETE, {"completed_at": now(), "files": files})
 
     @property
     def is_run_dir(self) -> bool:
@@ -982,42 +507,3 @@ class RunDir:
         except (OSError, ValueError):
             return False
         return True
-
-
-_PACKAGES = ("numpy", "scipy", "scikit-learn", "mujoco", "gymnasium", "numba", "ray")
-
-
-def _package_versions() -> dict[str, str | None]:
-    """Installed versions of the packages a run's numbers depend on (None: not installed)."""
-    out: dict[str, str | None] = {}
-    for name in _PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def _commit(src: Path | None = None) -> str | None:
-    """The git commit of the running sporadic source, or None outside a git checkout.
-
-    ``+dirty``: tracked files changed. ``src``: the folder to ask (default: this module's).
-    """
-    src = Path(__file__).resolve().parent if src is None else src
-    try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=src, capture_output=True,
-                              text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=src, capture_output=True, text=True, timeout=10,
-                               check=True).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return f"{head}+dirty" if dirty else head
-
-
-def _version() -> str:
-    try:
-        from sporadic import __version__
-    except ImportError:  # pragma: no cover - the package always has one
-        return "unknown"
-    return __version__
