@@ -24,8 +24,9 @@ Usage::
     python benchmarks/robustness.py [--seeds 20] [--wander 50] [--workers 1]
         [--out runs/robustness] [--set KEY=VALUE ...] [--dev] [--points noise1,noise3]
 
-The figures in docs/results.md were measured with ``--set smoother=rts`` (the RTS
-smoother; ``PaperConfig``'s default is the moving average).
+The figures in docs/results.md were measured with ``PaperConfig``'s defaults (the moving
+average smoother: on the development seeds it beat the RTS smoother at 1x noise, on fresh
+development seeds and with lost bursts; ``--set smoother=rts`` for the RTS).
 
 Per-episode results are appended to ``<out>/episodes.jsonl`` and reused when the command
 is run again (a stopped run resumes). Writes ``docs/figures/robustness.png`` (``--figure``)

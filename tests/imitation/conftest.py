@@ -56,8 +56,11 @@ def random_model(
     )
 
 
-def path_score(model, u, regions, skills):
-    """Log-score of a joint path on observations u..u+n, written from the model's definition."""
+def path_score(model, u, regions, skills, ends=False):
+    """Log-score of a joint path on observations u..u+n, written from the model's definition.
+
+    ``ends``: the last step's skill ends there (a segment a missing link follows).
+    """
     n = len(skills)
     n_skills = model.n_skills
     p = model.p_stay()
@@ -78,18 +81,23 @@ def path_score(model, u, regions, skills):
                 b = skills[i]
                 a = stay * (b == bp) + leave * pi
             else:
-                a = stay + leave
+                a = leave if ends else stay + leave
             score += np.log(a)
     return float(score)
 
 
-def brute_force(model, u, v):
-    """Best score over all (region, skill) paths on observations u..v."""
+def brute_force(model, u, v, ends=False):
+    """Best score over all (region, skill) paths on observations u..v.
+
+    ``ends``: the last skill ends at v, unless no path can end there (then it may go on).
+    """
     n = v - u
     best = -np.inf
     for regions in itertools.product(range(model.n_regions), repeat=n + 1):
         for skills in itertools.product(range(model.n_skills), repeat=n):
-            best = max(best, path_score(model, u, regions, skills))
+            best = max(best, path_score(model, u, regions, skills, ends))
+    if ends and best == -np.inf:
+        return brute_force(model, u, v)
     return best
 
 

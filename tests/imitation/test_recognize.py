@@ -90,11 +90,27 @@ def test_viterbi_decoder_equals_brute_force_within_each_segment(seed, kernel, he
     assert rec.segments == segments
     assert [(g.t_start, g.t_end) for g in rec.missing_links] == list(gaps)
     total = 0.0
+    starts = {a for a, _ in gaps}
     for u, v in segments:
-        best = helpers.brute_force(model, u, v)
+        # a segment a missing link follows ends its last skill's run (run_ends)
+        best = helpers.brute_force(model, u, v, ends=v in starts)
         total += best
-        ours = helpers.path_score(model, u, rec.regions[u : v + 1], rec.labels[u:v])
+        ours = helpers.path_score(model, u, rec.regions[u : v + 1], rec.labels[u:v],
+                                  ends=v in starts and best > -np.inf)
         assert ours == pytest.approx(best, rel=1e-10, abs=1e-10)
+    assert rec.log_likelihood == pytest.approx(total, rel=1e-10, abs=1e-10)
+
+
+@pytest.mark.parametrize("kernel", ["numba", "numpy"])
+@pytest.mark.parametrize("seed", range(4))
+def test_without_run_ends_a_segment_before_a_link_may_go_on(seed, kernel, helpers):
+    model = helpers.random_model(
+        1000 + seed, 7, 2, 2, theta=0.35, zero_rows=0.0, unit_duration=0.0, exact_votes=0.0
+    )
+    rec = recognize(model, decoding="viterbi", min_gap=1, min_explained=1, kernel=kernel,
+                    run_ends=False)
+    segments, _ = explained_segments(model.step_votes, 0.35, min_gap=1, min_explained=1)
+    total = sum(helpers.brute_force(model, u, v) for u, v in segments)
     assert rec.log_likelihood == pytest.approx(total, rel=1e-10, abs=1e-10)
 
 
@@ -221,6 +237,70 @@ def test_no_decoder_crashes_and_outputs_stay_probabilities(
 
 
 # --------------------------------------------------------------------------- segmentation
+
+
+def _unknown_case():
+    # seen: low votes at 2-4 with evidence at 3; unseen (neutral votes) at 5-8 and 12-14
+    v = np.full((20, 1), 0.9)
+    v[2:5] = 0.1
+    unknown = np.zeros(20, bool)
+    unknown[5:9] = unknown[12:15] = True
+    v[unknown] = 0.5
+    ev = np.zeros(20, bool)
+    ev[3] = True
+    return v, unknown, ev
+
+
+def test_a_link_takes_in_an_unknown_stretch_only_where_its_evidence_is():
+    v, unknown, ev = _unknown_case()
+    # without the unknown mask the seen piece (3 steps) is shorter than min_gap
+    assert explained_segments(v, 0.5, min_gap=5, min_explained=1, evidence=ev)[1] == ()
+    # with it the piece reaches over the unseen stretch 5-8 to be long enough, but that
+    # stretch lies at the link's edge, away from the evidence: it is trimmed again
+    _, gaps = explained_segments(v, 0.5, min_gap=5, min_explained=1, evidence=ev,
+                                 unknown=unknown, reach=1)
+    assert gaps == ((2, 5),)
+    # evidence inside the unseen stretch keeps it in the link
+    ev2 = ev.copy()
+    ev2[7] = True
+    _, gaps = explained_segments(v, 0.5, min_gap=5, min_explained=1, evidence=ev2,
+                                 unknown=unknown, reach=1)
+    assert gaps == ((2, 9),)
+    # a stretch that was only not seen, with no low vote and no evidence, is no link
+    assert all(not (a <= 12 < b) for a, b in gaps)
+
+
+def test_an_unseen_stretch_with_evidence_across_it_is_a_link():
+    v = np.full((20, 1), 0.9)
+    unknown = np.zeros(20, bool)
+    unknown[6:14] = True
+    v[unknown] = 0.5
+    ev = np.zeros(20, bool)
+    ev[6:14] = True
+    _, gaps = explained_segments(v, 0.5, min_gap=5, min_explained=1, evidence=ev,
+                                 unknown=unknown, reach=1)
+    assert gaps == ((6, 14),)
+    _, gaps = explained_segments(v, 0.5, min_gap=5, min_explained=1,
+                                 evidence=np.zeros(20, bool), unknown=unknown, reach=1)
+    assert gaps == ()
+
+
+def test_novel_steps_across_an_unseen_stretch_use_the_own_rate():
+    from sporadic.imitation.novelty import novel_steps
+
+    # an error that falls 0.1 per step (the own largest fall over 3 steps: 0.3), unseen
+    # at frames 10-19; across the gap (11 steps) the own skills could fall 1.1
+    e = 5.0 - 0.1 * np.arange(30.0)
+    seen = np.ones(30, bool)
+    seen[10:20] = False
+    slow = novel_steps(e[:, None], seen, [[-0.3, 0.3]], 0.01, span=3, across=True)
+    assert not slow.any()
+    # the same with a drop of 1.0 inside the gap: novel, found only across it
+    e2 = e.copy()
+    e2[15:] -= 1.0
+    fast = novel_steps(e2[:, None], seen, [[-0.3, 0.3]], 0.01, span=3, across=True)
+    assert fast[9:20].any() and not fast[:8].any() and not fast[21:].any()
+    assert not novel_steps(e2[:, None], seen, [[-0.3, 0.3]], 0.01, span=3).any()
 
 
 def test_explained_segments_smoothing_rules():

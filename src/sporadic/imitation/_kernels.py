@@ -286,6 +286,8 @@ class _Prepared:
         with np.errstate(divide="ignore"):
             self.a_cont = np.log(p + (1.0 - p) * diag / n_skills)
             self.a_fin = np.log(p + (1.0 - p) * diag)
+            # the run ends at the last step and its end lies in its own region
+            self.a_end = l1mp + np.log(diag)
         dest, src, logw = [], [], []
         for b, t in enumerate(model.transitions):
             coo = t.tocoo()
@@ -377,11 +379,13 @@ _STORED_BYTES = 1 << 26
 scores (64 MiB: S = 100, B = 5 up to T ~ 14,000); longer ones keep back-pointers instead."""
 
 
-def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
+def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool, ends: bool = False
+                   ) -> _SegmentPath | int:
     """Exact joint (region, skill) Viterbi on observations u..v (v > u).
 
     Returns the path, or with ``check_dead`` the first step (index) no transition can make
-    when the best score is -inf.
+    when the best score is -inf. With ``ends`` the skill of the last step ends there (see
+    :func:`_last_step`).
 
     Two implementations of the same recursion, with the same floating-point operations in the
     same order, hence the same scores and the same path bit for bit (tests/imitation/
@@ -398,13 +402,14 @@ def _joint_viterbi(prep: _Prepared, u: int, v: int, check_dead: bool) -> _Segmen
     """
     n = v - u
     if prep.kernel == "numba":
-        return _joint_viterbi_fused(prep, u, v, check_dead)
+        return _joint_viterbi_fused(prep, u, v, check_dead, ends)
     if n * prep.S * (prep.B + 1) * 8 <= _STORED_BYTES:
-        return _joint_viterbi_stored(prep, u, v, check_dead)
-    return _joint_viterbi_pointers(prep, u, v, check_dead)
+        return _joint_viterbi_stored(prep, u, v, check_dead, ends)
+    return _joint_viterbi_pointers(prep, u, v, check_dead, ends)
 
 
-def _joint_viterbi_fused(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
+def _joint_viterbi_fused(prep: _Prepared, u: int, v: int, check_dead: bool, ends: bool = False
+                         ) -> _SegmentPath | int:
     """The back-pointer recursion as one compiled loop per step (:mod:`._jit`).
 
     Stores per step the best leave edge into every region (int32) and the keep-running
@@ -423,7 +428,7 @@ def _joint_viterbi_fused(prep: _Prepared, u: int, v: int, check_dead: bool) -> _
     )  # fmt: skip
     if check_dead and dead >= 0:
         return int(dead)
-    score, s_last, (b, s) = _last_step(prep, delta, v)
+    score, s_last, (b, s) = _last_step(prep, delta, v, ends)
     if score == -np.inf:  # the numpy kernels' _dead_end: the first dead step, else v - 1
         return int(dead) if dead >= 0 else v - 1
     regions = np.empty(n + 1, dtype=np.int64)
@@ -438,17 +443,26 @@ def _start_scores(prep: _Prepared, u: int, out: np.ndarray) -> None:
     np.add(prep.log_prior[None, :] + prep.lp, out, out=out)
 
 
-def _last_step(prep: _Prepared, delta: np.ndarray, v: int) -> tuple[float, int, tuple[int, int]]:
-    """The final observation v: best score, its region, and the joint state at step v-1."""
+def _last_step(prep: _Prepared, delta: np.ndarray, v: int, ends: bool = False
+               ) -> tuple[float, int, tuple[int, int]]:
+    r"""The final observation v: best score, its region, and the joint state at step v-1.
+
+    The last step's skill goes on or ends, :math:`A_b(s', s)`; with ``ends`` it ends,
+    :math:`(1 - p_\mathrm{stay}(s', b))\,T(s', b, s)` (a segment followed by a missing link:
+    the behaviour the imitator cannot explain began, so its skill's run was over), unless
+    no path can end there (then it goes on, as without ``ends``).
+    """
     n_regions = prep.S
     op = prep.op
     m = np.empty(n_regions)
     fpos = np.empty(n_regions, dtype=np.intp)
     op.argmax(delta.reshape(-1), fpos, m, w=prep.w_final)
-    selfv = delta + prep.a_fin
+    selfv = delta + (prep.a_end if ends else prep.a_fin)
     sb = np.argmax(selfv, axis=0)
     sbest = selfv[sb, np.arange(n_regions)]
     final = np.maximum(m, sbest) + prep.log_e[v]
+    if ends and final.max() == -np.inf:
+        return _last_step(prep, delta, v)
     s_last = int(np.argmax(final))
     score = float(final[s_last])
     if sbest[s_last] >= m[s_last]:
@@ -467,7 +481,8 @@ def _dead_end(prep: _Prepared, u: int, v: int, check_dead: bool) -> int:
     return dead
 
 
-def _joint_viterbi_stored(prep: _Prepared, u: int, v: int, check_dead: bool) -> _SegmentPath | int:
+def _joint_viterbi_stored(prep: _Prepared, u: int, v: int, check_dead: bool, ends: bool = False
+                          ) -> _SegmentPath | int:
     n_regions, n_skills = prep.S, prep.B
     op = prep.op
     n = v - u
@@ -499,7 +514,7 @@ def _joint_viterbi_stored(prep: _Prepared, u: int, v: int, check_dead: bool) -> 
                 return u + i - 1
             prev = d_i
             i += 1
-    score, s_last, (b, s) = _last_step(prep, prev, v)
+    score, s_last, (b, s) = _last_step(prep, prev, v, ends)
     if score == -np.inf:
         return _dead_end(prep, u, v, check_dead)
     regions = np.empty(n + 1, dtype=np.int64)
@@ -533,7 +548,7 @@ def _joint_viterbi_stored(prep: _Prepared, u: int, v: int, check_dead: bool) -> 
 
 
 def _joint_viterbi_pointers(
-    prep: _Prepared, u: int, v: int, check_dead: bool
+    prep: _Prepared, u: int, v: int, check_dead: bool, ends: bool = False
 ) -> _SegmentPath | int:
     n_regions, n_skills = prep.S, prep.B
     op = prep.op
@@ -588,7 +603,7 @@ def _joint_viterbi_pointers(
             if check_dead and delta.max() == -np.inf:
                 return k - 1
             k += 1
-    score, s_last, (b, s) = _last_step(prep, delta, v)
+    score, s_last, (b, s) = _last_step(prep, delta, v, ends)
     if score == -np.inf:
         return _dead_end(prep, u, v, check_dead)
     regions = np.empty(n + 1, dtype=np.int64)

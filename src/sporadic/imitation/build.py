@@ -312,6 +312,7 @@ def build_recognition_model(
     novelty_noise: np.ndarray | float | None = None,
     novelty_tolerance: float = NOVELTY_TOLERANCE,
     novelty_span: int = 1,
+    novelty_across: bool = True,
 ) -> RecognitionModel:
     """The RECOGNIZE input for one observed episode (see the module docstring).
 
@@ -334,10 +335,14 @@ def build_recognition_model(
         ``tolerance`` of :func:`novel_steps`.
     novelty_span : int
         ``span`` of :func:`novel_steps` (the same as ``knowledge.change_range``'s).
+    novelty_across : bool
+        ``across`` of :func:`novel_steps`: evidence also from changes across a stretch the
+        demonstrator was not seen in.
 
     Returns
     -------
     RecognitionModel
+        Its ``unknown`` marks the steps touching an invalid frame (neutral votes).
     """
     check_type(knowledge, ImitatorKnowledge, "knowledge")
     check_type(subjective, SubjectiveEpisode, "subjective", " (perspective_transform)")
@@ -380,7 +385,7 @@ def build_recognition_model(
                 "pass novelty_noise=None"
             )
         novelty = novel_steps(errors, subjective.valid, knowledge.change_range, novelty_noise,
-                              novelty_tolerance, novelty_span)
+                              novelty_tolerance, novelty_span, across=novelty_across)
 
     visits = model.visits_
     S = ab.n_regions_
@@ -406,4 +411,5 @@ def build_recognition_model(
         wellbeing_noise=subjective.wellbeing_noise,
         wellbeing_seen=subjective.observed,
         novelty=novelty,
+        unknown=~subjective.step_valid,
     )

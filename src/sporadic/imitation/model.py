@@ -122,6 +122,10 @@ class RecognitionModel:
     """(T-1,) bool: step t -> t+1 shows a change none of the imitator's skills ever made (the
     evidence a missing link needs, see :func:`explained_segments`), or None: no evidence is
     required (every run of unexplained steps is a missing link)."""
+    unknown: np.ndarray | None = field(default=None)
+    """(T-1,) bool: step t -> t+1 touches a frame that was not seen well enough to tell
+    anything (its votes are neutral); a missing link next to such a stretch may reach over
+    it (see :func:`explained_segments`). None: every step was seen."""
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -222,9 +226,10 @@ class RecognitionModel:
             raise _fail("wellbeing_noise", f"must be a finite standard deviation >= 0; got {wn!r}")
         set_(self, "wellbeing_noise", float(wn))
 
-        if self.novelty is not None:
-            set_(self, "novelty",
-                 _mask("novelty", self.novelty, n_obs - 1, f"(T-1,) = ({n_obs - 1},)"))
+        for name in ("novelty", "unknown"):
+            if getattr(self, name) is not None:
+                set_(self, name,
+                     _mask(name, getattr(self, name), n_obs - 1, f"(T-1,) = ({n_obs - 1},)"))
 
     def _validated_transitions(self, n_regions: int, n_skills: int) -> tuple[sp.csr_array, ...]:
         value = self.transitions

@@ -24,8 +24,6 @@ from typing import Any
 
 import numpy as np
 
-from sporadic.imitation.step_votes import span_changes
-
 __all__ = ["NOVELTY_TOLERANCE", "change_range", "novel_steps"]
 
 NOVELTY_TOLERANCE: float = 4.0
@@ -87,6 +85,7 @@ def novel_steps(
     tolerance: float = NOVELTY_TOLERANCE,
     span: int = 1,
     both_ways: bool = False,
+    across: bool = False,
 ) -> np.ndarray:
     r"""Steps whose error progress none of the imitator's own executions ever made (see Novelty).
 
@@ -98,6 +97,13 @@ def novel_steps(
     from view, seen from another robot's side) is a failure, not a skill, and counts only
     with ``both_ways``: then also a change above ``own_range[b, 1] + tolerance * noise[t, b]``
     is novel.
+
+    With ``across``, a span with an invalid end reaches out to the nearest valid frames on
+    either side (across a stretch the demonstrator was not seen in), and the own range is
+    scaled by the stretched span's length over ``span``: the imitator's own skills never
+    changed an error faster than that rate, so a change across an unseen stretch beyond it
+    happened there, whatever the demonstrator did in between. Spans with both ends valid
+    are unchanged.
 
     Parameters
     ----------
@@ -115,6 +121,8 @@ def novel_steps(
         Steps of each change (the ``span`` of ``own_range`` and ``noise``).
     both_ways : bool
         Also count changes above the own range.
+    across : bool
+        Stretch spans with an invalid end over the unseen stretch (see above).
 
     Returns
     -------
@@ -127,6 +135,14 @@ def novel_steps(
     >>> e = np.array([[3.0], [2.95], [2.9], [1.9], [1.85]])
     >>> novel_steps(e, np.ones(5, bool), [[-0.1, 0.1]], 0.01).tolist()
     [False, False, True, False]
+
+    The drop unseen (frames 2 and 3 lost), found across the gap:
+
+    >>> seen = np.array([True, True, False, False, True])
+    >>> novel_steps(e, seen, [[-0.1, 0.1]], 0.01).tolist()
+    [False, False, False, False]
+    >>> novel_steps(e, seen, [[-0.1, 0.1]], 0.01, across=True).tolist()
+    [False, True, True, True]
     """
     e = np.asarray(errors, dtype=np.float64)
     if e.ndim != 2 or e.shape[0] < 2:
@@ -143,11 +159,20 @@ def novel_steps(
         raise ValueError("noise must be finite and >= 0")
     if not (math.isfinite(tolerance) and tolerance >= 0):
         raise ValueError(f"tolerance must be a finite number >= 0; got {tolerance!r}")
-    d = span_changes(e, span)
     t = np.arange(T - 1)
     a = np.clip(t - span // 2, 0, T - 1)
     b = np.clip(a + span, 0, T - 1)
-    out = d < lim[:, 0] - tolerance * sd
+    scale = np.ones((T - 1, 1))
+    if across:
+        idx = np.arange(T)
+        before = np.maximum.accumulate(np.where(ok, idx, -1))  # last valid frame <= i
+        after = np.minimum.accumulate(np.where(ok, idx, T)[::-1])[::-1]  # first valid >= i
+        a, b = before[a], after[b]
+        good = (a >= 0) & (b < T)
+        a, b = np.where(good, a, 0), np.where(good, b, T - 1)
+        scale = np.maximum(1.0, (b - a) / span)[:, None]
+    d = e[b] - e[a]
+    out = d < lim[:, 0] * scale - tolerance * sd
     if both_ways:
-        out |= d > lim[:, 1] + tolerance * sd
+        out |= d > lim[:, 1] * scale + tolerance * sd
     return out.any(axis=1) & ok[a] & ok[b]

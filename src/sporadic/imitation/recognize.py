@@ -89,7 +89,7 @@ from sporadic.imitation.rise import RISE_LEVEL, RISE_STRETCH, RiseTest, rise_tes
 from sporadic.imitation.segments import MIN_EXPLAINED as MIN_EXPLAINED
 from sporadic.imitation.segments import MIN_GAP as MIN_GAP
 from sporadic.imitation.segments import SubGap as SubGap
-from sporadic.imitation.segments import drop_unsupported
+from sporadic.imitation.segments import drop_unsupported, reach_over_unknown, trim_unknown_edges
 from sporadic.imitation.segments import explained_segments as explained_segments
 from sporadic.imitation.segments import homogeneous_subgaps as homogeneous_subgaps
 
@@ -281,9 +281,9 @@ class Recognition:
 
 
 def _decode_segment(
-    prep: _Prepared, u: int, v: int
+    prep: _Prepared, u: int, v: int, ends: bool = False
 ) -> tuple[list[_SegmentPath], list[tuple[int, int, str]]]:
-    """Decode u..v, splitting at steps no SMDP transition can make."""
+    """Decode u..v, splitting at steps no SMDP transition can make; ``ends``: the run ends at v."""
     paths: list[_SegmentPath] = []
     dead_ends: list[tuple[int, int, str]] = []
     start = u
@@ -291,7 +291,7 @@ def _decode_segment(
         if start == v:
             paths.append(_single(prep, start))
             return paths, dead_ends
-        res = _joint_viterbi(prep, start, v, check_dead=False)
+        res = _joint_viterbi(prep, start, v, check_dead=False, ends=ends)
         if isinstance(res, _SegmentPath):
             paths.append(res)
             return paths, dead_ends
@@ -368,15 +368,18 @@ def _assemble(
 
 
 def _decode_viterbi(prep: _Prepared, theta: float, min_gap: int, min_explained: int,
-                    evidence_reach: int = 0) -> Recognition:
+                    evidence_reach: int = 0, run_ends: bool = True, over_unknown: bool = True
+                    ) -> Recognition:
     segments, vote_gaps = explained_segments(
         prep.model.step_votes, theta, min_gap=min_gap, min_explained=min_explained,
         evidence=prep.model.novelty, reach=evidence_reach,
+        unknown=prep.model.unknown if over_unknown else None,
     )
     paths: list[_SegmentPath] = []
     gaps: list[tuple[int, int, str]] = [(a, b, "votes") for a, b in vote_gaps]
+    link_starts = {a for a, _ in vote_gaps} if run_ends else set()
     for u, v in segments:
-        seg_paths, dead_ends = _decode_segment(prep, u, v)
+        seg_paths, dead_ends = _decode_segment(prep, u, v, ends=v in link_starts)
         paths.extend(seg_paths)
         gaps.extend(dead_ends)
     transitions = [tr for p in paths for tr in _collapse(prep, p)]
@@ -384,8 +387,8 @@ def _decode_viterbi(prep: _Prepared, theta: float, min_gap: int, min_explained: 
     return _assemble(prep, transitions, gaps, "viterbi", theta, log_likelihood)
 
 
-def _decode_online(prep: _Prepared, theta: float, evidence_reach: int | None = None
-                   ) -> Recognition:
+def _decode_online(prep: _Prepared, theta: float, evidence_reach: int | None = None,
+                   over_unknown: bool = True) -> Recognition:
     model = prep.model
     n_obs, n_regions, n_skills = model.n_steps, prep.S, prep.B
     op = prep.op
@@ -393,7 +396,13 @@ def _decode_online(prep: _Prepared, theta: float, evidence_reach: int | None = N
     if evidence_reach is not None and model.novelty is not None:
         # the evidence condition on the missing links (as the viterbi decoder's): a run of
         # low votes with no evidence step within reach is the current skill going on
-        drop_unsupported(low, np.asarray(model.novelty, dtype=bool), evidence_reach)
+        ev = np.asarray(model.novelty, dtype=bool)
+        unknown = model.unknown if over_unknown else None
+        if unknown is not None:
+            low = reach_over_unknown(low, unknown, ev)
+        drop_unsupported(low, ev, evidence_reach)
+        if unknown is not None:
+            trim_unknown_edges(low, unknown, ev, evidence_reach)
     rows = np.arange(n_regions)
     transitions: list[Transition] = []
     gaps: list[tuple[int, int, str]] = []
@@ -471,6 +480,8 @@ def recognize(
     min_explained: int = MIN_EXPLAINED,
     evidence_reach: int = 0,
     online_evidence: bool = False,
+    run_ends: bool = True,
+    over_unknown: bool = True,
     kernel: str = "auto",
 ) -> Recognition:
     r"""RECOGNIZE (Alg. 1): decode an observed episode into :math:`\Gamma` and :math:`\Psi`.
@@ -495,6 +506,12 @@ def recognize(
         is a missing link only with an evidence step within ``evidence_reach`` steps of it
         (the viterbi decoder's condition); otherwise Alg. 1 goes on with the current skill.
         False (default): Alg. 1 as printed.
+    run_ends : bool
+        ``"viterbi"``: the skill of an explained segment that a missing link follows *ends*
+        at the segment's last step (see Notes). False: it may go on, as at the episode's end.
+    over_unknown : bool
+        With ``model.unknown`` (and, for ``"online"``, ``online_evidence``): a missing link
+        takes in the unknown steps next to it (see :func:`explained_segments`).
     kernel : {"auto", "numba", "numpy"}
         Implementation of ``"viterbi"``'s hot loop (:data:`KERNELS`, :func:`resolve_kernel`);
         the result is the same bit for bit, only the time differs.
@@ -528,15 +545,21 @@ def recognize(
         + (1 - p_\mathrm{stay}(s', b'))\,T(s', b', s)\,\pi ,
 
     continue, or end (:math:`T`) and choose the next skill. The last step has no successor
-    skill, so it uses :math:`A_{b}(s', s)` of the module docstring. Viterbi with back-pointers
-    finds the best path exactly in O(T * (nnz + S B)) time: the maximum over the (s', b')
-    predecessors of (s, b) splits into the continue term of (s, b) itself and one sparse
-    max-plus product per region that all b share. ``log_likelihood`` is the sum of the best
-    scores of the segments. A step no transition of the SMDP can make (every path has
-    probability 0, e.g. a skill with mean duration 1 that was never tried) ends the segment
-    and becomes a missing link with cause ``"transitions"``. The path is collapsed into
-    runs of constant (region, skill): each run is one :class:`Transition`, whose skill is the
-    decoded one (the run is one skill by construction; Eq. 6's mean vote is its ``score``).
+    skill, so it uses :math:`A_{b}(s', s)` of the module docstring -- except before a missing
+    link (``run_ends``), where the behaviour the imitator cannot explain begins, so the run
+    was over: the last step uses :math:`(1 - p_\mathrm{stay}(s', b))\,T(s', b, s)`, the
+    probability that b *ends* there. Two skills that both explain the steps (both votes near
+    1: the demonstrator's way to the ball also closes on the platform) are then told apart
+    by where and how soon their runs end: a run of approach goal does not end at a ball.
+    Viterbi with back-pointers finds the best path exactly in O(T * (nnz + S B)) time: the
+    maximum over the (s', b') predecessors of (s, b) splits into the continue term of (s, b)
+    itself and one sparse max-plus product per region that all b share. ``log_likelihood``
+    is the sum of the best scores of the segments. A step no transition of the SMDP can
+    make (every path has probability 0, e.g. a skill with mean duration 1 that was never
+    tried) ends the segment and becomes a missing link with cause ``"transitions"``. The
+    path is collapsed into runs of constant (region, skill): each run is one
+    :class:`Transition`, whose skill is the decoded one (the run is one skill by
+    construction; Eq. 6's mean vote is its ``score``).
 
     **How** ``"online"`` **reads the printed Alg. 1** (1-based lines), where it is ambiguous:
 
@@ -609,5 +632,7 @@ def recognize(
     evidence_reach = check_reach("evidence_reach", evidence_reach)
     prep = _Prepared(model, resolve_kernel(kernel))
     if decoding == "online":
-        return _decode_online(prep, theta, evidence_reach if online_evidence else None)
-    return _decode_viterbi(prep, theta, min_gap, min_explained, evidence_reach)
+        return _decode_online(prep, theta, evidence_reach if online_evidence else None,
+                              over_unknown)
+    return _decode_viterbi(prep, theta, min_gap, min_explained, evidence_reach, run_ends,
+                           over_unknown)

@@ -21,6 +21,8 @@ __all__ = [
     "SubGap",
     "drop_unsupported",
     "explained_segments",
+    "reach_over_unknown",
+    "trim_unknown_edges",
     "homogeneous_subgaps",
     "true_runs",
 ]
@@ -62,6 +64,42 @@ def drop_unsupported(low: np.ndarray, evidence: np.ndarray, reach: int) -> None:
             low[a:b] = False
 
 
+def reach_over_unknown(low: np.ndarray, unknown: np.ndarray, evidence: np.ndarray | None
+                       ) -> np.ndarray:
+    """Runs of ``low | unknown`` that hold a low step (or an evidence step), as one mask.
+
+    A stretch that was not seen (``unknown``: its votes are neutral) next to unexplained
+    steps may be part of the same missing link: the demonstrator was lost from sight while
+    it did what the imitator cannot explain. Pure unknown runs count only with evidence in
+    them (a change across the stretch none of the imitator's skills could make).
+    """
+    ev = np.zeros(low.shape, dtype=bool) if evidence is None else evidence
+    out = np.zeros(low.shape, dtype=bool)
+    for a, b in true_runs(low | unknown):
+        if low[a:b].any() or ev[a:b].any():
+            out[a:b] = True
+    return out
+
+
+def trim_unknown_edges(links: np.ndarray, unknown: np.ndarray, evidence: np.ndarray,
+                       reach: int) -> None:
+    """Clear (in place) the unknown steps at a link's ends that have no evidence within ``reach``.
+
+    An unknown stretch *inside* a link (between its unexplained steps) stays; one at its
+    edge, between the link and an explained stretch, belongs to the link only if the
+    evidence lies in it: otherwise the unknown behaviour was seen elsewhere and the stretch
+    may as well be the next skill.
+    """
+    n = links.shape[0]
+    for a, b in true_runs(links):
+        seen = np.flatnonzero(~unknown[a:b])
+        if seen.size == 0:
+            continue
+        for lo, hi in ((a, a + int(seen[0])), (a + int(seen[-1]) + 1, b)):
+            if hi > lo and not evidence[max(0, lo - reach):min(n, hi + reach)].any():
+                links[lo:hi] = False
+
+
 def explained_segments(
     step_votes: np.ndarray,
     theta: float,
@@ -70,6 +108,7 @@ def explained_segments(
     min_explained: int = MIN_EXPLAINED,
     evidence: np.ndarray | None = None,
     reach: int = 0,
+    unknown: np.ndarray | None = None,
 ) -> tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]:
     r"""Split an episode at its missing links: runs of steps no skill votes for.
 
@@ -88,6 +127,13 @@ def explained_segments(
        skills ever made (``RecognitionModel.novelty``); the run's low-vote steps around it
        form the missing link. Runs without it are the current skill going on.
 
+    With ``unknown`` (steps not seen well enough to tell anything; their votes are
+    neutral), before step 1 an unexplained run takes in the unknown stretches next to it
+    (:func:`reach_over_unknown`: lost from sight in the middle of an unknown behaviour, the
+    two seen pieces of a missing link are one, and each alone may be shorter than
+    ``min_gap``), and after step 3 an unknown stretch at a link's edge stays in it only with
+    evidence within ``reach`` of it (:func:`trim_unknown_edges`).
+
     ``min_gap = min_explained = 1`` (no ``evidence``) is the raw rule.
 
     Parameters
@@ -105,6 +151,8 @@ def explained_segments(
     reach : int >= 0
         How many steps from a run its evidence may lie (a vote looks at a window of steps,
         so a run's ends are uncertain by about half of it).
+    unknown : ndarray of shape (T-1,) of bool, optional
+        Steps seen too badly to tell anything (``RecognitionModel.unknown``); None: none.
 
     Returns
     -------
@@ -125,6 +173,15 @@ def explained_segments(
     >>> ev = np.zeros(8, bool); ev[3] = True
     >>> explained_segments(v, 0.5, min_gap=2, min_explained=1, evidence=ev)
     (((0, 2), (5, 8)), ((2, 5),))
+
+    Two low steps, four unseen ones (neutral votes) and two low steps are one link:
+
+    >>> v = np.array([[.9], [.1], [.1], [.5], [.5], [.5], [.5], [.1], [.1], [.9]])
+    >>> unseen = (v[:, 0] == 0.5)
+    >>> explained_segments(v, 0.5, min_gap=5, min_explained=1)[1]
+    ()
+    >>> explained_segments(v, 0.5, min_gap=5, min_explained=1, unknown=unseen)[1]
+    ((1, 9),)
     """
     votes = np.asarray(step_votes, dtype=np.float64)
     if votes.ndim != 2 or votes.shape[1] < 1:
@@ -134,6 +191,24 @@ def explained_segments(
     min_explained = check_count("min_explained", min_explained)
     n_step = votes.shape[0]
     low = votes.max(axis=1) < theta if n_step else np.zeros(0, dtype=bool)
+    ev = None
+    if evidence is not None:
+        ev = np.asarray(evidence)
+        if ev.dtype != np.bool_ or ev.shape != (n_step,):
+            raise ValueError(
+                f"evidence must be a bool array of shape (T-1,) = ({n_step},); got dtype "
+                f"{ev.dtype} and shape {ev.shape}"
+            )
+    reach = check_reach("reach", reach)
+    unseen = None
+    if unknown is not None:
+        unseen = np.asarray(unknown)
+        if unseen.dtype != np.bool_ or unseen.shape != (n_step,):
+            raise ValueError(
+                f"unknown must be a bool array of shape (T-1,) = ({n_step},); got dtype "
+                f"{unseen.dtype} and shape {unseen.shape}"
+            )
+        low = reach_over_unknown(low, unseen, ev)
     if min_gap > 1:
         for a, b in true_runs(low):
             if b - a < min_gap:
@@ -143,14 +218,10 @@ def explained_segments(
             between = a > 0 and b < n_step  # a run at either end has no gap on one side
             if b - a < min_explained and between:
                 low[a:b] = True
-    if evidence is not None:
-        ev = np.asarray(evidence)
-        if ev.dtype != np.bool_ or ev.shape != (n_step,):
-            raise ValueError(
-                f"evidence must be a bool array of shape (T-1,) = ({n_step},); got dtype "
-                f"{ev.dtype} and shape {ev.shape}"
-            )
-        drop_unsupported(low, ev, check_reach("reach", reach))
+    if ev is not None:
+        drop_unsupported(low, ev, reach)
+        if unseen is not None:
+            trim_unknown_edges(low, unseen, ev, reach)
     gaps = tuple((a, b) for a, b in true_runs(low))
     segments = []
     start = 0
