@@ -164,3 +164,43 @@ def test_alone_learners_explore_without_hints_and_learn_only_from_their_own_deli
     if delivered == 0:
         assert all(np.all(e == 1.0) for e in errors)
         assert soc.acquisitions == [] and all(r.skill_id is None for r in learners)
+
+
+def test_a_run_killed_with_sigkill_resumes_and_ends_as_the_unkilled_run(tmp_path, cache, kind):
+    """A real ``sporadic society`` process killed (SIGKILL) after its first checkpoint, then
+    started again in the same directory, ends with the unkilled run's f(t) and provenance."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    sets = {**TINY, "cache_dir": str(cache), "horizon": 120.0, "checkpoint_every": 10.0,
+            "test_every": 40.0}
+    exe = str(Path(sys.executable).with_name("sporadic"))
+
+    def cmd(out):
+        return [exe, "society", "--out", str(out), "--no-report",
+                *[a for k, v in sets.items() for a in ("--set", f"{k}={v}")]]
+
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    subprocess.run(cmd(full), check=True, capture_output=True, timeout=900)
+    proc = subprocess.Popen(cmd(cut), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt = cut / "models" / "checkpoint.pkl"
+    deadline = time.monotonic() + 600
+    while not ckpt.is_file() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL and not (cut / "COMPLETE").exists()
+    again = subprocess.run(cmd(cut), capture_output=True, text=True, timeout=900)
+    assert again.returncode == 0, again.stderr[-2000:]
+    a, b = (json.loads((d / "metrics.json").read_text()) for d in (full, cut))
+    assert b["resumed"] == 1 and a["resumed"] == 0
+    drop = ("wall_s", "resumed")
+    assert {k: v for k, v in a.items() if k not in drop} == \
+        {k: v for k, v in b.items() if k not in drop}
+    for name in ("provenance.json", "diffusion.json", "sightings.json"):
+        assert (cut / name).read_text() == (full / name).read_text()
+    assert [p[0] for p in a["f_t"]] == [40.0, 80.0, 120.0]

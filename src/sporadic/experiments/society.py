@@ -255,6 +255,26 @@ def _first_time(curve: list[dict], need: float) -> float | None:
     return None
 
 
+SEEN_BINS = ((0.0, 0.5), (0.5, 0.8), (0.8, 1.0))
+"""Bins of a recognised window's seen fraction (the last one includes 1)."""
+
+
+def _by_seen_fraction(sights: list) -> list[dict[str, Any]]:
+    """Per bin of seen fraction: windows, their median score, those with links, lifts seen."""
+    rows = []
+    for lo, hi in SEEN_BINS:
+        inb = [s for s in sights
+               if lo <= s.seen_fraction < hi or (hi == 1.0 and s.seen_fraction == 1.0)]
+        scores = [s.score for s in inb if s.score is not None and np.isfinite(s.score)]
+        rows.append({"seen": [lo, hi], "windows": len(inb),
+                     "score_median": float(np.median(scores)) if scores else None,
+                     "with_links": sum(1 for s in inb if s.n_links),
+                     "lift_seen": sum(1 for s in inb if s.target_lifted),
+                     "lift_seen_with_links": sum(1 for s in inb
+                                                 if s.target_lifted and s.n_links)})
+    return rows
+
+
 def summarize_society(soc: Any, curve: list[dict], config: SocietyConfig) -> dict[str, Any]:
     """The run's numbers (see docs/results.md for their meaning)."""
     c = soc.c
@@ -304,6 +324,7 @@ def summarize_society(soc: Any, curve: list[dict], config: SocietyConfig) -> dic
         "windows_with_links": len(with_links),
         "seen_fraction_median": (float(np.median([s.seen_fraction for s in sights]))
                                  if sights else None),
+        "recognition_by_seen_fraction": _by_seen_fraction(sights),
         "deliveries": c.deliveries.tolist(),
         "teacher_deliveries_seen": soc.seen_teacher_deliveries,
         "teachers_left_at": soc.left_at,

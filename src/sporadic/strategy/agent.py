@@ -204,10 +204,8 @@ class Agent:
     seed : int, Generator or None
         Randomness of the exploration.
     record_steps : bool, default True
-        Keep every control step (:meth:`step_arrays`: every skill's error before and after,
-        the observations) for the skills' vote models. A long life that is not used to fit
-        votes (the society's robots) switches it off: the records grow by a few hundred
-        bytes a step.
+        Keep every control step (:meth:`step_arrays`) for the vote models; off for a long
+        life not used to fit votes (the society's: a few hundred bytes a step).
 
     Attributes
     ----------
@@ -659,11 +657,10 @@ class Agent:
         return self._finish(reason)
 
     def interrupt(self) -> SkillRun | None:
-        """End the current run now because something else takes over (e.g. a reflex).
+        """End the current run now (a reflex takes over): a ``"timeout"``, learned from.
 
-        A run that has stepped ends as a ``"timeout"`` and is learned from (if its
-        ``learn``) like any other; one that has not stepped yet is cancelled
-        (:meth:`cancel_run`). Returns the finished run, or None.
+        A run that has not stepped yet is cancelled (:meth:`cancel_run`); returns the
+        finished run, or None.
         """
         run = self.current
         if run is None:
