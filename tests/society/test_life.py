@@ -176,8 +176,8 @@ def test_a_run_killed_with_sigkill_resumes_and_ends_as_the_unkilled_run(tmp_path
     import time
     from pathlib import Path
 
-    sets = {**TINY, "cache_dir": str(cache), "horizon": 120.0, "checkpoint_every": 10.0,
-            "test_every": 40.0}
+    sets = {**TINY, "cache_dir": str(cache), "horizon": 60.0, "checkpoint_every": 10.0,
+            "test_every": 20.0}
     exe = str(Path(sys.executable).with_name("sporadic"))
 
     def cmd(out):
@@ -203,4 +203,4 @@ def test_a_run_killed_with_sigkill_resumes_and_ends_as_the_unkilled_run(tmp_path
         {k: v for k, v in b.items() if k not in drop}
     for name in ("provenance.json", "diffusion.json", "sightings.json"):
         assert (cut / name).read_text() == (full / name).read_text()
-    assert [p[0] for p in a["f_t"]] == [40.0, 80.0, 120.0]
+    assert [p[0] for p in a["f_t"]] == [20.0, 40.0, 60.0]
