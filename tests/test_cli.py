@@ -56,7 +56,11 @@ def estimate_pi(config, run):
         run.save_figure(fig, "samples", caption=f"{config.samples} points; pi ~ {value:.4f}")
         plt.close(fig)
     run.logger.info("pi estimate %.5f", value)
-    return {"pi_hat": value, "abs_error": abs(value - math.pi), "samples": config.samples}
+    inside = (xy**2).sum(axis=1) <= 1.0
+    running = [{"samples": n, "pi_hat": 4.0 * float(inside[:n].mean())}
+               for n in np.linspace(config.samples / 4, config.samples, 4).astype(int).tolist()]
+    return {"pi_hat": value, "abs_error": abs(value - math.pi), "samples": config.samples,
+            "close": abs(value - math.pi) < 0.05, "running": running}
 
 
 registry.register(
@@ -167,8 +171,21 @@ def test_sweep_command_runs_seeds_by_conditions_and_resumes(tmp_path):
     large = next(r for r in summary if r["condition"] == "large" and r["metric"] == "pi_hat")
     assert large["n"] == 3 and abs(large["mean"] - math.pi) < 0.05
     assert (out / "summary.csv").read_text().startswith("condition,metric,n,mean")
-    assert "summary.csv" in (out / "report.html").read_text()
+    page = (out / "report.html").read_text()
+    assert "summary.csv" in page and "<h1>Sweep of pi-estimate</h1>" in page
+    assert 'id=per-condition' in page and 'data-key="running"' in page  # the curve's figure
+    for rec in records:  # each trial linked to its own report, which exists
+        assert f'href="runs/{rec["trial"]["id"]}/report.html"' in page
+        assert (out / "runs" / rec["trial"]["id"] / "report.html").is_file()
     assert (out / "COMPLETE").exists()
+    lines = proc.stdout.splitlines()
+    assert len(lines) <= 25 and f"report:  {out / 'report.html'}" in lines
+    row = next(line.split() for line in lines if line.split()[:1] == ["pi_hat"])
+    small = next(r for r in summary if r["condition"] == "small" and r["metric"] == "pi_hat")
+    assert row[1:3] == [f"{small['mean']:.4g}", f"[{small['ci_low']:.4g},"]  # t, as summary.csv
+
+    rebuilt = run_cli("report", out)
+    assert rebuilt.returncode == 0 and rebuilt.stdout.strip() == str(out / "report.html")
 
     resumed = run_cli(*args, "--backend", "serial")
     assert resumed.returncode == 0, resumed.stderr

@@ -335,18 +335,11 @@ def sweep_cmd(
             console=False,
             force=force,
         )
-    typer.echo(
-        f"{len(result.records)} trials in {out_dir} ({result.n_run} run, "
-        f"{result.n_skipped} already finished)"
-    )
-    for row in result.summary():
-        ci = f"[{row['ci_low']:.4g}, {row['ci_high']:.4g}]" if row["ci_low"] is not None else "[—]"
-        typer.echo(
-            f"  {row['condition']:<16} {row['metric']:<24} n={row['n']:<4} "
-            f"mean={row['mean']:.4g} 95% CI {ci}"
-        )
-    if report:
-        typer.echo(f"report: {_report(out_dir, f'Sweep of {name}')}")
+    from sporadic.report.terminal import sweep_summary
+
+    page = _report(out_dir, f"Sweep of {name}") if report else None
+    typer.echo(sweep_summary(out_dir, n_run=result.n_run, n_skipped=result.n_skipped,
+                             report=page), nl=False)
 
 
 def _add_experiment_command(exp: registry.Experiment) -> None:

@@ -132,7 +132,9 @@ def owned(root: Path, files: list[str]) -> set[str] | None:
                 continue
             sub = owned(root / d, [f[len(d) + 1:] for f in files if f.startswith(d + "/")])
             theirs |= {f"{d}/{f}" for f in sub or ()}
-    return (theirs - foreign) | (fixed & set(files))
+    # a report is rebuilt from its run at any time: so are a sweep's trials' (runs/TRIAL)
+    reports = {f for f in files if Path(f).name == REPORT and (root / f).with_name(META).is_file()}
+    return (theirs - foreign) | (fixed & set(files)) | (reports - foreign)
 
 
 class RunLock:

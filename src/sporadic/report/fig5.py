@@ -83,14 +83,11 @@ def plot_fig5(
     -------
     Path
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
 
-    from sporadic.experiments.rundir import atomic_path
+    from sporadic.report._plot import pyplot, save_png
 
+    plt = pyplot()
     truth = [str(x) or "idle" for x in true_labels]
     T = len(truth)
     for name, rec in recognitions.items():
@@ -126,12 +123,7 @@ def plot_fig5(
               len(rows)), ncol=4, frameon=False, fontsize=8)
     ax.set_title(title or "Fig. 5: recognition of the observed demonstration", fontsize=10)
     fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=120, format="png", bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_png(fig, path, dpi=120, bbox_inches="tight")
 
 
 def spans_array(labels) -> np.ndarray:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["curve_on_grid", "mean_band", "plot_learning_curves"]
+__all__ = ["band_axes", "curve_on_grid", "mean_band", "plot_learning_curves"]
 
 COLOURS = {
     "guided": "#1b9e77",
@@ -35,17 +35,19 @@ LABELS = {
 
 
 def curve_on_grid(curve: Sequence[Mapping[str, Any]], grid: np.ndarray, *,
-                  key: str = "seconds") -> np.ndarray:
+                  key: str = "seconds", value: str = "success") -> np.ndarray:
     """Success of one trial at every grid point (a step function of ``key``).
 
     Parameters
     ----------
     curve : sequence of dict
-        Points with ``key`` (``"seconds"`` or ``"traces"``) and ``"success"``, in order.
+        Points with ``key`` (``"seconds"`` or ``"traces"``) and ``value``, in order.
     grid : ndarray of shape (G,)
         Exploration spent at which to read the curve.
     key : {"seconds", "traces"}
         What counts as exploration spent.
+    value : str
+        The field read (the task success by default).
 
     Returns
     -------
@@ -60,16 +62,21 @@ def curve_on_grid(curve: Sequence[Mapping[str, Any]], grid: np.ndarray, *,
     if not curve:
         raise ValueError("curve is empty; a trial's curve starts with its first test")
     x = np.array([float(p[key]) for p in curve])
-    y = np.array([float(p["success"]) for p in curve])
+    y = np.array([float(p[value]) for p in curve])
     if np.any(np.diff(x) < 0):
         raise ValueError(f"curve's {key!r} must not decrease; got {x.tolist()}")
     idx = np.searchsorted(x, np.asarray(grid, dtype=float), side="right") - 1
     return np.where(idx >= 0, y[np.clip(idx, 0, None)], y[0])
 
 
-def mean_band(values: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray,
-                                                                     np.ndarray]:
-    """Mean over axis 0 and a t-based confidence band of the mean, clipped to [0, 1].
+def mean_band(values: np.ndarray, confidence: float = 0.95, *,
+              clip: tuple[float, float] | None = (0.0, 1.0)) -> tuple[np.ndarray, np.ndarray,
+                                                                       np.ndarray]:
+    """Mean over axis 0 and a t-based confidence band of the mean, clipped to ``clip``.
+
+    The band at every column is the Student t interval of
+    :func:`sporadic.report.intervals.t_interval`; with one row it is the mean itself.
+    ``clip=None`` leaves it unclipped (a success rate lies in [0, 1], the default).
 
     Examples
     --------
@@ -77,15 +84,40 @@ def mean_band(values: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray,
     >>> m.tolist(), hi.tolist()
     ([0.5, 1.0], [1.0, 1.0])
     """
-    from scipy import stats
+    from sporadic.report.intervals import t_half_width
 
     v = np.asarray(values, dtype=float)
     n = v.shape[0]
     m = v.mean(axis=0)
     if n < 2:
         return m, m.copy(), m.copy()
-    half = stats.t.ppf(0.5 + confidence / 2, n - 1) * v.std(axis=0, ddof=1) / np.sqrt(n)
-    return m, np.clip(m - half, 0.0, 1.0), np.clip(m + half, 0.0, 1.0)
+    half = t_half_width(v.std(axis=0, ddof=1), n, confidence)
+    lo, hi = m - half, m + half
+    if clip is not None:
+        lo, hi = np.clip(lo, *clip), np.clip(hi, *clip)
+    return m, lo, hi
+
+
+def band_axes(ax: Any, grid: np.ndarray, values: Mapping[str, np.ndarray], *,
+              clip: tuple[float, float] | None = (0.0, 1.0)) -> None:
+    """Draw each condition's mean over its seeds (rows of ``values[cond]``) with a 95 % band.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        Where to draw.
+    grid : ndarray of shape (G,)
+        The x values.
+    values : dict
+        Condition -> ndarray of shape (n_seeds, G).
+    clip : (float, float) or None
+        Range of the band (see :func:`mean_band`).
+    """
+    for k, (cond, vals) in enumerate(values.items()):
+        m, lo, hi = mean_band(vals, clip=clip)
+        colour = COLOURS.get(cond, f"C{k}")
+        ax.plot(grid, m, color=colour, lw=2, label=f"{LABELS.get(cond, cond)} (n={len(vals)})")
+        ax.fill_between(grid, lo, hi, color=colour, alpha=0.2, lw=0)
 
 
 def plot_learning_curves(
@@ -121,25 +153,14 @@ def plot_learning_curves(
     -------
     Path
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from sporadic.experiments.rundir import atomic_path
+    from sporadic.report._plot import pyplot, save_png
 
     if not curves:
         raise ValueError("curves is empty; give at least one condition's curves")
     grid = np.linspace(0.0, float(cap), int(n_grid))
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    for cond, trials in curves.items():
-        if not trials:
-            continue
-        vals = np.stack([curve_on_grid(c, grid, key=key) for c in trials])
-        m, lo, hi = mean_band(vals)
-        colour = COLOURS.get(cond)
-        ax.plot(grid, m, color=colour, lw=2, label=f"{LABELS.get(cond, cond)} (n={len(trials)})")
-        ax.fill_between(grid, lo, hi, color=colour, alpha=0.2, lw=0)
+    fig, ax = pyplot().subplots(figsize=(7.5, 4.2))
+    band_axes(ax, grid, {cond: np.stack([curve_on_grid(c, grid, key=key) for c in trials])
+                         for cond, trials in curves.items() if trials})
     ax.axhline(goal, color="0.4", ls="--", lw=1)
     ax.axvline(cap, color="0.4", ls=":", lw=1)
     ax.text(cap, 0.02, " budget cap", rotation=90, va="bottom", ha="right", color="0.4",
@@ -153,8 +174,4 @@ def plot_learning_curves(
     ax.grid(alpha=0.3)
     ax.legend(loc="center right", fontsize=9)
     fig.tight_layout()
-    out = Path(path)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=130, format="png")
-    plt.close(fig)
-    return out
+    return save_png(fig, path, dpi=130)

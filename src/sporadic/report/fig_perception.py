@@ -51,11 +51,11 @@ def plot_perception(episode: Episode, path: str | os.PathLike[str], robot: int =
     -------
     Path
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
+
+    from sporadic.report._plot import pyplot, save_png
+
+    plt = pyplot()
 
     fields = episode.header.get("obs_fields", ["x_b", "y_b", "w_b", "h_b", "d_z", "theta_z"])
     units = {"h_b": "m", "d_z": "m", "theta_z": "rad"}
@@ -83,11 +83,4 @@ def plot_perception(episode: Episode, path: str | os.PathLike[str], robot: int =
     fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.97), ncol=4,
                frameon=False, fontsize=8)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.95))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    from sporadic.experiments.rundir import atomic_path
-
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    return save_png(fig, path, dpi=110)

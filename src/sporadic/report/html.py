@@ -16,6 +16,10 @@ reads from the top down as a researcher wants it:
    each metric explained in one line, and the run's CSV tables;
 5. the config, and the provenance last: status, command, versions, commit, host.
 
+A sweep's directory gets the sweep's page instead (:mod:`sporadic.report.sweep`: the
+per-condition table with confidence intervals, the curves with bands over seeds, a link to
+each trial's report).
+
 The report is written atomically as ``RUN/report.html`` and refers to every file by a
 relative path, so the directory can be moved or archived as a whole. It has no scripts and
 no external resources.
@@ -367,6 +371,11 @@ def build_report(
         raise FileNotFoundError(f"run directory {str(run)!r} does not exist")
     if "/" in filename or "\\" in filename or not filename.endswith(".html"):
         raise ValueError(f"filename must be a plain name ending in .html, got {filename!r}")
+    from sporadic.report.sweep import build_sweep_report
+    from sporadic.report.sweep_data import is_sweep
+
+    if is_sweep(run) and RunDir.open(run).is_run_dir:
+        return build_sweep_report(run, title=title, filename=filename)
     caps = dict(captions or {})
     section_items = list(sections.items()) if isinstance(sections, Mapping) else list(sections)
     for item in section_items:

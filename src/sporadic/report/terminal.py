@@ -5,6 +5,8 @@
 their key numbers (:data:`KEY_METRICS` first) -- followed by the paths of the run
 directory, the report and ``metrics.json``. It is plain text (no colour codes when the
 output is not a terminal) and at most about 20 lines; ``--json`` prints the metrics instead.
+:func:`sweep_summary` is a sweep's: its key numbers per condition with their 95 %
+confidence intervals (:mod:`sporadic.report.sweep_data`), then where the report is.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from typing import Any
 
 from sporadic.report.story import Line, is_demo, story
 
-__all__ = ["KEY_METRICS", "terminal_summary"]
+__all__ = ["KEY_METRICS", "sweep_summary", "terminal_summary"]
 
 KEY_METRICS: dict[str, tuple[str, ...]] = {
     "explore": ("goal", "n_traces", "simulated_seconds", "improving_fraction",
@@ -76,7 +78,6 @@ def terminal_summary(
         At most about 20 lines.
     """
     from rich import box
-    from rich.console import Console
     from rich.table import Table
 
     lines: list[Line] = story(metrics, KEY_METRICS.get(name, ()))[:_MAX_LINES]
@@ -89,13 +90,7 @@ def terminal_summary(
     table.add_column()
     for line in lines:
         table.add_row(line.label, line.text)
-    buf = io.StringIO()
-    console = Console(file=buf, width=width, force_terminal=False, color_system=None,
-                      highlight=False, soft_wrap=False)
-    console.print(head, soft_wrap=True)
-    if lines:
-        console.print(table)
-    text = buf.getvalue().rstrip("\n").split("\n")
+    text = _render([head, table] if lines else [head], width)
     run = Path(run_dir)
     if report is not None:
         text.append(f"report:  {report}")
@@ -103,3 +98,73 @@ def terminal_summary(
     if not is_demo(metrics) and len(lines) == _MAX_LINES:
         text.append("         (more numbers in metrics.json and the report)")
     return "\n".join(line.rstrip() for line in text) + "\n"
+
+
+_SWEEP_ROWS = 10
+
+
+def sweep_summary(
+    sweep_dir: str | os.PathLike[str],
+    *,
+    n_run: int,
+    n_skipped: int,
+    report: str | os.PathLike[str] | None = None,
+    width: int = 100,
+) -> str:
+    """What ``sporadic sweep`` prints at the end; plain text, at most about 20 lines.
+
+    Parameters
+    ----------
+    sweep_dir : path
+        The sweep's directory.
+    n_run, n_skipped : int
+        Trials this call ran, and trials it found finished.
+    report : path, optional
+        The sweep's report, when one was written.
+    width : int
+        Characters per line of the table.
+    """
+    from rich import box
+    from rich.table import Table
+
+    from sporadic.report.sweep_data import fmt_estimate, sweep_numbers
+
+    sw = sweep_numbers(sweep_dir)
+    out = Path(sweep_dir)
+    head = (f"sporadic sweep {sw.name}: {len(sw.records)} trials in {out} ({n_run} run, "
+            f"{n_skipped} already finished).")
+    table = Table(box=box.SIMPLE, pad_edge=False, padding=(0, 1))
+    table.add_column("metric", style="bold", no_wrap=True)
+    for cond, recs in sw.by_condition.items():
+        table.add_column(f"{cond} (n={len(recs)})", justify="right")
+    rows = sw.varying(_SWEEP_ROWS)
+    for key in rows:
+        cells = []
+        for cond in sw.by_condition:
+            est = sw.estimates[key].get(cond)
+            if est is None:
+                cells.append("—")
+                continue
+            ci = (f" [{fmt_estimate(est.low, est.method)}, {fmt_estimate(est.high, est.method)}]"
+                  if est.low is not None and est.low != est.high else "")
+            cells.append(fmt_estimate(est.mean, est.method) + ci)
+        table.add_row(key, *cells)
+    text = _render([head, table] if rows else [head], width)
+    if rows:
+        text.append("95 % intervals: Student t of the mean over seeds; Wilson for yes/no "
+                    "outcomes.")
+    if report is not None:
+        text.append(f"report:  {report}")
+    text.append(f"summary: {out / 'summary.csv'}  (every metric)")
+    return "\n".join(line.rstrip() for line in text) + "\n"
+
+
+def _render(items: list[Any], width: int) -> list[str]:
+    from rich.console import Console
+
+    buf = io.StringIO()
+    console = Console(file=buf, width=width, force_terminal=False, color_system=None,
+                      highlight=False, soft_wrap=False)
+    for item in items:
+        console.print(item, soft_wrap=isinstance(item, str))
+    return buf.getvalue().rstrip("\n").split("\n")
