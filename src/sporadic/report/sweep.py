@@ -58,6 +58,7 @@ N_HEADLINE = 3
 """Metrics in the summary block."""
 
 _SWEEP_CSS = """
+#summary li { grid-template-columns: minmax(7.5rem, max-content) 1fr; column-gap: .8rem; }
 .ci { color: #4a5568; font-size: .85em; white-space: nowrap; }
 .miss { color: #9b2c2c; font-size: .8em; }
 td.cell { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
