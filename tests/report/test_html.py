@@ -1,3 +1,4 @@
+import base64
 import json
 import shutil
 from dataclasses import dataclass, field
@@ -39,10 +40,9 @@ def _red_figure(run, name, caption):
 def _video(run, name):
     import imageio.v2 as imageio
 
-    frames = np.zeros((12, 64, 64, 3), np.uint8)
-    frames[0, ..., 1] = 255  # a green first frame, to find in a screenshot
-    for i in range(1, 12):
-        frames[i, :, : 5 * (i + 1), 1] = 255
+    frames = np.zeros((12, 64, 64, 3), np.uint8)  # a black (blank) first frame, then
+    for i in range(1, 12):  # green bars, to find in a screenshot: frame 1 is the poster
+        frames[i, :, : 5 * (i + 1) + 24, 1] = 255
     path = run.video_path(name)
     with run.atomic_path(path) as tmp:
         writer = imageio.get_writer(tmp, format="FFMPEG", fps=6, codec="libx264")
@@ -117,6 +117,25 @@ def test_report_discovers_config_metrics_tables_figures_and_videos(run_dir):
     assert not [p for p in run_dir.iterdir() if ".tmp" in p.name]
 
 
+def test_each_video_shows_its_first_meaningful_frame_as_its_poster(run_dir):
+    import io
+
+    from PIL import Image
+
+    from sporadic.world.video import read_video_frames
+
+    tags = _parse(build_report(run_dir).read_text())
+    (video,) = [a for t, a in tags if t == "video"]
+    head, data = video["poster"].split(",", 1)
+    assert head == "data:image/png;base64"  # in the page: the report adds no file
+    poster = np.asarray(Image.open(io.BytesIO(base64.b64decode(data))))
+    frames = read_video_frames(run_dir / "video" / "observed.mp4", max_frames=3)
+    assert frames[0].std() < 1  # the black first frame is passed over ...
+    np.testing.assert_array_equal(poster, frames[1])  # ... for the first one with content
+    assert sorted(p.name for p in (run_dir / "video").iterdir()) == ["observed.mp4",
+                                                                     "observed.txt"]
+
+
 def test_report_of_an_interrupted_run_says_so(tmp_path):
     run = RunDir(tmp_path / "r", console=False)
     run.write_metrics({"x": 1})
@@ -164,8 +183,8 @@ def test_report_renders_in_headless_chromium_after_the_directory_moves(run_dir, 
     red = (pixels[..., 0] > 0.9) & (pixels[..., 1] < 0.1) & (pixels[..., 2] < 0.1)
     # The red figure was loaded through its relative path and drawn (240 x 120 px).
     assert red.sum() > 0.8 * 240 * 120, red.sum()
-    # The mp4 was found and decoded: its green first frame (64 x 64 px, partly darkened by
-    # the player's control overlay) is on the page; nothing else there is this green.
+    # The video's poster, its first frame with content (34 green columns of 64 px, partly
+    # darkened by the player's control overlay), is on the page; nothing else is this green.
     r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
     green = (g > r + 0.25) & (g > b + 0.25)
     assert green.sum() > 0.2 * 64 * 64, green.sum()

@@ -635,12 +635,13 @@ def _exploration_world(agent: Any) -> Any:
 
 def _video(agent: Any, config: GuidedConfig, run: Any) -> str:
     """Film one test episode of the imitator alone after learning; returns the file name."""
+    from sporadic.report.videos import running_skill_caption
     from sporadic.skills.explore import place_ball_in_view
     from sporadic.strategy.episodes import delivery_trials
     from sporadic.world import VideoRecorder
 
     path = run.video_path("delivery")
-    with VideoRecorder(agent.world, path) as video:
+    with VideoRecorder(agent.world, path, caption=running_skill_caption(agent)) as video:
         res = delivery_trials(agent, 1, seed=stream(config.seed, "guided.video"),
                               time_limit=config.test_time, reset=place_ball_in_view,
                               on_step=lambda w: video.capture())

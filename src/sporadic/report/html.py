@@ -10,7 +10,8 @@ reads from the top down as a researcher wants it:
    (:mod:`sporadic.report.story`; for ``sporadic demo`` the experiment's story); every
    number carries ``data-key`` (its dotted key in ``metrics.json``) and ``data-value``;
 2. Fig. 5 (figures named ``fig5*``), then the learning curve (``learning_curve*``) and the
-   videos, then the other figures;
+   videos (each with a poster: its first meaningful frame, shown before it plays, drawn
+   into the page), then the other figures;
 3. the caller's sections of markdown-ish text (:func:`render_markdown`);
 4. the detailed numbers as tables with rows and columns (:mod:`sporadic.report.tables`),
    each metric explained in one line, and the run's CSV tables;
@@ -25,6 +26,7 @@ relative path, so the directory can be moved or archived as a whole. It has no s
 no external resources.
 """
 
+import base64
 import csv
 import datetime as _dt
 import html
@@ -293,10 +295,22 @@ def _img(run: Path, path: Path, caps: Mapping[str, str], ident: str = "") -> str
             f"<figcaption>{cap}</figcaption></figure>")
 
 
+def _poster(path: Path) -> str:
+    """`` poster="data:..."``: the video's first meaningful frame, shown before it plays."""
+    from sporadic.report.videos import poster_png
+
+    try:
+        data = poster_png(path)
+    except (OSError, ValueError) as err:
+        warnings.warn(f"no poster for {path.name}: {err}", RuntimeWarning, stacklevel=2)
+        return ""
+    return f' poster="data:image/png;base64,{base64.b64encode(data).decode("ascii")}"'
+
+
 def _video(run: Path, path: Path, caps: Mapping[str, str]) -> str:
     cap = html.escape(_caption(path, caps))
     src = _rel(run, path)
-    return (f'<figure><video controls preload="metadata" src="{src}">'
+    return (f'<figure><video controls preload="metadata"{_poster(path)} src="{src}">'
             f'<source src="{src}" type="{_VIDEO_TYPES[path.suffix.lower()]}">'
             f'<a href="{src}">{html.escape(path.name)}</a></video>'
             f"<figcaption>{cap}</figcaption></figure>")

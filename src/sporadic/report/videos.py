@@ -4,7 +4,13 @@
 both robots) with a camera that follows the demonstrator, the observer's field of view
 drawn on the floor, and a caption bar over every frame: the skill the demonstrator runs
 (true) and the class the imitator's decoder gave that step (B, G or the missing link).
-:func:`skill_captions` makes the true-skill captions of any recorded episode.
+:func:`skill_captions` makes the true-skill captions of any recorded episode, and
+:func:`running_skill_caption` the caption of a live recording (``VideoRecorder(...,
+caption=...)``): the skill an agent is running at each frame, as in the delivery video.
+
+:func:`poster_png` is the poster a report shows before a video plays: its first meaningful
+frame (the first of its first :data:`POSTER_FRAMES` frames that is not blank, i.e. whose grey
+levels spread by at least :data:`BLANK_STD`; else the most detailed of them) as PNG bytes.
 """
 
 from __future__ import annotations
@@ -16,7 +22,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CLASS_NAMES", "SKILL_NAMES", "recognition_video", "skill_captions"]
+__all__ = ["CLASS_NAMES", "SKILL_NAMES", "poster_png", "recognition_video",
+           "running_skill_caption", "skill_captions"]
+
+POSTER_FRAMES = 30
+"""Frames of a video searched for its poster (3 s at 10 frames per second)."""
+
+BLANK_STD = 12.0
+"""Standard deviation of the grey levels (0-255) below which a frame counts as blank."""
 
 SKILL_NAMES = {
     "approach_ball": "approach ball",
@@ -32,7 +45,59 @@ CLASS_NAMES = {"B": "approach ball (B)", "G": "approach goal (G)", "link": "miss
 
 
 def _skill(label: Any) -> str:
-    return SKILL_NAMES.get(str(label), str(label).replace("_", " "))
+    name = str(label)
+    if name in SKILL_NAMES:
+        return SKILL_NAMES[name]
+    if name.startswith("guided"):  # a skill learned from a missing link: guided.gap1...
+        return f"learned skill ({name})"
+    return name.replace("_", " ")
+
+
+def running_skill_caption(agent: Any, who: str = "imitator") -> Any:
+    """``caption(world)`` of a :class:`~sporadic.world.VideoRecorder` filming ``agent``.
+
+    The caption bar reads the time and the skill the agent is running at that frame (its
+    ``current`` run), and on the right the skills run so far in the recording.
+
+    Examples
+    --------
+    ::
+
+        with VideoRecorder(agent.world, path, caption=running_skill_caption(agent)) as video:
+            delivery_trials(agent, 1, on_step=lambda w: video.capture())
+    """
+    seen: list[str] = []
+
+    def caption(world: Any) -> tuple[str, str]:
+        run = getattr(agent, "current", None)
+        name = _skill(agent.skill_names[run.skill]) if run is not None else "choosing"
+        if run is not None and (not seen or seen[-1] != name):
+            seen.append(name)
+        done = " -> ".join(seen[-3:])
+        return (f"t {world.time:5.1f} s   {who} runs: {name}",
+                f"skills: {'... -> ' if len(seen) > 3 else ''}{done}")
+
+    return caption
+
+
+def poster_png(path: str | os.PathLike[str]) -> bytes:
+    """The poster of the video at ``path``: its first meaningful frame, PNG (module docstring)."""
+    import io
+
+    from PIL import Image
+
+    from sporadic.world.video import read_video_frames
+
+    frames = read_video_frames(path, max_frames=POSTER_FRAMES)
+    if not len(frames):
+        raise ValueError(f"video {path} has no frames")
+    grey = frames.astype(np.float32).mean(axis=3)
+    spread = grey.reshape(len(frames), -1).std(axis=1)
+    ok = np.flatnonzero(spread >= BLANK_STD)
+    k = int(ok[0]) if ok.size else int(np.argmax(spread))
+    buf = io.BytesIO()
+    Image.fromarray(frames[k]).save(buf, format="PNG", optimize=True)
+    return buf.getvalue()
 
 
 def skill_captions(episode: Any, robot: int = 0, who: str = "skill") -> list[str]:

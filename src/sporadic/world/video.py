@@ -455,11 +455,13 @@ def render_episode_video(
     return out
 
 
-def read_video_frames(path: str | os.PathLike[str]) -> np.ndarray:
+def read_video_frames(path: str | os.PathLike[str], max_frames: int | None = None
+                      ) -> np.ndarray:
     """Decode a video into an array of frames, shape (n_frames, H, W, 3) uint8.
 
     Runs the ffmpeg bundled with imageio-ffmpeg in one subprocess (its frame generator
     leaves pipes open, which ``filterwarnings = error`` turns into failures).
+    ``max_frames`` decodes only the first frames (a poster needs a few, not minutes).
     """
     import re
     import subprocess
@@ -469,7 +471,10 @@ def read_video_frames(path: str | os.PathLike[str]) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"video file {path} does not exist")
-    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-i", str(path),
+    if max_frames is not None and (isinstance(max_frames, bool) or max_frames < 1):
+        raise ValueError(f"max_frames must be an int >= 1 or None, got {max_frames!r}")
+    first = [] if max_frames is None else ["-frames:v", str(int(max_frames))]
+    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-i", str(path), *first,
            "-f", "rawvideo", "-pix_fmt", "rgb24", "-"]
     proc = subprocess.run(cmd, capture_output=True, check=False)
     log = proc.stderr.decode("utf-8", errors="replace")
