@@ -252,9 +252,7 @@ def test_stage_help_lists_the_options_and_show_config_the_fields(capsys):
 TINY_PAPER = ["approach_ball_traces=60", "life_seconds=40", "runs_per_episode=2",
               "skill_timeout=15", "max_steps=80", "noise_draws=2"]
 OTHER_STAGES = {
-    "demo": (["max_steps=60", "video_width=160", "video_height=120",
-              "approach_ball_traces=150", "life_seconds=150", "guided_budget=60",
-              "guided_tests=1"], ["demonstration_perception", "fig5_recognition"]),
+    "demo": ([], []),  # SHARED: the suite's one demo run is in tests/report
     "observe": (TINY_PAPER, []),
     "recognize": (TINY_PAPER, ["fig5"]),
     # the imitator needs some life to calibrate its votes; about a minute
@@ -266,6 +264,8 @@ OTHER_STAGES = {
                 ["diffusion"]),
 }
 HEAVY = {"guided", "society"}
+SHARED = {"demo"}
+"""Smoke-tested on the default suite's one demo run (tests/report/test_demo_report.py)."""
 ISSUE_STAGES = {"explore", "learn-skills", "learn-strategy", "observe", "recognize", "guided",
                 "demo", "society"}
 
@@ -287,7 +287,8 @@ def test_every_registered_stage_has_a_smoke_test_and_none_was_dropped(registered
 
 @pytest.mark.parametrize(
     "name",
-    [pytest.param(n, marks=pytest.mark.slow) if n in HEAVY else n for n in sorted(OTHER_STAGES)],
+    [pytest.param(n, marks=pytest.mark.slow) if n in HEAVY else n
+     for n in sorted(set(OTHER_STAGES) - SHARED)],
 )
 def test_other_registered_stage_runs_on_a_tiny_budget(tmp_path, registered, name):
     assert name in registered, f"{name} is not registered (is its module in EXPERIMENT_MODULES?)"

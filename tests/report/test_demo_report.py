@@ -1,6 +1,9 @@
 """`sporadic demo` on a tiny budget as a user meets it: the terminal summary, `--json`, and
 the report rendered in headless Chromium -- the summary first, holding the run's headline
-numbers, and the summary and Fig. 5 on the first screenful (1280 x 800)."""
+numbers, and the summary and Fig. 5 on the first screenful (1280 x 800).
+
+The default suite runs the demo once, here (the ``demo`` fixture, on one xdist worker):
+these tests and the demo's smoke test read that one run."""
 
 import json
 import os
@@ -62,10 +65,39 @@ def test_demo_ends_with_a_short_summary_naming_the_report(demo):
             assert number.text in text, (number, proc.stdout)
 
 
-def test_demo_json_prints_exactly_the_metrics(tmp_path):
-    out = tmp_path / "run"
-    proc = run_demo(out, "--json", "--no-report")
-    assert json.loads(proc.stdout) == json.loads((out / "metrics.json").read_text())
+def test_demo_prints_nothing_but_its_summary_and_json_prints_exactly_the_metrics(
+        demo, tmp_path, monkeypatch, capsys):
+    proc, out, metrics = demo
+    lines = proc.stdout.splitlines()  # no stray output of the experiment around the summary
+    assert lines[0].startswith("sporadic demo: done") and lines[-1].startswith("metrics: ")
+    # --json on the demo command, its run replayed from the one above (not run again)
+    from sporadic import cli
+    from sporadic.experiments import registry
+
+    def replay(exp, config, target, *, force=False):
+        assert exp.name == "demo" and (config.max_steps, config.guided_budget) == (60, 60)
+        shutil.copytree(out, target)
+        return json.loads((Path(target) / "metrics.json").read_text())
+
+    monkeypatch.setattr(registry, "run_experiment", replay)
+    args = ["demo", "--out", str(tmp_path / "run"), "--json", "--no-report"]
+    assert cli.main([*args, *[a for s in TINY for a in ("--set", s)]]) == 0
+    assert json.loads(capsys.readouterr().out) == metrics
+
+
+def test_the_demo_run_is_complete_and_its_report_shows_every_figure(demo):
+    _, out, metrics = demo
+    assert (out / "COMPLETE").is_file()
+    assert json.loads((out / "config.json").read_text())["seed"] == 0
+    report = (out / "report.html").read_text()
+    for name in ("demonstration_perception", "fig5_recognition", "learning_curve"):
+        assert (out / "figures" / f"{name}.png").stat().st_size > 1000, name
+        assert f'src="figures/{name}.png"' in report, name
+    for video in sorted((out / "video").glob("*.mp4")):
+        assert f'src="video/{video.name}"' in report
+        assert 'poster="data:image/png;base64,' in report
+    for row in metrics.get("models", []):
+        assert (out / row["file"]).exists() and row["file"] in report, row
 
 
 class _Body(HTMLParser):
