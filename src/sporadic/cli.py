@@ -80,6 +80,11 @@ def _set_opt(config_cls: type) -> Any:
     )
 _CONFIG_HELP = "TOML file of config values ([section] tables); --set wins over it."
 
+def _opt(help: str, **kw: Any) -> Any:
+    """A ``typer.Option`` whose default its help states (so it is not shown again)."""
+    return typer.Option(help=help, show_default=False, **kw)
+
+
 ConfigOpt = Annotated[
     Path | None,
     typer.Option("--config", "-c", help=_CONFIG_HELP, dir_okay=False, show_default=False),
@@ -225,7 +230,12 @@ def report_cmd(
         str | None, typer.Option(help="Page title (default: 'Run <dir name>').")
     ] = None,
 ) -> None:
-    """Build RUN_DIR/report.html: config, metrics, tables, figures and videos of the run."""
+    """Build RUN_DIR/report.html: config, metrics, tables, figures and videos of the run.
+
+    A sweep's directory gets one page for the whole sweep: each metric per condition with
+    its 95 % confidence interval, the curves with bands over seeds, and each trial's own
+    report (written too) linked.
+    """
     typer.echo(str(_report(run_dir, title)))
 
 
@@ -257,38 +267,16 @@ def sweep_cmd(
         typer.Argument(help="Registered experiment to sweep.", metavar="NAME", show_default=False),
     ],
     seeds: Annotated[str, typer.Option(help=_SEEDS_HELP)] = "5",
-    conditions: Annotated[
-        str | None,
-        typer.Option(
-            help="Comma-separated subset of the experiment's conditions (default: all).",
-            show_default=False,
-        ),
-    ] = None,
-    backend: Annotated[
-        str, typer.Option(help=f"Where trials run: {' | '.join(BACKENDS)}.")
-    ] = "local",
-    address: Annotated[
-        str | None,
-        typer.Option(
-            help="Ray cluster address (e.g. auto, ray://host:10001); default: start a local Ray.",
-            show_default=False,
-        ),
-    ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            min=1,
-            help="Worker processes / concurrent trials (default: the CPU count).",
-            show_default=False,
-        ),
-    ] = None,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            help="Sweep directory (default: runs/sweep-NAME). Rerun to resume.",
-            show_default=False,
-        ),
-    ] = None,
+    conditions: Annotated[str | None, _opt(
+        "Comma-separated subset of the experiment's conditions (default: all).")] = None,
+    backend: Annotated[str, typer.Option(help=f"Where trials run: {' | '.join(BACKENDS)}.")
+                       ] = "local",
+    address: Annotated[str | None, _opt(
+        "Ray cluster address (e.g. auto, ray://host:10001); default: start a local Ray.")] = None,
+    workers: Annotated[int | None, _opt(
+        "Worker processes / concurrent trials (default: the CPU count).", min=1)] = None,
+    out: Annotated[Path | None, _opt(
+        "Sweep directory (default: runs/sweep-NAME). Rerun to resume.")] = None,
     config: ConfigOpt = None,
     overrides: SetOpt = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
@@ -323,18 +311,8 @@ def sweep_cmd(
     out_dir = out if out is not None else Path("runs") / f"sweep-{name}"
     with _interruptible(out_dir, sweep=True):
         result = registry.sweep_experiment(
-            exp,
-            cfg,
-            seed_list,
-            out_dir,
-            conditions=cond_list,
-            backend=backend,
-            n_workers=workers,
-            address=address,
-            progress=progress,
-            console=False,
-            force=force,
-        )
+            exp, cfg, seed_list, out_dir, conditions=cond_list, backend=backend,
+            n_workers=workers, address=address, progress=progress, console=False, force=force)
     from sporadic.report.terminal import sweep_summary
 
     page = _report(out_dir, f"Sweep of {name}") if report else None

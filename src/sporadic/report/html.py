@@ -468,19 +468,25 @@ def build_report(
 
     problems += [f"skipped the symbolic link {rel} (a run directory's files are never read "
                  "through links)" for rel in opened.links()]
+    return _write_page(opened, filename, title, body, problems,
+                      _provenance_html(run, meta, status))
+
+
+def _write_page(opened: RunDir, filename: str, title: str, body: list[str],
+               problems: Sequence[str], provenance: str, css: str = "") -> Path:
+    """Write the page: ``body`` after the title, the unreadable files, the provenance last."""
     if problems:
         # never dropped in silence: at the top of the page, and as a warning
         items = "".join(f"<li>{html.escape(p)}</li>" for p in problems)
         body.insert(1, f'<section class="status incomplete"><h2>Unreadable files</h2>'
                        f"<ul>{items}</ul></section>")
         for p in problems:
-            warnings.warn(f"report of {run}: {p}", RuntimeWarning, stacklevel=2)
-    body.append(_provenance_html(run, meta, status))
+            warnings.warn(f"report of {opened.path}: {p}", RuntimeWarning, stacklevel=3)
     page = (
         "<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8>"
         '<meta name=viewport content="width=device-width, initial-scale=1">'
-        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>\n"
-        + "\n".join(body)
+        f"<title>{html.escape(title)}</title><style>{_CSS}{css}</style></head><body>\n"
+        + "\n".join([*body, provenance])
         + "\n</body></html>\n"
     )
     return atomic_write_text(opened.child(filename), page)

@@ -26,7 +26,6 @@ import base64
 import html
 import json
 import math
-import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -34,8 +33,15 @@ from urllib.parse import quote
 
 import numpy as np
 
-from sporadic.experiments.rundir import RunDir, atomic_write_text
-from sporadic.report.html import _CSS, _flatten, _fmt, _kv_table, _number_html, _provenance_html
+from sporadic.experiments.rundir import RunDir
+from sporadic.report.html import (
+    _flatten,
+    _fmt,
+    _kv_table,
+    _number_html,
+    _provenance_html,
+    _write_page,
+)
 from sporadic.report.intervals import METHODS, Estimate
 from sporadic.report.story import Number, fmt_number
 from sporadic.report.sweep_data import (
@@ -326,15 +332,5 @@ def build_sweep_report(run_dir: str | Path, *, title: str | None = None,
                 f"{_kv_table(sweep_rows, ('sweep', 'value'))}"
                 + (f"<h3>base config (each condition's overrides above)</h3>{cfg_html}"
                    if cfg_html else "") + "</section>")
-    if problems:
-        items = "".join(f"<li>{html.escape(p)}</li>" for p in problems)
-        body.insert(1, f'<section class="status incomplete"><h2>Unreadable files</h2>'
-                       f"<ul>{items}</ul></section>")
-        for p in problems:
-            warnings.warn(f"report of {run}: {p}", RuntimeWarning, stacklevel=2)
-    body.append(_provenance_html(run, meta, status))
-    page = ("<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8>"
-            '<meta name=viewport content="width=device-width, initial-scale=1">'
-            f"<title>{html.escape(title)}</title><style>{_CSS}{_SWEEP_CSS}</style></head><body>\n"
-            + "\n".join(body) + "\n</body></html>\n")
-    return atomic_write_text(opened.child(filename), page)
+    return _write_page(opened, filename, title, body, problems,
+                      _provenance_html(run, meta, status), css=_SWEEP_CSS)

@@ -48,12 +48,15 @@ def terminal_summary(
     metrics: Mapping[str, Any],
     run_dir: str | os.PathLike[str],
     *,
+    width: int = 100,
     report: str | os.PathLike[str] | None = None,
     what: str | None = None,
     wall_s: float | None = None,
-    width: int = 100,
 ) -> str:
     """The summary a command prints when it has finished; plain text.
+
+    A head line (what was done, in how long), a table of the run's story or key numbers,
+    then where the report and ``metrics.json`` are.
 
     Parameters
     ----------
@@ -63,14 +66,14 @@ def terminal_summary(
         The run's metrics (as in ``metrics.json``).
     run_dir : path
         The run directory.
+    width : int
+        Characters per line of the table.
     report : path, optional
         The HTML report, when one was written.
     what : str, optional
         One sentence on what the command did (its help).
     wall_s : float, optional
         Wall-clock seconds the run took.
-    width : int
-        Characters per line of the table.
 
     Returns
     -------

@@ -48,7 +48,7 @@ def _skill(label: Any) -> str:
     name = str(label)
     if name in SKILL_NAMES:
         return SKILL_NAMES[name]
-    if name.startswith("guided"):  # a skill learned from a missing link: guided.gap1...
+    if name.startswith(("learned", "guided")):  # learned from a missing link: learned_h_b
         return f"learned skill ({name})"
     return name.replace("_", " ")
 

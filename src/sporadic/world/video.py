@@ -29,6 +29,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 import mujoco
@@ -85,13 +86,12 @@ class FollowCamera:
 
     def __post_init__(self) -> None:
         lo, hi = self.distance
-        if not 0.3 <= lo <= hi:
-            raise ValueError(f"distance must be (near, far) with 0.3 <= near <= far, got "
-                             f"{self.distance}")
-        if not 0.0 <= self.smoothing < 1.0:
-            raise ValueError(f"smoothing must be in [0, 1), got {self.smoothing}")
-        if not 0.0 < self.elevation < 90.0:
-            raise ValueError(f"elevation must be in (0, 90) degrees, got {self.elevation}")
+        rules = ((0.3 <= lo <= hi, "distance must be (near, far) with 0.3 <= near <= far",
+                  self.distance),
+                 (0.0 <= self.smoothing < 1.0, "smoothing must be in [0, 1)", self.smoothing),
+                 (0.0 < self.elevation < 90.0, "elevation must be in (0, 90) degrees",
+                  self.elevation))
+        _check_rules(rules)
 
 
 @dataclass(frozen=True)
@@ -113,6 +113,10 @@ class FieldOfView:
     range: float = 8.0
     rgba: tuple[float, float, float, float] = (1.0, 0.85, 0.2, 0.16)
     """Colour and opacity of the wedge; its two edges are drawn opaque."""
+
+    def __post_init__(self) -> None:
+        _check_rules(((0.0 < self.fov < math.pi, "fov must be in (0, pi) rad", self.fov),
+                      (self.range > 0.0, "range must be > 0 m", self.range)))
 
 
 _FAN = 16  # triangles of the wedge
@@ -255,6 +259,13 @@ def _check_size(width: int, height: int) -> None:
             )
 
 
+def _check_rules(rules: Sequence[tuple[bool, str, object]]) -> None:
+    """Raise ``ValueError`` naming the first broken rule of ``(holds, rule, value got)``."""
+    for ok, rule, got in rules:
+        if not ok:
+            raise ValueError(f"{rule}, got {got}")
+
+
 def _camera_id(model: mujoco.MjModel, camera: str | int) -> int:
     if isinstance(camera, str):
         cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
@@ -292,9 +303,9 @@ def _open_writer(path: Path, fps: float) -> Any:
 
 def _fps_or_default(fps: float | None, dt: float) -> float:
     value = 1.0 / dt if fps is None else float(fps)
-    if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"fps must be a positive number of frames per second, got {fps}")
-    return value
+    if np.isfinite(value) and value > 0:
+        return value
+    raise ValueError(f"fps must be a positive number of frames per second, got {fps}")
 
 
 class VideoRecorder:
@@ -345,7 +356,7 @@ class VideoRecorder:
         self.world = world
         self.path = Path(path)
         self._rig = _Rig(world.model, FollowCamera() if camera is None else camera, fov)
-        self.fps = _fps_or_default(fps, float(world.config.control_dt))
+        self.fps = _fps_or_default(fps, float(world.config.control_dt) if fps is None else 1.0)
         self.caption = caption
         self._renderer = _make_renderer(world.model, width, height)
         self._writer = _open_writer(self.path, self.fps)
@@ -382,15 +393,17 @@ def render_episode_video(
     model: Any,
     path: str | os.PathLike[str],
     *,
+    stride: int = 1,
+    captions: Sequence[Caption] | Callable[[int], Caption] | None = None,
     camera: str | int | FollowCamera | None = None,
     width: int = 640,
     height: int = 480,
     fps: float | None = None,
-    stride: int = 1,
     fov: FieldOfView | None = None,
-    captions: Sequence[Caption] | Callable[[int], Caption] | None = None,
 ) -> Path:
     """Replay a recorded episode's ``qpos`` and write it as an mp4.
+
+    A :class:`VideoRecorder` films the replayed state of every ``stride``-th step.
 
     Parameters
     ----------
@@ -401,19 +414,15 @@ def render_episode_video(
         episode's config, or its ``model``).
     path : str or PathLike
         Output ``.mp4`` file.
-    camera : FollowCamera, str or int
-        A :class:`FollowCamera` (default: following robot 0) or a camera of the model.
-    width, height : int
-        Frame size in pixels, even.
-    fps : float, optional
-        Frames per second; default real time, ``1 / (stride * control_dt)``.
     stride : int
         Render every ``stride``-th step.
-    fov : FieldOfView, optional
-        A robot's field of view to draw on the floor.
     captions : sequence or callable, optional
         The caption bar of step ``k``: ``captions[k]`` or ``captions(k)`` (text or
         (left, right); None: no bar).
+    camera, width, height, fov
+        As for :class:`VideoRecorder`.
+    fps : float, optional
+        Frames per second; default real time, ``1 / (stride * control_dt)``.
 
     Returns
     -------
@@ -435,24 +444,16 @@ def render_episode_video(
         raise ValueError(f"captions has {len(captions)} entries for an episode of "
                          f"{len(episode)} steps; give one per step")
     dt = float(episode.header.get("control_dt", 0.1)) * stride
-    fps_value = _fps_or_default(fps, dt)
-    rig = _Rig(mj_model, FollowCamera() if camera is None else camera, fov)
-    data = mujoco.MjData(mj_model)
-    out = Path(path)
-    renderer = _make_renderer(mj_model, width, height)
-    writer = _open_writer(out, fps_value)
-    try:
+    replay = SimpleNamespace(model=mj_model, data=mujoco.MjData(mj_model))
+    with VideoRecorder(replay, path, camera=camera, width=width, height=height,
+                       fps=_fps_or_default(fps, dt), fov=fov) as video:
         for k in range(0, len(episode), stride):
-            data.qpos[:] = episode.qpos[k]
-            data.qvel[:] = episode.qvel[k]
-            mujoco.mj_forward(mj_model, data)
-            text = None if captions is None else (
-                captions(k) if callable(captions) else captions[k])
-            writer.append_data(rig.render(renderer, data, text))
-    finally:
-        writer.close()
-        renderer.close()
-    return out
+            replay.data.qpos[:] = episode.qpos[k]
+            replay.data.qvel[:] = episode.qvel[k]
+            mujoco.mj_forward(mj_model, replay.data)
+            video.capture(None if captions is None else (
+                captions(k) if callable(captions) else captions[k]))
+    return Path(path)
 
 
 def read_video_frames(path: str | os.PathLike[str], max_frames: int | None = None
