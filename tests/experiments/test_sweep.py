@@ -354,6 +354,7 @@ def local_ray(tests_importable):
         ray.shutdown()
 
 
+@pytest.mark.xdist_group("ray")  # never beside another Ray test (tests/society/test_ray.py)
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
 @pytest.mark.filterwarnings("ignore::FutureWarning")
 def test_ray_backend_matches_local_and_resumes_a_local_sweep(tmp_path, local_ray):

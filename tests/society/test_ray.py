@@ -15,7 +15,8 @@ import pytest
 
 from sporadic.experiments.sweep import load_records
 
-pytestmark = pytest.mark.slow
+# never beside the other Ray tests (one local Ray per machine): the same xdist group
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("ray")]
 
 TINY = {"n_robots": 3, "n_balls": 2, "approach_ball_traces": 100, "life_seconds": 60.0,
         "own_time": 30.0, "horizon": 30.0, "test_every": 30.0, "checkpoint_every": 30.0}
