@@ -521,3 +521,26 @@ def test_recognition_is_deterministic(helpers):
         np.testing.assert_array_equal(a.labels, b.labels)
         np.testing.assert_array_equal(a.regions, b.regions)
         assert a.transitions == b.transitions and a.missing_links == b.missing_links
+
+
+@pytest.mark.parametrize("kernel", ["numba", "numpy"])
+def test_the_skill_before_a_missing_link_is_the_one_whose_runs_end_there(kernel):
+    # both skills explain the first 20 steps (votes near 1, skill 1 a little higher), then
+    # a link; skill 0's runs end in region 0 (where the episode is), skill 1's in region 1
+    T = 40
+    votes = np.full((T - 1, 2), 0.05)
+    votes[:20, 0], votes[:20, 1] = 0.95, 0.99
+    votes[30:, 0] = 0.95
+    log_e = np.log(np.tile([0.9, 0.1], (T, 1)))
+    t0 = sp.csr_array(np.array([[1.0, 0.0], [0.0, 1.0]]))
+    t1 = sp.csr_array(np.array([[0.02, 0.98], [0.0, 1.0]]))
+    model = RecognitionModel(
+        log_emission=log_e, step_votes=votes, applicability=np.ones((2, 2)),
+        transitions=[t0, t1], mean_duration=np.full((2, 2), 30.0),
+        log_prior=np.log([0.5, 0.5]), skill_names=["approach ball", "approach goal"])
+    ended = recognize(model, min_gap=5, kernel=kernel)
+    assert [(g.t_start, g.t_end) for g in ended.missing_links] == [(20, 30)]
+    assert set(ended.labels[:20].tolist()) == {0}
+    # without the rule the run may go on, and the higher votes win
+    going_on = recognize(model, min_gap=5, kernel=kernel, run_ends=False)
+    assert set(going_on.labels[:20].tolist()) == {1}
