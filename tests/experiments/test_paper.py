@@ -50,6 +50,10 @@ def test_trained_imitator_is_consistent_and_reloads_from_the_cache(imitator):
     lo, hi = imit.knowledge.change_range.T
     assert (lo < 0).all() and (hi > 0).all()
     np.testing.assert_allclose(again.knowledge.change_range, imit.knowledge.change_range)
+    # and so does the range per span length (row vote_window - 1 is the change range)
+    cs = imit.knowledge.change_by_span
+    np.testing.assert_allclose(again.knowledge.change_by_span, cs)
+    np.testing.assert_allclose(cs[TINY.vote_window - 1], imit.knowledge.change_range)
 
 
 def test_observed_demonstration_shows_all_three_skills_and_no_labels(lift):

@@ -303,6 +303,77 @@ def test_novel_steps_across_an_unseen_stretch_use_the_own_rate():
     assert not novel_steps(e2[:, None], seen, [[-0.3, 0.3]], 0.01, span=3).any()
 
 
+def test_change_ranges_are_change_range_per_span():
+    from sporadic.imitation.novelty import change_range, change_ranges
+
+    rng = np.random.default_rng(3)
+    e = np.cumsum(rng.normal(size=(40, 2)), axis=0)
+    lengths = [15, 25]
+    cs = change_ranges(e, lengths, max_span=30)
+    assert cs.shape == (24, 2, 2)  # no execution holds a whole span of 25 steps
+    for s in (1, 7, 24):
+        np.testing.assert_array_equal(cs[s - 1], change_range(e, lengths, span=s))
+
+
+def test_novel_steps_across_use_the_own_range_of_that_length():
+    from sporadic.imitation.novelty import novel_steps
+
+    # own skills: at most 0.3 over 3 steps, but never more than 0.6 over 11 (they do not
+    # keep their fastest rate): a fall of 1.0 across an 11-step unseen stretch is beyond the
+    # linear bound's 1.1 only with the range of that length
+    e = 5.0 - 0.05 * np.arange(30.0)
+    e[15:] -= 0.5
+    seen = np.ones(30, bool)
+    seen[10:20] = False
+    by_span = np.array([[[-0.055 * s, 0.1]] for s in range(1, 12)])
+    by_span[2] = [[-0.3, 0.3]]
+    by_span[10] = [[-0.6, 0.6]]
+    lin = novel_steps(e[:, None], seen, [[-0.3, 0.3]], 0.01, span=3, across=True)
+    assert not lin.any()
+    own = novel_steps(e[:, None], seen, [[-0.3, 0.3]], 0.01, span=3, across=True,
+                      by_span=by_span)
+    assert own[9:20].any() and not own[:8].any() and not own[21:].any()
+    # spans longer than the recorded ones fall back to the longest one's rate
+    short = by_span[:5]
+    far = novel_steps(e[:, None], seen, [[-0.3, 0.3]], 0.01, span=3, across=True,
+                      by_span=short)
+    assert far[9:20].any() == bool(-1.0 < -0.275 * 11 / 5 - 0.04)
+    # seen spans are unchanged by by_span
+    full = np.ones(30, bool)
+    np.testing.assert_array_equal(
+        novel_steps(e[:, None], full, [[-0.3, 0.3]], 0.01, span=3, across=True, by_span=by_span),
+        novel_steps(e[:, None], full, [[-0.3, 0.3]], 0.01, span=3))
+
+
+def test_a_short_explained_run_between_a_low_piece_and_an_unseen_stretch_joins_them():
+    from sporadic.imitation.segments import reach_over_unknown
+
+    #        low low ok ok unseen x4 ok ...
+    low = np.zeros(12, bool)
+    low[1:3] = True
+    unknown = np.zeros(12, bool)
+    unknown[5:9] = True
+    joined = reach_over_unknown(low, unknown, None, join=2)
+    assert joined.tolist() == [False] + [True] * 8 + [False] * 3
+    # without the join (or with a longer explained run) the unseen stretch stays apart
+    assert reach_over_unknown(low, unknown, None, join=0).tolist() == low.tolist()
+    assert reach_over_unknown(low, unknown, None, join=1).tolist() == low.tolist()
+    # two explained runs next to an unseen stretch but no low step: no link
+    assert not reach_over_unknown(np.zeros(12, bool), unknown, None, join=2).any()
+    # explained_segments joins runs shorter than min_explained
+    v = np.full((12, 1), 0.9)
+    v[low] = 0.1
+    v[unknown] = 0.5
+    ev = np.zeros(12, bool)
+    ev[6] = True
+    _, gaps = explained_segments(v, 0.5, min_gap=5, min_explained=3, evidence=ev,
+                                 unknown=unknown, reach=1)
+    assert gaps == ((1, 9),)
+    _, gaps = explained_segments(v, 0.5, min_gap=5, min_explained=1, evidence=ev,
+                                 unknown=unknown, reach=1)
+    assert gaps == ()
+
+
 def test_explained_segments_smoothing_rules():
     v = np.array([0.9, 0.9, 0.1, 0.9, 0.1, 0.1, 0.1, 0.9, 0.1, 0.1, 0.9, 0.9, 0.9])[:, None]
     # raw rule: every low step is a gap

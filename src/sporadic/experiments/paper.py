@@ -91,6 +91,7 @@ from sporadic.imitation.build import (
     build_recognition_model,
     change_noise,
     change_range,
+    change_ranges,
     greedy_policy,
 )
 from sporadic.imitation.perspective import (
@@ -282,7 +283,7 @@ class PaperConfig:
         check_limits(self)
 
 
-IMITATOR_VERSION = 4
+IMITATOR_VERSION = 5
 """Bumped when training changes, so that cached imitators of older code are not reused."""
 
 
@@ -346,6 +347,8 @@ class TrainedImitator:
             "control_dt": self.knowledge.control_dt,
             "change_range": (None if self.knowledge.change_range is None
                              else np.asarray(self.knowledge.change_range).tolist()),
+            "change_by_span": (None if self.knowledge.change_by_span is None
+                               else np.asarray(self.knowledge.change_by_span).tolist()),
             "stats": self.stats,
             "arena": dataclasses.asdict(self.arena),
         })
@@ -367,6 +370,8 @@ class TrainedImitator:
             layer=layer, fields=tuple(meta["fields"]), skill_names=names,
             error_fns=imitator_errors(arena), votes=votes, control_dt=float(meta["control_dt"]),
             change_range=None if rng_ is None else np.asarray(rng_, dtype=np.float64),
+            change_by_span=(None if meta.get("change_by_span") is None
+                            else np.asarray(meta["change_by_span"], dtype=np.float64)),
         )
         return cls(knowledge, skill, dict(meta["stats"]), d, arena)
 
@@ -462,7 +467,10 @@ def train_imitator(
         e, n = agent.error_traces(b)
         votes.append(SkillVotes(window=cfg.vote_window, prior=cfg.vote_prior).fit(e, n))
     ra = agent.run_arrays()
-    own_range = change_range(*_own_all_error_traces(agent), span=cfg.vote_window)
+    own_traces = _own_all_error_traces(agent)
+    own_range = change_range(*own_traces, span=cfg.vote_window)
+    # the own range per span length, for evidence across unseen stretches (up to 10 s)
+    own_by_span = change_ranges(*own_traces, max_span=int(round(10.0 / agent.dt)))
     stats = {
         "training_key": _training_key(cfg),
         "imitator_seed": cfg.imitator_seed,
@@ -480,7 +488,7 @@ def train_imitator(
     knowledge = ImitatorKnowledge(
         layer=agent.layer, fields=tuple(agent.fields), skill_names=tuple(agent.skill_names),
         error_fns=imitator_errors(arena), votes=tuple(votes), control_dt=agent.dt,
-        change_range=own_range,
+        change_range=own_range, change_by_span=own_by_span,
     )
     imitator = TrainedImitator(knowledge, learned.skill, stats, arena=arena)
     if log:

@@ -60,6 +60,7 @@ from sporadic._checks import check_type
 from sporadic.imitation.model import RecognitionModel
 from sporadic.imitation.novelty import NOVELTY_TOLERANCE as NOVELTY_TOLERANCE
 from sporadic.imitation.novelty import change_range as change_range
+from sporadic.imitation.novelty import change_ranges as change_ranges
 from sporadic.imitation.novelty import novel_steps
 from sporadic.imitation.perspective import SubjectiveEpisode
 from sporadic.imitation.step_votes import VOTE_WINDOW as VOTE_WINDOW
@@ -246,6 +247,9 @@ class ImitatorKnowledge:
         :func:`smoothed_transitions`).
     change_range : ndarray of shape (B, 2) or None
         :func:`change_range` of its own executions (for :func:`novel_steps`); None if unknown.
+    change_by_span : ndarray of shape (S, B, 2) or None
+        :func:`change_ranges` of its own executions (the own range per span length, for
+        evidence across unseen stretches); None: the span range scaled linearly.
     """
 
     layer: StrategyLayer
@@ -257,6 +261,7 @@ class ImitatorKnowledge:
     duration_pseudocount: float = 1.0
     transition_pseudocount: float = 0.5
     change_range: np.ndarray | None = None
+    change_by_span: np.ndarray | None = None
 
     def check(self) -> None:
         """Raise a clear error if the parts do not describe the same states and skills."""
@@ -288,6 +293,12 @@ class ImitatorKnowledge:
             raise ValueError(
                 f"change_range must have shape ({B}, 2) (one [min, max] row per skill's error); "
                 f"got {np.shape(self.change_range)}"
+            )
+        cs = self.change_by_span
+        if cs is not None and (np.ndim(cs) != 3 or np.shape(cs)[1:] != (B, 2)):
+            raise ValueError(
+                f"change_by_span must have shape (S, {B}, 2) (per span length, one [min, max] "
+                f"row per skill's error); got {np.shape(cs)}"
             )
 
 
@@ -385,7 +396,8 @@ def build_recognition_model(
                 "pass novelty_noise=None"
             )
         novelty = novel_steps(errors, subjective.valid, knowledge.change_range, novelty_noise,
-                              novelty_tolerance, novelty_span, across=novelty_across)
+                              novelty_tolerance, novelty_span, across=novelty_across,
+                              by_span=knowledge.change_by_span)
 
     visits = model.visits_
     S = ab.n_regions_

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["NOVELTY_TOLERANCE", "change_range", "novel_steps"]
+__all__ = ["NOVELTY_TOLERANCE", "change_range", "change_ranges", "novel_steps"]
 
 NOVELTY_TOLERANCE: float = 4.0
 """Noise standard deviations by which a step's change must leave the own range to be novel."""
@@ -77,6 +77,37 @@ def change_range(errors: Any, lengths: Any = None, span: int = 1) -> np.ndarray:
     return np.column_stack([lo, hi])
 
 
+def change_ranges(errors: Any, lengths: Any = None, max_span: int = 1) -> np.ndarray:
+    """:func:`change_range` for every span ``1 .. max_span``, stacked: shape (S, B, 2).
+
+    Row ``s - 1`` is the range over ``s`` steps. It stops (``S < max_span``) at the first
+    span no execution is long enough for, or at which some error has no finite change.
+
+    Examples
+    --------
+    >>> change_ranges([[1.0], [0.9], [0.7], [0.6]], max_span=5)[:, 0].round(2).tolist()
+    [[-0.2, -0.1], [-0.3, -0.3], [-0.4, -0.4]]
+    """
+    if isinstance(max_span, bool) or not isinstance(max_span, int | np.integer) or max_span < 1:
+        raise ValueError(f"max_span must be an int >= 1; got {max_span!r}")
+    rows = [change_range(errors, lengths, span=1)]
+    for s in range(2, int(max_span) + 1):
+        try:
+            rows.append(change_range(errors, lengths, span=s))
+        except ValueError:
+            break
+    return np.stack(rows)
+
+
+def _across_limit(by_span: np.ndarray, m: np.ndarray, col: int) -> np.ndarray:
+    """The own range's ``col`` end over ``m`` steps (T - 1, B), linear beyond the last span."""
+    S = by_span.shape[0]
+    k = np.clip(m, 1, S) - 1
+    out = by_span[k, :, col]
+    far = m > S
+    return np.where(far[:, None], by_span[S - 1, :, col][None, :] * (m / S)[:, None], out)
+
+
 def novel_steps(
     errors: Any,
     valid: Any,
@@ -86,6 +117,7 @@ def novel_steps(
     span: int = 1,
     both_ways: bool = False,
     across: bool = False,
+    by_span: Any = None,
 ) -> np.ndarray:
     r"""Steps whose error progress none of the imitator's own executions ever made (see Novelty).
 
@@ -103,7 +135,10 @@ def novel_steps(
     scaled by the stretched span's length over ``span``: the imitator's own skills never
     changed an error faster than that rate, so a change across an unseen stretch beyond it
     happened there, whatever the demonstrator did in between. Spans with both ends valid
-    are unchanged.
+    are unchanged. With ``by_span`` (:func:`change_ranges` of the same executions), a
+    stretched span of ``m`` steps is held against the imitator's own range over ``m``
+    steps instead (its skills rarely keep their fastest rate for long), scaled linearly
+    only beyond the longest recorded span.
 
     Parameters
     ----------
@@ -123,6 +158,9 @@ def novel_steps(
         Also count changes above the own range.
     across : bool
         Stretch spans with an invalid end over the unseen stretch (see above).
+    by_span : array-like of shape (S, B, 2), optional
+        :func:`change_ranges` of the own executions: the own range per span length, for
+        stretched spans (only with ``across``; row ``span - 1`` should be ``own_range``).
 
     Returns
     -------
@@ -171,8 +209,17 @@ def novel_steps(
         good = (a >= 0) & (b < T)
         a, b = np.where(good, a, 0), np.where(good, b, T - 1)
         scale = np.maximum(1.0, (b - a) / span)[:, None]
+    low, high = lim[:, 0] * scale, lim[:, 1] * scale
+    if across and by_span is not None:
+        bs = np.asarray(by_span, dtype=np.float64)
+        if bs.ndim != 3 or bs.shape[1:] != (B, 2) or bs.shape[0] < 1:
+            raise ValueError(f"by_span must have shape (S, {B}, 2); got {bs.shape}")
+        m = b - a
+        stretched = (m > span)[:, None]
+        low = np.where(stretched, _across_limit(bs, m, 0), low)
+        high = np.where(stretched, _across_limit(bs, m, 1), high)
     d = e[b] - e[a]
-    out = d < lim[:, 0] * scale - tolerance * sd
+    out = d < low - tolerance * sd
     if both_ways:
-        out |= d > lim[:, 1] * scale + tolerance * sd
+        out |= d > high + tolerance * sd
     return out.any(axis=1) & ok[a] & ok[b]

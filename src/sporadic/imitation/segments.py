@@ -64,18 +64,28 @@ def drop_unsupported(low: np.ndarray, evidence: np.ndarray, reach: int) -> None:
             low[a:b] = False
 
 
-def reach_over_unknown(low: np.ndarray, unknown: np.ndarray, evidence: np.ndarray | None
-                       ) -> np.ndarray:
+def reach_over_unknown(low: np.ndarray, unknown: np.ndarray, evidence: np.ndarray | None,
+                       join: int = MIN_EXPLAINED - 1) -> np.ndarray:
     """Runs of ``low | unknown`` that hold a low step (or an evidence step), as one mask.
 
     A stretch that was not seen (``unknown``: its votes are neutral) next to unexplained
     steps may be part of the same missing link: the demonstrator was lost from sight while
     it did what the imitator cannot explain. Pure unknown runs count only with evidence in
-    them (a change across the stretch none of the imitator's skills could make).
+    them (a change across the stretch none of the imitator's skills could make). An
+    explained run of at most ``join`` steps between a low step and an unknown one is taken
+    in as well: a vote's window straddles the edge of what was seen, and a step or two
+    there that looks explained does not split the link's seen piece from its unseen one.
     """
     ev = np.zeros(low.shape, dtype=bool) if evidence is None else evidence
+    near = low | unknown
+    if join > 0:
+        n = low.shape[0]
+        for a, b in true_runs(~near):
+            if b - a <= join and a > 0 and b < n and (
+                    (low[a - 1] and unknown[b]) or (unknown[a - 1] and low[b])):
+                near[a:b] = True
     out = np.zeros(low.shape, dtype=bool)
-    for a, b in true_runs(low | unknown):
+    for a, b in true_runs(near):
         if low[a:b].any() or ev[a:b].any():
             out[a:b] = True
     return out
@@ -131,8 +141,9 @@ def explained_segments(
     neutral), before step 1 an unexplained run takes in the unknown stretches next to it
     (:func:`reach_over_unknown`: lost from sight in the middle of an unknown behaviour, the
     two seen pieces of a missing link are one, and each alone may be shorter than
-    ``min_gap``), and after step 3 an unknown stretch at a link's edge stays in it only with
-    evidence within ``reach`` of it (:func:`trim_unknown_edges`).
+    ``min_gap``; an explained run shorter than ``min_explained`` between a low step and an
+    unknown one joins them), and after step 3 an unknown stretch at a link's edge stays in
+    it only with evidence within ``reach`` of it (:func:`trim_unknown_edges`).
 
     ``min_gap = min_explained = 1`` (no ``evidence``) is the raw rule.
 
@@ -208,7 +219,7 @@ def explained_segments(
                 f"unknown must be a bool array of shape (T-1,) = ({n_step},); got dtype "
                 f"{unseen.dtype} and shape {unseen.shape}"
             )
-        low = reach_over_unknown(low, unseen, ev)
+        low = reach_over_unknown(low, unseen, ev, join=min_explained - 1)
     if min_gap > 1:
         for a, b in true_runs(low):
             if b - a < min_gap:
