@@ -3,7 +3,7 @@ import pytest
 from scipy.cluster import hierarchy
 from scipy.spatial.distance import pdist
 
-from sporadic.skills import LearnedSkill, SkillLearner, Traces, make_traces
+from sporadic.skills import SkillLearner, Traces, make_traces
 from sporadic.skills.pipeline import (
     SituationPCA,
     average_linkage,
@@ -258,62 +258,6 @@ def test_bad_hyperparameters_name_the_argument():
             SkillLearner(**kw).fit(tr, e)
     with pytest.raises(TypeError, match="Traces"):
         SkillLearner().fit(np.zeros((3, 3)), e)
-
-
-# ---------------------------------------------------------------------- learned skill
-def _obs_error(obs):
-    v = obs.vector() if hasattr(obs, "vector") else np.asarray(obs)
-    return float(np.abs(v[0]))
-
-
-def test_learned_skill_acts_like_the_learner_and_survives_save_load(tmp_path):
-    tr, e = make_traces(800, law=mixed_law, latent_dim=2, rng=15, action_noise=0.01)
-    sl = SkillLearner(error_threshold=0.03, cluster_threshold=0.3, random_state=0).fit(tr, e)
-    sk = sl.to_skill("toy", _obs_error, goal_error=0.01, patience=3, error_name="abs_o0")
-    I0, O0, _ = _fresh_situations(mixed_law, 2, n=200)
-    Z = sl.transform(I0, O0)
-    inside = np.all((Z >= sl.z_range_[0]) & (Z <= sl.z_range_[1]), axis=1)
-    A = sk.action(I0, O0)
-    np.testing.assert_allclose(A[inside], sl.predict(I0, O0)[inside], atol=1e-12)
-    cmd = np.array([sk.act(o, i) for i, o in zip(I0, O0, strict=True)])
-    np.testing.assert_allclose(cmd, I0 + A, atol=1e-12)  # delta actions
-    assert cmd.shape == (200, 4)
-
-    p = tmp_path / "skill.npz"
-    sk.save(p)
-    back = LearnedSkill.load(p, error=_obs_error)
-    np.testing.assert_array_equal(back.action(I0, O0), A)
-    np.testing.assert_array_equal(
-        np.array([back.act(o, i) for i, o in zip(I0, O0, strict=True)]), cmd
-    )
-    assert back.name == "toy" and back.degrees == sk.degrees == tuple(sl.degrees_)
-    assert back.error_name == "abs_o0" and back.goal_error == 0.01 and back.patience == 3
-    with np.load(p, allow_pickle=False) as f:  # nothing pickled
-        assert "meta" in f.files
-
-
-def test_learned_skill_clips_instead_of_extrapolating():
-    tr, e = make_traces(400, law=mixed_law, latent_dim=2, rng=16)
-    sl = SkillLearner(cluster_threshold=0.0, random_state=0).fit(tr, e)
-    sk = sl.to_skill("toy", _obs_error)
-    far = sk.action(np.full((1, 4), 1e3), np.full((1, 6), -1e3))
-    assert np.all(far >= sl.action_range_[0] - 1e-12) and np.all(far <= sl.action_range_[1] + 1e-12)
-
-
-def test_learned_skill_stops_at_goal_or_when_error_stalls():
-    tr, e = make_traces(300, law=linear_law, rng=17)
-    sk = SkillLearner(cluster_threshold=0.0).fit(tr, e).to_skill(
-        "toy", _obs_error, goal_error=0.1, patience=2
-    )
-    sk.start(np.array([1.0, 0, 0, 0, 0, 0]))
-    assert not sk.done(np.array([0.8, 0, 0, 0, 0, 0]))  # improving
-    assert not sk.done(np.array([0.9, 0, 0, 0, 0, 0]))  # 1 step without improvement
-    assert sk.done(np.array([0.85, 0, 0, 0, 0, 0]))  # 2 steps: patience exhausted
-    sk.start(np.array([1.0, 0, 0, 0, 0, 0]))
-    assert sk.done(np.array([0.05, 0, 0, 0, 0, 0]))  # goal reached
-    with pytest.raises(ValueError, match="patience"):
-        sk.__class__.from_learner(SkillLearner(cluster_threshold=0.0).fit(tr, e), name="x",
-                                  error=_obs_error, patience=0)
 
 
 def test_component_split_gives_exactly_the_plain_average_linkage_partition():

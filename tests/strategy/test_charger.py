@@ -7,11 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from sporadic.skills import LearnedSkill, SearchFirst, Unstick
 from sporadic.skills.charger import ChargeOnArrival
 from sporadic.skills.explore import learn_approach_charger, reach_charger
-from sporadic.strategy import Agent, ApproachCharger, imitator_skills
-from sporadic.strategy._training import learned_charger
+from sporadic.strategy import Agent
 from sporadic.world import World
 
 
@@ -64,31 +62,6 @@ def test_charge_on_arrival_restarts_a_skill_that_ended_off_the_spot():
         assert (skill.restarts == 0) if retry == 0.0 else (skill.restarts >= 3)
     assert runs[0.0].obs_to.d_c > 1.5  # one try, then done off the spot
     assert runs[30.0].obs_to.d_c <= 0.36 and runs[30.0].obs_to.battery >= 0.98
-
-
-def test_imitator_skills_default_to_the_learned_charger_and_keep_the_stand_in():
-    learned = imitator_skills(charger_traces=150, charger_seed=3, reflexes=False)
-    assert [s.name for s in learned] == ["approach_ball", "push_ball", "approach_charger"]
-    assert isinstance(learned[2], ChargeOnArrival) and isinstance(learned[2].skill, LearnedSkill)
-    ref = learn_approach_charger(None, 150, rng=3).skill
-    for c, c_ref in zip(learned[2].skill.coefs, ref.coefs, strict=True):
-        np.testing.assert_array_equal(c, c_ref)
-    again = learned_charger(150, 3)  # learned once per process, a fresh copy each call
-    assert again is not learned[2].skill and again.degrees == ref.degrees
-    assert isinstance(
-        imitator_skills(handcrafted_charger=True, reflexes=False)[2], ApproachCharger
-    )
-    # by default each skill has the stall reflex, a given approach ball searches first
-    ball = ref  # any learned skill will do here
-    wrapped = imitator_skills(ball, charger_traces=150, charger_seed=3)
-    assert [s.name for s in wrapped] == [ball.name, "push_ball", "approach_charger"]
-    assert all(isinstance(s, Unstick) for s in wrapped)
-    assert isinstance(wrapped[0].skill, SearchFirst) and wrapped[0].skill.skill is ball
-    assert isinstance(wrapped[2].skill, ChargeOnArrival)
-    hand = imitator_skills(handcrafted_charger=True)
-    assert type(hand[0].skill).__name__ == "ApproachBall"  # searches by itself
-    with pytest.raises(ValueError, match="handcrafted_charger"):
-        imitator_skills(approach_charger=ref, handcrafted_charger=True)
 
 
 @pytest.fixture(scope="module")

@@ -264,7 +264,7 @@ def observe_two_gap_demonstration(seed: int, paper_cfg: Any, *, max_bearing: flo
     sporadic.experiments.paper.Demonstration
         With ``variant="two_gaps"``; the true labels include ``"turn_held"``.
     """
-    from sporadic.experiments.paper import Demonstration, _scenario
+    from sporadic.experiments.paper import Demonstration, _scenario, turn_towards
     from sporadic.world import EpisodeRecorder, Observer, ObserverConfig, World, WorldConfig
 
     wcfg = WorldConfig(n_robots=2, n_balls=1)
@@ -293,12 +293,7 @@ def observe_two_gap_demonstration(seed: int, paper_cfg: Any, *, max_bearing: flo
         cmd[0] = demo.act(obs, world.actuator_values(0))
         label = "" if demo.current_skill == IDLE else demo.current_skill
         me = world.robot_pose(1)
-        if last_seen is None:
-            omega = 1.0
-        else:
-            b = math.remainder(
-                math.atan2(last_seen[1] - me[1], last_seen[0] - me[0]) - me[2], 2 * math.pi)
-            omega = float(np.clip(3.0 * b, -2.0, 2.0))
+        omega = 1.0 if last_seen is None else turn_towards(me, last_seen)
         cmd[1] = [0.0, omega, 1.0, 0.0]
         report = world.step(cmd)
         rec.record(world, cmd, [label, ""], report=report)

@@ -36,18 +36,8 @@ Stages
 
 Metrics
 -------
-``agreement``
-    Per true class (approach ball, lift, approach goal), the fraction of its steps that
-    recognition labelled with the corresponding class (B, missing link, G); the mean over
-    the classes present (macro average). Every step counts, also the unseen ones.
-``link_found``
-    Whether some missing link overlaps the true lift span.
-``link_iou``
-    The largest intersection-over-union of a missing link's steps with the lift's steps.
-``extra_links``
-    Number of missing links that do not overlap the lift.
-``false_link``
-    Control episode: whether any missing link was declared (``false_links`` is its mean).
+:mod:`sporadic.experiments.scoring` (``agreement``, ``link_found``, ``link_iou``,
+``extra_links``, ``false_link``).
 """
 
 from __future__ import annotations
@@ -84,6 +74,10 @@ from sporadic.experiments.rundir import (
     atomic_write_json,
     check_archives,
 )
+from sporadic.experiments.scoring import SKILL_CLASSES as SKILL_CLASSES
+from sporadic.experiments.scoring import TRUE_CLASSES as TRUE_CLASSES
+from sporadic.experiments.scoring import episode_metrics, predicted_classes, summarize_metrics
+from sporadic.experiments.scoring import step_classes as step_classes
 from sporadic.imitation import recognize, recognize_argmax, recognize_greedy
 from sporadic.imitation.build import (
     ImitatorKnowledge,
@@ -99,7 +93,6 @@ from sporadic.imitation.perspective import (
     perspective_transform,
 )
 from sporadic.imitation.recognize import Recognition, RecognitionModel
-from sporadic.imitation.segments import true_runs
 from sporadic.imitation.smoothing import MotionModel
 from sporadic.skills.demonstrators import (
     PushDemonstrator,
@@ -154,17 +147,6 @@ behind the ball before pushing, which the imitator cannot do) and ``skillset`` (
 issue's control: only the imitator's own skills, :class:`SkillsetDemonstrator` with its
 learned approach ball); ``wander`` (:class:`~sporadic.skills.WanderDemonstrator`: random
 drive commands, never a delivery; for the "worth imitating" test)."""
-
-TRUE_CLASSES = {
-    "approach_ball": "B",
-    "lift_ball": "link",
-    "approach_goal": "G",
-    "push_ball": "G",
-}
-"""Ground-truth label -> the class recognition should give (B, G or missing link)."""
-SKILL_CLASSES = {"approach_ball": "B", "approach_goal": "G"}
-"""The imitator's skill names -> their class."""
-
 
 # --------------------------------------------------------------------------- config
 
@@ -570,6 +552,13 @@ class Demonstration:
     delivered: bool
 
 
+def turn_towards(pose: np.ndarray, point: np.ndarray) -> float:
+    """The observer's turn rate (rad/s) towards ``point``: 3 x its bearing, within 2 rad/s."""
+    bearing = math.remainder(
+        math.atan2(point[1] - pose[1], point[0] - pose[0]) - pose[2], 2 * math.pi)
+    return float(np.clip(3.0 * bearing, -2.0, 2.0))
+
+
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     ab = b - a
     t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
@@ -689,9 +678,7 @@ def observe_demonstration(
             # demonstrator was last going
             omega = search
         else:
-            bearing = math.remainder(
-                math.atan2(last_seen[1] - me[1], last_seen[0] - me[0]) - me[2], 2 * math.pi)
-            omega = float(np.clip(3.0 * bearing, -2.0, 2.0))
+            omega = turn_towards(me, last_seen)
         cmd[1] = [0.0, omega, 1.0, 0.0]
         report = world.step(cmd)
         rec.record(world, cmd, [label, ""], report=report)
@@ -818,79 +805,6 @@ def recognize_episode(
             rec = recognize_greedy(model, greedy_policy(imitator.knowledge.layer, (1.0, 0.0)))
         out[m] = EpisodeRecognition(m, rec, model, sub, episode_metrics(rec, demo.labels))
     return out
-
-
-def step_classes(labels: np.ndarray) -> np.ndarray:
-    """True class of every step t -> t+1 (the label that produced observation t+1), (T-1,)."""
-    lab = np.asarray(labels)
-    return np.array([TRUE_CLASSES.get(str(x), "other") for x in lab[1:]], dtype=object)
-
-
-def predicted_classes(rec: Recognition) -> np.ndarray:
-    """Recognised class of every step t -> t+1: B, G or link, shape (T-1,)."""
-    names = rec.skill_names
-    return np.array(
-        ["link" if i < 0 else SKILL_CLASSES.get(names[i], names[i]) for i in rec.labels[:-1]],
-        dtype=object,
-    )
-
-
-def episode_metrics(rec: Recognition, labels: np.ndarray) -> dict[str, Any]:
-    """Scores of one recognition against the true labels (see the module docstring)."""
-    truth = step_classes(labels)
-    pred = predicted_classes(rec)
-    per_class = {}
-    for c in ("B", "link", "G"):
-        sel = truth == c
-        if sel.any():
-            per_class[c] = float(np.mean(pred[sel] == c))
-    lift = true_runs(truth == "link")
-    links = [(g.t_start, g.t_end) for g in rec.missing_links]
-    out: dict[str, Any] = {
-        "agreement": float(np.mean(list(per_class.values()))) if per_class else float("nan"),
-        "n_links": len(links),
-        "n_steps": int(truth.shape[0]),
-    }
-    out.update({f"recall_{c}": v for c, v in per_class.items()})
-    if lift:
-        la, lb = lift[0][0], lift[-1][1]
-        ious, overlap = [], []
-        for a, b in links:
-            inter = max(0, min(b, lb) - max(a, la))
-            ious.append(inter / (max(b, lb) - min(a, la)))
-            overlap.append(inter > 0)
-        out["link_found"] = bool(any(overlap))
-        out["link_iou"] = float(max(ious)) if ious else 0.0
-        out["extra_links"] = int(sum(1 for o in overlap if not o))
-        out["lift_span"] = [int(la), int(lb)]
-    else:
-        out["false_link"] = bool(links)
-    return out
-
-
-def summarize_metrics(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
-    """Means over the episodes of one method.
-
-    ``agreement``, ``link_found``, ``link_iou`` and ``extra_links`` over the lift episodes,
-    ``false_links`` and ``push_agreement`` over the control episodes.
-    """
-    lift = [r for r in rows if "link_found" in r]
-    push = [r for r in rows if "false_link" in r]
-
-    def mean(key, rs):
-        vals = [float(r[key]) for r in rs if key in r]
-        return float(np.mean(vals)) if vals else float("nan")
-
-    return {
-        "agreement": mean("agreement", lift),
-        "link_found": mean("link_found", lift),
-        "link_iou": mean("link_iou", lift),
-        "extra_links": mean("extra_links", lift),
-        "false_links": mean("false_link", push),
-        "push_agreement": mean("agreement", push),
-        "n_lift": len(lift),
-        "n_push": len(push),
-    }
 
 
 # --------------------------------------------------------------------------- the demo

@@ -343,16 +343,20 @@ def run_experiment(
             f"got {type(config).__name__}"
         )
     with RunDir(out_dir, console=console, force=force) as run:
-        run.save_config(config)
-        run.logger.info("%s: started in %s", exp.name, run.path)
-        metrics = exp.fn(config, run)
-        if not isinstance(metrics, Mapping):
-            raise TypeError(
-                f"experiment {exp.name!r} must return a dict of metrics, got "
-                f"{type(metrics).__name__}"
-            )
-        run.write_metrics(metrics)
-        return dict(metrics)
+        return _run_in(run, exp.fn, config, f"experiment {exp.name!r}", started=exp.name)
+
+
+def _run_in(run: RunDir, fn: Callable[[Any, RunDir], Mapping[str, Any]], config: Any,
+            what: str, *, started: str | None = None) -> dict[str, Any]:
+    """Save ``config`` into ``run``, run ``fn(config, run)``, write and return its metrics."""
+    run.save_config(config)
+    if started is not None:
+        run.logger.info("%s: started in %s", started, run.path)
+    metrics = fn(config, run)
+    if not isinstance(metrics, Mapping):
+        raise TypeError(f"{what} must return a dict of metrics, got {type(metrics).__name__}")
+    run.write_metrics(metrics)
+    return dict(metrics)
 
 
 @dataclass(frozen=True)
@@ -370,15 +374,7 @@ class TrialRunner:
         """Run ``trial`` and return its metrics."""
         config = from_dict(self.config_cls, trial.params, source=f"trial {trial.id}")
         with RunDir(Path(self.runs_dir) / trial.id, console=False) as run:
-            run.save_config(config)
-            metrics = self.fn(config, run)
-            if not isinstance(metrics, Mapping):
-                raise TypeError(
-                    f"the experiment function must return a dict of metrics, got "
-                    f"{type(metrics).__name__}"
-                )
-            run.write_metrics(metrics)
-        return dict(metrics)
+            return _run_in(run, self.fn, config, "the experiment function")
 
 
 def sweep_trials(

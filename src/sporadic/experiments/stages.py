@@ -142,15 +142,6 @@ _TRACE_FILES = {g: f"{n[:-4]}_traces.npz" for g, n in SKILL_FILES.items()}
 # ----------------------------------------------------------------------------- helpers
 
 
-def _figure(width: float, height: float) -> Any:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), dpi=110)
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _save_figure(run: RunDir, fig: Any, name: str, caption: str) -> None:
     fig.tight_layout()
     run.save_figure(fig, name, caption=caption)
@@ -265,30 +256,9 @@ def _trace_errors(traces: Any, spec: _GoalSpec) -> tuple[np.ndarray, np.ndarray,
 def _traces_figure(run: RunDir, traces: Any, spec: _GoalSpec, dt: float) -> dict[str, float]:
     e0, e1, improved = _trace_errors(traces, spec)
     held = (traces.lengths - 1) * dt
-    fig = _figure(12.0, 3.6)
-    ax = fig.add_subplot(1, 3, 1)
-    ax.hist(held, bins=30, color="C0")
-    ax.set_xlabel("action held (s)")
-    ax.set_ylabel("traces")
-    ax.set_title(f"{traces.n_traces} traces, {held.sum():.0f} s simulated", fontsize=9)
-    ax = fig.add_subplot(1, 3, 2)
-    ax.scatter(e0[~improved], e1[~improved], s=4, c="0.6", label="dropped")
-    ax.scatter(e0[improved], e1[improved], s=4, c="C2", label="kept")
-    hi = float(max(e0.max(), e1.max())) * 1.05 + 1e-9
-    ax.plot([0, hi], [0, hi], c="k", lw=0.8)
-    ax.set_xlabel("error at the start")
-    ax.set_ylabel("lowest error reached")
-    ax.set_title(f"{spec.name} error: {improved.mean():.0%} of traces kept", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
-    ax = fig.add_subplot(1, 3, 3)
-    gain = e0 - e1
-    lim = float(np.abs(gain).max()) + 1e-9
-    sc = ax.scatter(traces.A[:, 0], traces.A[:, 1], s=4, c=gain, cmap="coolwarm_r",
-                    vmin=-lim, vmax=lim)
-    fig.colorbar(sc, ax=ax, label="error decrease")
-    ax.set_xlabel(f"change of {traces.act_names[0]}")
-    ax.set_ylabel(f"change of {traces.act_names[1]}")
-    ax.set_title("actions A", fontsize=9)
+    from sporadic.report import fig_stages
+
+    fig = fig_stages.exploration_traces(traces, spec.name, e0, e1, improved, held)
     _save_figure(run, fig, f"{spec.name}_traces",
                  f"Exploration for {spec.name}: how long each random action was held, the "
                  "skill's error at the start of each trace against the lowest it reached "
@@ -503,6 +473,7 @@ def _check_skill(skill: Any, goal: str, n: int, seed: int, progress: bool) -> di
 
 
 def _learning_figures(run: RunDir, spec: _GoalSpec, learner: Any) -> list[str]:
+    from sporadic.report import fig_stages
     from sporadic.report.fig2 import plot_fig2
 
     names = []
@@ -519,23 +490,7 @@ def _learning_figures(run: RunDir, spec: _GoalSpec, learner: Any) -> list[str]:
                         f"0 .. {int(learner.degrees_[i])} over two PCA dimensions with the "
                         "training representatives; the simplest sufficient one is chosen.")
         names.append(name)
-    fig = _figure(4.2 * len(explored), 3.4)
-    for k, i in enumerate(explored):
-        ax = fig.add_subplot(1, len(explored), k + 1)
-        err, se = learner.heldout_errors_[i], learner.heldout_se_[i]
-        d = np.arange(err.shape[0])
-        ax.errorbar(d, err, yerr=se, marker="o", capsize=3)
-        ax.axvline(int(learner.degrees_[i]), c="C2", ls="--", label="chosen")
-        thr = np.broadcast_to(np.asarray(learner.error_threshold, dtype=float),
-                              (len(learner.act_names_),))[i]
-        ax.axhline(thr, c="0.5", ls=":", label="threshold")
-        ax.set_yscale("log")
-        ax.set_xticks(d)
-        ax.set_xlabel("polynomial degree")
-        ax.set_ylabel(f"held-out RMSE of {learner.act_names_[i]}")
-        ax.legend(fontsize=7)
-    fig.suptitle(f"{spec.name}: degree search ({learner.n_clusters_} representatives, "
-                 f"{learner.n_components_} PCA dims)", fontsize=9)
+    fig = fig_stages.degree_search(learner, explored, spec.name)
     name = f"{spec.name}_degrees"
     _save_figure(run, fig, name,
                  f"Degree search of {spec.name}: held-out error (± s.e.) of every degree "
@@ -734,39 +689,15 @@ class LearnStrategyConfig:
 
 
 def _learning_figures_strategy(run: RunDir, log: Any, drive_names: Sequence[str]) -> None:
-    t = np.r_[0.0, log.t]
-    fig = _figure(6.0, 3.4)
-    ax = fig.add_subplot(1, 1, 1)
-    ax.step(t, np.r_[0, log.n_regions], where="post")
-    for s, ok in zip(log.episode_start, log.episode_success, strict=True):
-        ax.axvline(s, c="C2" if ok else "0.85", lw=0.6, zorder=0)
-    ax.set_xlabel("simulated time lived (s)")
-    ax.set_ylabel("regions")
-    ax.set_title("Regions over learning (lines: episode starts, green: ball brought to the "
-                 "edge)", fontsize=8)
+    from sporadic.report import fig_stages
+
+    fig = fig_stages.strategy_regions(log)
     _save_figure(run, fig, "strategy_regions",
                  "Number of regions of the imitator's state abstraction over its life: new "
                  "regions split off where outcomes disagree, merges join what the strategies "
                  "cannot tell apart.")
 
-    fig = _figure(10.0, 3.4)
-    ax = fig.add_subplot(1, 2, 1)
-    for d, name in enumerate(drive_names):
-        ax.step(t, np.r_[0.0, np.cumsum(log.rewards[:, d])], where="post", label=name)
-    ax.set_xlabel("simulated time lived (s)")
-    ax.set_ylabel("cumulative reward")
-    ax.legend(fontsize=7)
-    ax.set_title("Reward per drive", fontsize=9)
-    ax = fig.add_subplot(1, 2, 2)
-    ends = np.r_[log.episode_start[1:], log.t[-1] if log.t.size else 0.0]
-    for d, name in enumerate(drive_names):
-        per_ep = [float(log.rewards[(log.t > a) & (log.t <= b), d].sum())
-                  for a, b in zip(log.episode_start, ends, strict=True)]
-        ax.plot(np.arange(1, len(per_ep) + 1), per_ep, marker="o", ms=3, label=name)
-    ax.set_xlabel("episode")
-    ax.set_ylabel("reward in the episode")
-    ax.legend(fontsize=7)
-    ax.set_title("Reward per drive and episode", fontsize=9)
+    fig = fig_stages.strategy_rewards(log, drive_names)
     _save_figure(run, fig, "strategy_rewards",
                  "Rewards per drive while learning: task (ball at the platform's edge), "
                  "energy (battery change, discomfort on a low battery).")
@@ -820,23 +751,9 @@ def _drive_trace(agent: Any, seconds: float, battery: float, rng: np.random.Gene
 
 def _drive_trace_figure(run: RunDir, trace: dict[str, Any], names: Sequence[str],
                         drive_names: Sequence[str]) -> None:
-    fig = _figure(10.0, 5.0)
-    ax = fig.add_subplot(2, 1, 1)
-    ax.plot(trace["t_step"], trace["battery"], c="C1", label="battery")
-    for d, name in enumerate(drive_names):
-        ax.step(trace["t_run"], trace["motivations"][:, d], where="post", ls="--",
-                c=("C0", "C3")[d % 2], label=f"motivation {name}")
-    ax.set_ylim(-0.05, 1.05)
-    ax.set_ylabel("level")
-    ax.legend(fontsize=7, loc="lower left", ncol=3)
-    ax.set_title("Drive trace of the trained imitator (no exploration, no learning)", fontsize=9)
-    ax = fig.add_subplot(2, 1, 2, sharex=ax)
-    for r in trace["runs"]:
-        ax.barh(r.skill, r.duration, left=r.t_start - trace["start"], height=0.6,
-                color=f"C{r.skill}", edgecolor="white", linewidth=0.8)
-    ax.set_yticks(range(len(names)))
-    ax.set_yticklabels(names, fontsize=8)
-    ax.set_xlabel("simulated time (s)")
+    from sporadic.report import fig_stages
+
+    fig = fig_stages.drive_trace(trace, names, drive_names)
     _save_figure(run, fig, "drive_trace",
                  "The trained imitator living with both drives, from a start with a ball in "
                  "view (after an episode ends: a new such start, the battery level kept, an "
