@@ -8,6 +8,7 @@ sits below the layers and imports none of them.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Callable
 
 import numpy as np
 
@@ -25,6 +26,25 @@ def check_type(value: object, cls: type | tuple[type, ...], name: str, hint: str
         names = " or ".join(c.__name__ for c in (cls if isinstance(cls, tuple) else (cls,)))
         article = "an" if names[0].lower() in "aeiou" else "a"
         raise TypeError(f"{name} must be {article} {names}{hint}; got {type(value).__name__}")
+
+
+def check_id(name: str, value: object, n: int, kind: str, unknown: Callable[[], str]) -> int:
+    """An id in ``0 .. n - 1`` (of a region, a skill), as an int; ``unknown()`` says why not.
+
+    The messages start with the argument's name (the strategy layer's style).
+
+    >>> check_id("skill", 1, 2, "skill", lambda: "no such skill")
+    1
+    >>> check_id("skill", 2, 2, "skill", lambda: "no such skill")
+    Traceback (most recent call last):
+    ...
+    ValueError: skill: no such skill
+    """
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name}: expected an int {kind} id; got {type(value).__name__}")
+    if not 0 <= value < n:
+        raise ValueError(f"{name}: {unknown()}")
+    return int(value)
 
 
 def check_theta(value: object, name: str = "theta") -> float:

@@ -27,6 +27,7 @@ STREAMS: dict[str, int] = {
     "guided.unguided": 5,
     "guided.gap1": 7,
     "guided.gap2": 8,
+    "guided.precheck": 41,
     "guided.practice": 31,
     "guided.video": 61,
     "guided.test": 97,
@@ -38,6 +39,21 @@ STREAMS: dict[str, int] = {
     "strategy.living": 13,
     # own moved dimensions (guided and society), per imitator seed
     "imitator.own_moves": 11,
+    # the paper's experiment (sporadic.experiments.paper), per demonstration seed: one
+    # stream per variant (key: its index in paper.VARIANTS), the noise bootstraps
+    "paper.lift": 0,
+    "paper.push": 1,
+    "paper.skillset": 2,
+    "paper.wander": 3,
+    "paper.vote_noise": 7,
+    "paper.evidence_noise": 8,
+    # learn-skills (sporadic.experiments.stages): the check runs of each learned skill
+    "skills.check.approach-ball": 100,
+    "skills.check.approach-charger": 101,
+    # imitation baselines (sporadic.experiments.peers), per trial seed
+    "peers.expert_demonstrations": 71,
+    "peers.random_exploration": 73,
+    "peers.test": 97,
 }
 
 

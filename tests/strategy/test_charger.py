@@ -64,18 +64,18 @@ def test_charge_on_arrival_restarts_a_skill_that_ended_off_the_spot():
     assert runs[30.0].obs_to.d_c <= 0.36 and runs[30.0].obs_to.battery >= 0.98
 
 
-@pytest.fixture(scope="module")
-def small_charger():
-    # half the benchmark's 2,000 traces; small budgets vary by seed (rng=1 with 1,000
-    # traces learns a turn bias near the spot and circles it), see the slow test below
-    return learn_approach_charger(World(), 1000, rng=2)
-
-
-def test_learned_charger_on_a_small_budget_reaches_the_spot_from_random_starts(small_charger):
+@pytest.mark.parametrize("seeds", [(1, 2, 3)])
+def test_learned_charger_on_a_small_budget_reaches_the_spot_from_random_starts(seeds):
+    # half the benchmark's 2,000 traces, learned with three seeds: the rate over all their
+    # runs, and none of them far below it (a small budget varies by seed)
     w = World()
-    r = reach_charger(w, ChargeOnArrival(small_charger.skill, full=0.0), 20, rng=7)
-    assert r.rate >= 0.85, list(zip(r.starts.round(1).tolist(), r.reason, strict=True))
-    assert np.all(r.time[r.success] < 60.0)
+    rates = []
+    for seed in seeds:
+        skill = learn_approach_charger(w, 1000, rng=seed).skill
+        r = reach_charger(w, ChargeOnArrival(skill, full=0.0), 10, rng=7)
+        assert np.all(r.time[r.success] < 60.0)
+        rates.append(r.rate)
+    assert np.mean(rates) >= 0.85 and min(rates) >= 0.7, rates
 
 
 @pytest.mark.slow

@@ -45,19 +45,23 @@ import dataclasses
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
 from sporadic.experiments import limits as lim
 from sporadic.experiments.registry import register
 from sporadic.imitation.guided import GapExplorationConfig
-from sporadic.rng import STREAMS, stream
+from sporadic.rng import check_random_state, stream
 from sporadic.skills.demonstrators import TwoGapDemonstrator
 from sporadic.skills.handcrafted import IDLE, HoldingApproach
 from sporadic.strategy.agent import Agent
+from sporadic.world import Arena, WorldConfig
+
+if TYPE_CHECKING:
+    from sporadic.experiments.paper import Demonstration, PaperConfig, TrainedImitator
 
 __all__ = [
     "CONDITIONS",
@@ -80,7 +84,8 @@ HELD_FIELD = "h_b"
 """The field added to the imitator's region vector (see :func:`with_held_ball_field`)."""
 
 
-def with_held_ball_field(imitator: Any, *, name: str = HELD_FIELD, value: float = 0.0) -> Any:
+def with_held_ball_field(imitator: TrainedImitator, *, name: str = HELD_FIELD,
+                         value: float = 0.0) -> TrainedImitator:
     """The trained imitator with ``name`` (``h_b``) added to its region vector.
 
     The paper experiment's imitator tells its situations apart by ``ball_in_view, w_b, d_z,
@@ -210,6 +215,9 @@ class GuidedConfig:
     (0: not measured)."""
     video: bool = False
     """Write a video of one test episode after learning (guided conditions)."""
+    arena: Arena = field(default_factory=Arena)
+    """Field, platform and charger of every world of the trial (the imitator's training,
+    the demonstrations, exploration, the tests; as :attr:`PaperConfig.arena`)."""
 
     LIMITS: ClassVar[lim.Limits] = {
         **dict.fromkeys(("seed", "imitator_seed", "precheck_runs", "n_final"), lim.at_least(0)),
@@ -244,7 +252,7 @@ class GuidedConfig:
 
         return PaperConfig(seed=self.seed, imitator_seed=self.imitator_seed,
                            approach_ball_traces=self.approach_ball_traces,
-                           life_seconds=self.life_seconds)
+                           life_seconds=self.life_seconds, arena=self.arena)
 
 
 # ------------------------------------------------------------------------ demonstrations
@@ -265,9 +273,9 @@ def observe_two_gap_demonstration(seed: int, paper_cfg: Any, *, max_bearing: flo
         With ``variant="two_gaps"``; the true labels include ``"turn_held"``.
     """
     from sporadic.experiments.paper import Demonstration, _scenario, turn_towards
-    from sporadic.world import EpisodeRecorder, Observer, ObserverConfig, World, WorldConfig
+    from sporadic.world import EpisodeRecorder, Observer, ObserverConfig, World
 
-    wcfg = WorldConfig(n_robots=2, n_balls=1)
+    wcfg = WorldConfig.in_arena(paper_cfg.arena, n_robots=2, n_balls=1)
     world = World(wcfg)
     rng = stream(int(seed), "guided.two_gap_demonstration")
     platform = np.asarray(wcfg.platform_center, dtype=float)
@@ -310,7 +318,8 @@ def observe_two_gap_demonstration(seed: int, paper_cfg: Any, *, max_bearing: flo
                          episode.labels[:, 0], delivered)
 
 
-def recognize_demonstration(imitator: Any, demo: Any, paper_cfg: Any) -> tuple[Any, Any]:
+def recognize_demonstration(imitator: TrainedImitator, demo: Demonstration,
+                            paper_cfg: PaperConfig) -> tuple[Any, Any]:
     """RECOGNIZE (viterbi) of a demonstration by the imitator: (Recognition, SubjectiveEpisode)."""
     from sporadic.experiments.paper import prepare_model
     from sporadic.imitation import recognize
@@ -342,7 +351,7 @@ def _hint_order(hints: Sequence[Any]) -> list[Any]:
     return sorted(hints, key=lambda h: (not h.goal.novel, -(h.link.t_end - h.link.t_start)))
 
 
-def task_test(agent: Any, config: GuidedConfig, *, final: bool = False) -> Any:
+def task_test(agent: Agent, config: GuidedConfig, *, final: bool = False) -> Any:
     """Task-success test episodes: the loop's sequential test, or ``final`` the last one.
 
     The final test, after learning, runs on fresh starts (not those the loop stopped on)
@@ -362,7 +371,7 @@ def task_test(agent: Any, config: GuidedConfig, *, final: bool = False) -> Any:
                            stop_after_failures=stop)
 
 
-def learning_loop(agent: Any, explorer: Any, learn: Any, integrate: Any,
+def learning_loop(agent: Agent, explorer: Any, learn: Any, integrate: Any,
                   config: GuidedConfig, *, precheck: Any = None,
                   log: Any = None) -> dict[str, Any]:
     """Explore, learn, practise, test -- until the task succeeds or the budget is spent.
@@ -483,7 +492,7 @@ def _imitator(config: GuidedConfig, run: Any) -> Any:
     return with_held_ball_field(train_imitator(config.paper(), cache_dir=cache, log=run.logger))
 
 
-def _agent(imitator: Any, config: GuidedConfig) -> Agent:
+def _agent(imitator: TrainedImitator, config: GuidedConfig) -> Agent:
     """The imitator as an agent of the delivery task.
 
     A ball at the edge is neither an end nor a reward in this task (a carried ball crosses
@@ -494,7 +503,8 @@ def _agent(imitator: Any, config: GuidedConfig) -> Agent:
     from sporadic.world import World
 
     k = imitator.knowledge
-    return Agent(World(), [imitator.approach_ball, HoldingApproach()], layer=k.layer,
+    skills = [imitator.approach_ball, HoldingApproach.from_arena(config.arena)]
+    return Agent(World(WorldConfig.in_arena(config.arena)), skills, layer=k.layer,
                  fields=k.fields, skill_timeout=config.paper().skill_timeout,
                  novelty_radius=config.paper().region_radius, novel_regions=True,
                  rewards=RewardRule(edge=0.0), adapt_every=0, task=DELIVERY_TASK,
@@ -520,8 +530,8 @@ def _overlap(link: Any, span: tuple[int, int] | None) -> float:
     return inter / max(1, span[1] - span[0])
 
 
-def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved: tuple,
-                log: Any) -> dict[str, Any]:
+def _guided_arm(config: GuidedConfig, run: Any, imitator: TrainedImitator, agent: Agent,
+                moved: tuple, log: Any) -> dict[str, Any]:
     from sporadic.experiments.paper import observe_demonstration
     from sporadic.imitation.guided import (
         GapExplorer,
@@ -583,7 +593,7 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
 
         def precheck(skill: Any, k: int) -> tuple[bool, float]:
             rate, t = check_skill(check_world, path, hint.start, skill, hint.goal,
-                                  config.precheck_runs, [config.seed, 41, k],
+                                  config.precheck_runs, stream(config.seed, "guided.precheck", k),
                                   goal_error=2 * config.goal_error, reset=place_ball_in_view,
                                   candidates=own)
             return rate > 0.5, t
@@ -621,14 +631,14 @@ def _guided_arm(config: GuidedConfig, run: Any, imitator: Any, agent: Any, moved
     return out
 
 
-def _exploration_world(agent: Any) -> Any:
+def _exploration_world(agent: Agent) -> Any:
     """A world like the agent's (exploration runs in its own world, tests in the agent's)."""
     from sporadic.world import World
 
     return World(agent.world.config)
 
 
-def _video(agent: Any, config: GuidedConfig, run: Any) -> str:
+def _video(agent: Agent, config: GuidedConfig, run: Any) -> str:
     """Film one test episode of the imitator alone after learning; returns the file name."""
     from sporadic.report.videos import running_skill_caption
     from sporadic.skills.explore import place_ball_in_view
@@ -663,7 +673,7 @@ def check_skill(world: Any, path: Sequence[Any], start: Any, skill: Any, goal: A
     from sporadic.imitation.guided import reach_start
     from sporadic.skills.explore import execute
 
-    rng = np.random.default_rng(seed)
+    rng = check_random_state(seed)
     ok, seconds = 0, 0.0
     for _ in range(int(n)):
         reset(world, rng)
@@ -706,7 +716,7 @@ def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
             continue
         fit = new
         rate, _ = check_skill(world, path, hint.start, fit.skill, hint.goal,
-                              config.skill_checks, [config.seed, STREAMS[name], k],
+                              config.skill_checks, stream(config.seed, name, k),
                               goal_error=2 * config.goal_error, reset=place_ball_in_view,
                               candidates=candidates)
         if rate >= 0.6:
@@ -715,7 +725,7 @@ def _explore_subgap(hint: Any, path: Sequence[Any], world: Any, budget: float,
             "skill": None if fit is None else fit.skill, "check": rate}
 
 
-def _two_gaps_arm(config: GuidedConfig, imitator: Any, agent: Any, moved: tuple,
+def _two_gaps_arm(config: GuidedConfig, imitator: TrainedImitator, agent: Agent, moved: tuple,
                   log: Any) -> dict[str, Any]:
     from sporadic.imitation.guided import gap_hints
 

@@ -94,6 +94,7 @@ from sporadic.imitation.perspective import (
 )
 from sporadic.imitation.recognize import Recognition, RecognitionModel
 from sporadic.imitation.smoothing import MotionModel
+from sporadic.rng import stream
 from sporadic.skills.demonstrators import (
     PushDemonstrator,
     ScriptedDemonstrator,
@@ -147,6 +148,9 @@ behind the ball before pushing, which the imitator cannot do) and ``skillset`` (
 issue's control: only the imitator's own skills, :class:`SkillsetDemonstrator` with its
 learned approach ball); ``wander`` (:class:`~sporadic.skills.WanderDemonstrator`: random
 drive commands, never a delivery; for the "worth imitating" test)."""
+_EPISODE_KEYS = {"wander": 5, "lost_bursts": 11}
+"""Keys of the sub-streams of a demonstration's stream (``rng.stream(seed, "paper.<variant>",
+key)``): the wanderer's commands, the bursts of lost frames."""
 
 # --------------------------------------------------------------------------- config
 
@@ -428,8 +432,7 @@ def train_imitator(
         log.info("imitator: approach ball learned from %d traces in %.1f s wall (%s)",
                  cfg.approach_ball_traces, t1 - t0, learned.skill)
     world = World(WorldConfig.in_arena(arena))
-    goal = PlatformApproach(arena.platform_center, arena.charger_center, arena.platform_size,
-                            platform_height=arena.platform_height)
+    goal = PlatformApproach.from_arena(arena)
     agent = Agent(world, [learned.skill, goal], skill_timeout=cfg.skill_timeout,
                   novelty_radius=cfg.region_radius, seed=rng)
     episodes = 0
@@ -640,7 +643,7 @@ def observe_demonstration(
     cfg = cfg or PaperConfig()
     wcfg = WorldConfig.in_arena(cfg.arena, n_robots=2, n_balls=1)
     world = World(wcfg)
-    rng = np.random.default_rng([int(seed), VARIANTS.index(variant)])
+    rng = stream(seed, f"paper.{variant}")
     demo_pose, ball, imit_pose = _scenario(cfg, wcfg, rng)
     world.reset(seed=rng, robot_poses=[demo_pose, imit_pose], ball_positions=[ball])
     max_steps = cfg.max_steps
@@ -648,7 +651,7 @@ def observe_demonstration(
         own = None if imitator is None else copy.deepcopy(imitator.approach_ball)
         demo = SkillsetDemonstrator.from_world(world, approach_ball=own)
     elif variant == "wander":
-        demo = WanderDemonstrator(np.random.default_rng([int(seed), VARIANTS.index(variant), 5]),
+        demo = WanderDemonstrator(stream(seed, "paper.wander", _EPISODE_KEYS["wander"]),
                                   dt=wcfg.control_dt)
         max_steps = int(round(cfg.wander_seconds / wcfg.control_dt))
     else:
@@ -702,7 +705,7 @@ def observe_demonstration(
     seen = observer.episode()
     if cfg.lost_fraction > 0.0:
         seen = lose_bursts(seen, cfg.lost_fraction, cfg.burst_seconds,
-                           np.random.default_rng([int(seed), VARIANTS.index(variant), 11]))
+                           stream(seed, f"paper.{variant}", _EPISODE_KEYS["lost_bursts"]))
     return Demonstration(variant, int(seed), episode, seen, episode.labels[:, 0], delivered)
 
 
@@ -747,13 +750,13 @@ def prepare_model(
     sub = transform(demo.observed)
     k = imitator.knowledge
     noise = change_noise(demo.observed, transform, k.error_fns, window=cfg.vote_window,
-                         n_draws=cfg.noise_draws, rng=np.random.default_rng([demo.seed, 7]),
+                         n_draws=cfg.noise_draws, rng=stream(demo.seed, "paper.vote_noise"),
                          posterior=cfg.smoother == "rts" and cfg.vote_posterior)
     step_noise = None
     if cfg.link_evidence:
         step_noise = change_noise(demo.observed, transform, k.error_fns,
                                   window=cfg.vote_window, n_draws=cfg.noise_draws,
-                                  rng=np.random.default_rng([demo.seed, 8]),
+                                  rng=stream(demo.seed, "paper.evidence_noise"),
                                   span=cfg.vote_window,
                                   posterior=cfg.smoother == "rts" and cfg.evidence_posterior)
     model = build_recognition_model(k, sub, noise=noise, theta=cfg.theta,

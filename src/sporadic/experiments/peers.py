@@ -43,6 +43,7 @@ import numpy as np
 
 from sporadic.experiments import limits as lim
 from sporadic.experiments.registry import register
+from sporadic.rng import stream
 from sporadic.world import ACTUATOR_HIGH, ACTUATOR_LOW, ENV_ID, OBS_FIELDS, Observation
 from sporadic.world.envs import OBSERVATION_NAMES
 
@@ -205,7 +206,7 @@ def evaluate(policy: Policy, seed: int, *, n_test: int = 20,
     from sporadic.world import World
 
     agent = Agent(World(), [PolicySkill(policy)], skill_timeout=test_time,
-                  seed=np.random.default_rng([seed, 97]))
+                  seed=stream(seed, "peers.test"))
     return task_test(agent, GuidedConfig(seed=seed, n_final=n_test, test_time=test_time),
                      final=True)
 
@@ -278,7 +279,7 @@ def demonstrations(n: int, seed: int, *, episode_time: float = 60.0,
     from sporadic.world import CONTROL_DT, World
 
     space = space if space is not None else make_env().observation_space
-    world, rng = World(), np.random.default_rng([seed, 71])
+    world, rng = World(), stream(seed, "peers.expert_demonstrations")
     X, Y, got, tried = [], [], 0, 0
     while got < n:
         if tried >= 4 * n + 10:
@@ -316,7 +317,7 @@ def explore_random(seconds: float, seed: int, *, hold: tuple[float, float] = (1.
     from sporadic.skills.explore import place_ball_in_view
     from sporadic.world import CONTROL_DT, World
 
-    world, rng = World(), np.random.default_rng([seed, 73])
+    world, rng = World(), stream(seed, "peers.random_exploration")
     n_total = int(round(seconds / CONTROL_DT))
     per_episode = int(round(episode_time / CONTROL_DT))
     S, A, S1, I1 = [], [], [], []

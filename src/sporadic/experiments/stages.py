@@ -49,7 +49,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
@@ -64,6 +64,9 @@ from sporadic.experiments.limits import (
 from sporadic.experiments.registry import register
 from sporadic.experiments.rundir import RunDir, RunDirError, finished_input, load_checked
 from sporadic.rng import stream
+
+if TYPE_CHECKING:
+    from sporadic.strategy.agent import Agent
 
 __all__ = [
     "GOALS",
@@ -460,7 +463,7 @@ def _check_skill(skill: Any, goal: str, n: int, seed: int, progress: bool) -> di
     ok, times = [], []
     with _Bar(f"checking {spec.name}", n, progress) as bar:
         for k in range(n):
-            place(world, np.random.default_rng([seed, 100 + spec.seed_offset, k]))
+            place(world, stream(seed, f"skills.check.{goal}", k))
             ex = execute(world, skill, max_time=spec.eval_time, success=success)
             ok.append(ex.success)
             if ex.success:
@@ -703,7 +706,7 @@ def _learning_figures_strategy(run: RunDir, log: Any, drive_names: Sequence[str]
                  "energy (battery change, discomfort on a low battery).")
 
 
-def _drive_trace(agent: Any, seconds: float, battery: float, rng: np.random.Generator,
+def _drive_trace(agent: Agent, seconds: float, battery: float, rng: np.random.Generator,
                  progress: bool) -> dict[str, Any]:
     """Live with the trained strategy (no exploration, no learning) and record the drives."""
     from sporadic.skills.explore import place_ball_in_view

@@ -102,7 +102,7 @@ def run_world_demo(
     cfg = WorldConfig()
     world = World(cfg)
     world.reset(seed=int(seed))
-    demo = ScriptedDemonstrator(cfg.platform_center, cfg.charger_center, cfg.platform_size)
+    demo = ScriptedDemonstrator.from_world(world)
     rec = EpisodeRecorder(meta={"seed": int(seed), "demonstrator": "ScriptedDemonstrator"})
     obs = world.perceive(0)
     demo.reset(obs)

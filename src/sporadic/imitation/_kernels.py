@@ -27,6 +27,7 @@ reads as the algorithm.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -481,6 +482,48 @@ def _dead_end(prep: _Prepared, u: int, v: int, check_dead: bool) -> int:
     return dead
 
 
+def _trace_back(
+    u: int,
+    score: float,
+    n: int,
+    s_last: int,
+    last: tuple[int, int],
+    kept: Callable[[int, int, int, int], list[bool]],
+    source: Callable[[int, int, int], tuple[int, int]],
+) -> _SegmentPath:
+    """The decoded path of a segment of ``n`` steps, backwards from its last joint state.
+
+    ``last`` = (b, s) holds at the last step. A run of (b, s) that holds at step i starts
+    after the last step t <= i that did not keep it running: ``kept(lo, hi, b, s)[j]`` says
+    whether step ``lo + j + 1`` did, scanned in windows that double going back;
+    ``source(t, b, s)`` is the joint state of step t that (b, s) at step t + 1 came from.
+    """
+    regions = np.empty(n + 1, dtype=np.int64)
+    skills = np.empty(n, dtype=np.int64)
+    regions[n] = s_last
+    b, s = last
+    i = n - 1
+    while True:
+        start, hi, width = 0, i, 32
+        while hi > 0:
+            lo = max(0, hi - width)
+            col = kept(lo, hi, b, s)
+            j = hi - lo - 1
+            while j >= 0 and col[j]:
+                j -= 1
+            if j >= 0:
+                start = lo + j + 1
+                break
+            hi, width = lo, 2 * width
+        regions[start : i + 1] = s
+        skills[start : i + 1] = b
+        if start == 0:
+            break
+        b, s = source(start - 1, b, s)
+        i = start - 1
+    return _SegmentPath(u, score, regions, skills)
+
+
 def _joint_viterbi_stored(prep: _Prepared, u: int, v: int, check_dead: bool, ends: bool = False
                           ) -> _SegmentPath | int:
     n_regions, n_skills = prep.S, prep.B
@@ -514,37 +557,21 @@ def _joint_viterbi_stored(prep: _Prepared, u: int, v: int, check_dead: bool, end
                 return u + i - 1
             prev = d_i
             i += 1
-    score, s_last, (b, s) = _last_step(prep, prev, v, ends)
+    score, s_last, last = _last_step(prep, prev, v, ends)
     if score == -np.inf:
         return _dead_end(prep, u, v, check_dead)
-    regions = np.empty(n + 1, dtype=np.int64)
-    skills = np.empty(n, dtype=np.int64)
-    regions[n] = s_last
-    i = n - 1
-    while True:
-        # (b, s) holds at step i; find where its run starts: step t >= 1 kept running iff
-        # delta_{t-1}(b, s) + a_cont(b, s) >= m_t(s), the test the forward pass decided by
-        # (the skill keeps running on a tie)
+
+    def kept(lo: int, hi: int, b: int, s: int) -> list[bool]:
+        # step t >= 1 kept running iff delta_{t-1}(b, s) + a_cont(b, s) >= m_t(s), the test
+        # the forward pass decided by (the skill keeps running on a tie)
         a = float(a_cont[b, s])
-        start, hi, width = 0, i, 32
-        while hi > 0:
-            lo = max(0, hi - width)
-            d_col = scores[lo:hi, b, s].tolist()
-            m_col = leave[lo:hi, s].tolist()
-            j = hi - lo - 1
-            while j >= 0 and d_col[j] + a >= m_col[j]:
-                j -= 1
-            if j >= 0:
-                start = lo + j + 1
-                break
-            hi, width = lo, 2 * width
-        regions[start : i + 1] = s
-        skills[start : i + 1] = b
-        if start == 0:
-            break
-        b, s = divmod(op.best_source(scores[start - 1], s), n_regions)
-        i = start - 1
-    return _SegmentPath(u, score, regions, skills)
+        return [d + a >= m for d, m in zip(scores[lo:hi, b, s].tolist(),
+                                           leave[lo:hi, s].tolist(), strict=True)]
+
+    def source(t: int, b: int, s: int) -> tuple[int, int]:
+        return divmod(op.best_source(scores[t], s), n_regions)
+
+    return _trace_back(u, score, n, s_last, last, kept, source)
 
 
 def _joint_viterbi_pointers(
@@ -603,34 +630,17 @@ def _joint_viterbi_pointers(
             if check_dead and delta.max() == -np.inf:
                 return k - 1
             k += 1
-    score, s_last, (b, s) = _last_step(prep, delta, v, ends)
+    score, s_last, last = _last_step(prep, delta, v, ends)
     if score == -np.inf:
         return _dead_end(prep, u, v, check_dead)
-    regions = np.empty(n + 1, dtype=np.int64)
-    skills = np.empty(n, dtype=np.int64)
-    regions[n] = s_last
-    i = n - 1
-    while True:
-        # (b, s) holds at step i; its run starts after the last step t <= i whose
-        # keep-running flag (flags[t - 1]) is False
-        start, hi, width = 0, i, 32
-        while hi > 0:
-            lo = max(0, hi - width)
-            f_col = flags[lo:hi, b, s].tolist()
-            j = hi - lo - 1
-            while j >= 0 and f_col[j]:
-                j -= 1
-            if j >= 0:
-                start = lo + j + 1
-                break
-            hi, width = lo, 2 * width
-        regions[start : i + 1] = s
-        skills[start : i + 1] = b
-        if start == 0:
-            break
-        b, s = divmod(op.source(s, int(pos[start - 1, inverse[s]])), n_regions)
-        i = start - 1
-    return _SegmentPath(u, score, regions, skills)
+
+    def kept(lo: int, hi: int, b: int, s: int) -> list[bool]:
+        return flags[lo:hi, b, s].tolist()  # the keep-running flags of steps lo+1 .. hi
+
+    def source(t: int, b: int, s: int) -> tuple[int, int]:
+        return divmod(op.source(s, int(pos[t, inverse[s]])), n_regions)
+
+    return _trace_back(u, score, n, s_last, last, kept, source)
 
 
 def _single(prep: _Prepared, u: int) -> _SegmentPath:

@@ -13,9 +13,9 @@ own strategy takes it, and only a delivery telling a good trace from a bad one.
 from __future__ import annotations
 
 import numbers
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -31,6 +31,9 @@ from sporadic.rng import check_random_state
 from sporadic.skills.wrappers import REST_MAX, FromRest, gripper_at_rest
 from sporadic.world import OBS_FIELDS, Observation
 from sporadic.world.perception import OBS_ALL_FIELDS
+
+if TYPE_CHECKING:
+    from sporadic.strategy.agent import Agent
 
 __all__ = [
     "ExplorationBatch",
@@ -132,7 +135,7 @@ def _default_reset(world: Any, rng: np.random.Generator) -> None:
 
 
 def own_moved_dimensions(
-    agent: Any,
+    agent: Agent,
     seconds: float = 120.0,
     seed: int | np.random.Generator | None = None,
     *,
@@ -338,7 +341,56 @@ def _closest_skill(skills: Sequence[Any], start: StartCondition, now: Any) -> An
     return skills[int(np.argmin(errors))]
 
 
-class GapExplorer:
+class _Explorer:
+    """The tries both explorers make (see :class:`GapExplorer`).
+
+    A try: after the first try of an episode rest for ``rest_time``; approach (reach the
+    start condition, or follow the strategy); then ``actions_per_try`` random actions, each
+    recorded as a trace. A new episode (``reset(world, rng)``) after ``tries_per_episode``
+    tries, a failed approach, a tipped robot or a diverged simulation.
+    """
+
+    config: GapExplorationConfig
+    reset: Any
+    _rec: _Recorder
+    _tries_in_episode: int
+
+    def _explore(self, n_tries: int, world: Any, approach: Callable[[], tuple[bool, float]]
+                 ) -> tuple[float, float, int]:
+        """Make ``n_tries`` tries; (seconds spent, of them approaching, tries approached)."""
+        if isinstance(n_tries, bool) or not isinstance(n_tries, numbers.Integral) or n_tries < 1:
+            raise ValueError(f"n_tries must be an int >= 1; got {n_tries!r}")
+        rec, cfg, dt = self._rec, self.config, self._rec.dt
+        seconds = reach = 0.0
+        reached = 0
+        for _ in range(int(n_tries)):
+            if self._tries_in_episode >= cfg.tries_per_episode:
+                self.reset(world, rec.rng)
+                self._tries_in_episode = 0
+            elif cfg.rest_time > 0:
+                ok, n = rec.rest(cfg.rest_time)
+                seconds += n * dt
+                if not ok:
+                    self._tries_in_episode = cfg.tries_per_episode
+                    continue
+            self._tries_in_episode += 1
+            ok, spent = approach()
+            seconds += spent
+            reach += spent
+            if not ok:
+                self._tries_in_episode = cfg.tries_per_episode
+                continue
+            reached += 1
+            for _ in range(cfg.actions_per_try):
+                ok, n = rec.action()
+                seconds += n * dt
+                if not ok:
+                    self._tries_in_episode = cfg.tries_per_episode
+                    break
+        return seconds, reach, reached
+
+
+class GapExplorer(_Explorer):
     """Guided exploration of one gap: reach its start condition, then act at random there.
 
     A *try*: (after the first try of an episode) rest for ``rest_time``; if the start
@@ -410,36 +462,8 @@ class GapExplorer:
 
     def run(self, n_tries: int) -> ExplorationBatch:
         """Explore for ``n_tries`` tries; returns the traces and what it cost."""
-        if isinstance(n_tries, bool) or not isinstance(n_tries, numbers.Integral) or n_tries < 1:
-            raise ValueError(f"n_tries must be an int >= 1; got {n_tries!r}")
-        rec, cfg, dt = self._rec, self.config, self._rec.dt
-        seconds = reach = 0.0
-        reached = 0
-        for _ in range(int(n_tries)):
-            if self._tries_in_episode >= cfg.tries_per_episode:
-                self.reset(self.world, rec.rng)
-                self._tries_in_episode = 0
-            elif cfg.rest_time > 0:
-                ok, n = rec.rest(cfg.rest_time)
-                seconds += n * dt
-                if not ok:
-                    self._tries_in_episode = cfg.tries_per_episode
-                    continue
-            self._tries_in_episode += 1
-            ok, spent = self._reach()
-            seconds += spent
-            reach += spent
-            if not ok:
-                self._tries_in_episode = cfg.tries_per_episode
-                continue
-            reached += 1
-            for _ in range(cfg.actions_per_try):
-                ok, n = rec.action()
-                seconds += n * dt
-                if not ok:
-                    self._tries_in_episode = cfg.tries_per_episode
-                    break
-        traces, _ = rec.take()
+        seconds, reach, reached = self._explore(n_tries, self.world, self._reach)
+        traces, _ = self._rec.take()
         return ExplorationBatch(traces, None, seconds, reach, int(n_tries), reached)
 
 
@@ -567,7 +591,7 @@ def _no_goal_error(obs: Any) -> Any:
     return np.ones(a.shape[:-1]) if a.ndim > 1 else 1.0
 
 
-class UnguidedExplorer:
+class UnguidedExplorer(_Explorer):
     """The baseline: the same explorer without hints.
 
     A *try*: follow the imitator's own strategy (greedy skill choices, each skill run by
@@ -593,7 +617,7 @@ class UnguidedExplorer:
 
     def __init__(
         self,
-        agent: Any,
+        agent: Agent,
         *,
         config: GapExplorationConfig | None = None,
         rng: int | np.random.Generator | None = None,
@@ -625,34 +649,10 @@ class UnguidedExplorer:
 
     def run(self, n_tries: int) -> ExplorationBatch:
         """Explore for ``n_tries`` tries; returns the traces, their reward errors and the cost."""
-        if isinstance(n_tries, bool) or not isinstance(n_tries, numbers.Integral) or n_tries < 1:
-            raise ValueError(f"n_tries must be an int >= 1; got {n_tries!r}")
-        rec, cfg, dt = self._rec, self.config, self._rec.dt
-        seconds = reach = 0.0
-        for _ in range(int(n_tries)):
-            if self._tries_in_episode >= cfg.tries_per_episode:
-                self.reset(self.agent.world, rec.rng)
-                self._tries_in_episode = 0
-            elif cfg.rest_time > 0:
-                ok, n = rec.rest(cfg.rest_time)
-                seconds += n * dt
-                if not ok:
-                    self._tries_in_episode = cfg.tries_per_episode
-                    continue
-            self._tries_in_episode += 1
-            ok, spent = self._follow(float(rec.rng.uniform(*self.follow_time)))
-            seconds += spent
-            reach += spent
-            if not ok:
-                self._tries_in_episode = cfg.tries_per_episode
-                continue
-            for _ in range(cfg.actions_per_try):
-                ok, n = rec.action()
-                seconds += n * dt
-                if not ok:
-                    self._tries_in_episode = cfg.tries_per_episode
-                    break
-        traces, got = rec.take()
+        rng = self._rec.rng
+        seconds, reach, _ = self._explore(
+            n_tries, self.agent.world, lambda: self._follow(float(rng.uniform(*self.follow_time))))
+        traces, got = self._rec.take()
         errors = None if got is None else np.where(got > 0, 0.0, 1.0)
         return ExplorationBatch(traces, errors, seconds, reach, int(n_tries), int(n_tries))
 

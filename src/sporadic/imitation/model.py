@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.special import logsumexp
 
+from sporadic._arrays import Size
 from sporadic._checks import check_theta, readonly
 
 __all__ = ["RecognitionModel"]
@@ -276,20 +277,9 @@ class RecognitionModel:
             out.append(csr)
         return tuple(out)
 
-    @property
-    def n_steps(self) -> int:
-        """T, the number of observations."""
-        return int(self.log_emission.shape[0])
-
-    @property
-    def n_regions(self) -> int:
-        """S, the number of regions."""
-        return int(self.log_emission.shape[1])
-
-    @property
-    def n_skills(self) -> int:
-        """B, the number of skills."""
-        return int(self.step_votes.shape[1])
+    n_steps = Size("log_emission", 0, "T, the number of observations.")
+    n_regions = Size("log_emission", 1, "S, the number of regions.")
+    n_skills = Size("step_votes", 1, "B, the number of skills.")
 
     def p_stay(self) -> np.ndarray:
         """(S, B) probability that skill b is still running in region s after one step."""

@@ -14,7 +14,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,7 +34,6 @@ from sporadic.skills.learned import LearnedSkill
 from sporadic.world import (
     CHARGER_CENTER,
     PLATFORM_CENTER,
-    PLATFORM_HEIGHT,
     PLATFORM_SIZE,
     Observation,
 )
@@ -50,14 +49,11 @@ __all__ = [
 ]
 
 
-class ScriptedDemonstrator:
-    """The demonstrator: approach ball -> lift ball -> approach goal, by simple rules.
+class MapDemonstrator:
+    """Base of the demonstrators that chain handcrafted skills on a world's map.
 
-    Rules: start with approach ball. When it succeeds, lift; when lifting fails, approach
-    the ball again. When the ball is up, approach the goal. When the goal skill released
-    the ball and backed off, the task is done: :attr:`current_skill` becomes
-    :data:`IDLE` and the robot stands still. If the ball is lost on the way, approach it
-    again.
+    ``skills`` maps labels to the skills (:meth:`_make_skills`, each skill that knows the map
+    built on it); an episode starts with approach ball.
 
     Parameters
     ----------
@@ -65,6 +61,48 @@ class ScriptedDemonstrator:
         The map: landmarks for the pose, the platform to go round and to deliver onto.
     platform_size : float
         Side of the platform (m).
+    **arena : float
+        ``field_size``, ``platform_height`` (:class:`~sporadic.skills.handcrafted.MapSkill`).
+    """
+
+    skills: dict[str, Any]
+
+    def __init__(
+        self,
+        platform_center: Sequence[float] = PLATFORM_CENTER,
+        charger_center: Sequence[float] = CHARGER_CENTER,
+        platform_size: float = PLATFORM_SIZE,
+        **arena: float,
+    ):
+        where = (platform_center, charger_center, platform_size)
+        self.skills = self._make_skills(lambda skill: skill(*where, **arena))
+        self.reset(None)
+
+    def _make_skills(self, on_map: Callable[[type], Any]) -> dict[str, Any]:
+        raise NotImplementedError
+
+    @classmethod
+    def from_world(cls, world: Any, **kwargs: Any) -> Any:
+        """A demonstrator with the map (platform, charger, field) of ``world``'s arena."""
+        a = world.config.arena
+        return cls(a.platform_center, a.charger_center, a.platform_size,
+                   field_size=a.field_size, platform_height=a.platform_height, **kwargs)
+
+    def reset(self, obs: Observation | None) -> None:
+        """Start a new episode with approach ball."""
+        self.finished = False
+        self.current_skill = "approach_ball"
+        self.skills["approach_ball"].start(obs)
+
+
+class ScriptedDemonstrator(MapDemonstrator):
+    """The demonstrator: approach ball -> lift ball -> approach goal, by simple rules.
+
+    Rules: start with approach ball. When it succeeds, lift; when lifting fails, approach
+    the ball again. When the ball is up, approach the goal. When the goal skill released
+    the ball and backed off, the task is done: :attr:`current_skill` becomes
+    :data:`IDLE` and the robot stands still. If the ball is lost on the way, approach it
+    again. The parameters are the map's (:class:`MapDemonstrator`).
 
     Attributes
     ----------
@@ -89,30 +127,9 @@ class ScriptedDemonstrator:
     labels = ("approach_ball", "lift_ball", "approach_goal", IDLE)
     """Skill labels, in task order."""
 
-    def __init__(
-        self,
-        platform_center: Sequence[float] = PLATFORM_CENTER,
-        charger_center: Sequence[float] = CHARGER_CENTER,
-        platform_size: float = PLATFORM_SIZE,
-    ):
-        self.skills = {
-            "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
-            "lift_ball": LiftBall(),
-            "approach_goal": ApproachGoal(platform_center, charger_center, platform_size),
-        }
-        self.reset(None)
-
-    @classmethod
-    def from_world(cls, world) -> ScriptedDemonstrator:
-        """A demonstrator with the map (platform, charger) of ``world``'s configuration."""
-        cfg = world.config
-        return cls(cfg.platform_center, cfg.charger_center, cfg.platform_size)
-
-    def reset(self, obs: Observation | None) -> None:
-        """Start a new episode with approach ball."""
-        self.finished = False
-        self.current_skill = "approach_ball"
-        self.skills["approach_ball"].start(obs)
+    def _make_skills(self, on_map: Callable[[type], Any]) -> dict[str, Any]:
+        return {"approach_ball": on_map(ApproachBall), "lift_ball": LiftBall(),
+                "approach_goal": on_map(ApproachGoal)}
 
     def _switch(self, name: str, obs: Observation) -> None:
         self.current_skill = name
@@ -142,7 +159,7 @@ class ScriptedDemonstrator:
         return self.skills[self.current_skill].act(obs, np.asarray(actuators, dtype=float))
 
 
-class PushDemonstrator:
+class PushDemonstrator(MapDemonstrator):
     """Control variant: approach the ball, then push it towards the platform; never lift.
 
     Rules: approach ball until the ball sits between the open paddles, then push ball
@@ -155,29 +172,12 @@ class PushDemonstrator:
     labels = ("approach_ball", "push_ball", "back_off")
     """Skill labels."""
 
-    def __init__(
-        self,
-        platform_center: Sequence[float] = PLATFORM_CENTER,
-        charger_center: Sequence[float] = CHARGER_CENTER,
-        platform_size: float = PLATFORM_SIZE,
-    ):
-        self.skills = {
-            "approach_ball": ApproachBall(platform_center, charger_center, platform_size),
-            "push_ball": PushBall(platform_center, charger_center),
-        }
-        self.reset(None)
-
-    @classmethod
-    def from_world(cls, world) -> PushDemonstrator:
-        """A demonstrator with the map (platform, charger) of ``world``'s configuration."""
-        cfg = world.config
-        return cls(cfg.platform_center, cfg.charger_center, cfg.platform_size)
+    def _make_skills(self, on_map: Callable[[type], Any]) -> dict[str, Any]:
+        return {"approach_ball": on_map(ApproachBall), "push_ball": on_map(PushBall)}
 
     def reset(self, obs: Observation | None) -> None:
         """Start a new episode with approach ball."""
-        self.finished = False
-        self.current_skill = "approach_ball"
-        self.skills["approach_ball"].start(obs)
+        super().reset(obs)
         self._back = 0
 
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
@@ -312,7 +312,7 @@ def run_demonstration(
 
 
 
-class SkillsetDemonstrator:
+class SkillsetDemonstrator(MapDemonstrator):
     """Control demonstrator made of the imitator's own skills.
 
     Approach ball -- the imitator's own learned skill when given (``approach_ball``, the
@@ -327,22 +327,14 @@ class SkillsetDemonstrator:
 
     labels = ("approach_ball", "approach_goal")
 
-    def __init__(self, platform_center, charger_center, platform_size, *, approach_ball=None,
-                 platform_height: float = PLATFORM_HEIGHT):
-        self.skills = {
-            "approach_ball": (ApproachBall(platform_center, charger_center, platform_size)
-                              if approach_ball is None else approach_ball),
-            "approach_goal": PlatformApproach(platform_center, charger_center, platform_size,
-                                              platform_height=platform_height),
-        }
-        self.reset(None)
+    def __init__(self, *args: Any, approach_ball: Any = None, **kwargs: Any) -> None:
+        self._own_approach_ball = approach_ball
+        super().__init__(*args, **kwargs)
 
-    @classmethod
-    def from_world(cls, world, *, approach_ball=None) -> SkillsetDemonstrator:
-        """The demonstrator for a world's map (``approach_ball``: see the class docstring)."""
-        c = world.config
-        return cls(c.platform_center, c.charger_center, c.platform_size,
-                   approach_ball=approach_ball, platform_height=c.platform_height)
+    def _make_skills(self, on_map: Callable[[type], Any]) -> dict[str, Any]:
+        own = self._own_approach_ball
+        return {"approach_ball": on_map(ApproachBall) if own is None else own,
+                "approach_goal": on_map(PlatformApproach)}
 
     def reset(self, obs) -> None:
         """Start with approach ball."""
@@ -393,12 +385,6 @@ class TwoGapDemonstrator(ScriptedDemonstrator):
         self._turn = TurnHeld(angle=angle, rate=rate, speed=speed)
         super().__init__(*args, **kwargs)
         self.skills["turn_held"] = self._turn
-
-    @classmethod
-    def from_world(cls, world: Any, **kwargs: Any) -> TwoGapDemonstrator:
-        """A demonstrator with ``world``'s map (platform, charger)."""
-        cfg = world.config
-        return cls(cfg.platform_center, cfg.charger_center, cfg.platform_size, **kwargs)
 
     def _transition(self, obs: Observation) -> None:
         name = self.current_skill

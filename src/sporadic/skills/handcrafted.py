@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,6 @@ from sporadic.skills.errors import (
     LIFT_TARGET,
     NOT_HELD_PENALTY,
     approach_ball_error,
-    approach_goal_error,
     arena_errors,
     lift_error,
 )
@@ -69,6 +69,7 @@ __all__ = [
     "ApproachGoal",
     "HoldingApproach",
     "LiftBall",
+    "MapSkill",
     "PlatformApproach",
     "PushBall",
     "TurnHeld",
@@ -140,7 +141,62 @@ def _steer_to(pose: np.ndarray, target: Sequence[float], v_max: float = 0.5):
     return v, omega, dist
 
 
-class ApproachBall:
+class MapSkill:
+    """Base of the handcrafted skills that find their way by the map of the arena.
+
+    The map is what :class:`~sporadic.world.Arena` says of the field, the platform and the
+    charger: the platform and the charger are the landmarks the pose is triangulated from
+    (:func:`pose_from_landmarks`), the platform the obstacle to go round and the goal, the
+    field's walls the bound of every way point. The defaults are the paper's arena;
+    :meth:`from_arena` takes another.
+
+    Parameters
+    ----------
+    platform_center, charger_center : (2,) sequence of float
+        Centres of the platform and of the charging spot (m).
+    platform_size : float
+        Side of the platform (m).
+    field_size : float
+        Side of the walled field (m).
+    platform_height : float
+        Height of the platform's top (m): a ball held at least half as high is up.
+    """
+
+    def __init__(
+        self,
+        platform_center: Sequence[float] = PLATFORM_CENTER,
+        charger_center: Sequence[float] = CHARGER_CENTER,
+        platform_size: float = PLATFORM_SIZE,
+        *,
+        field_size: float = FIELD_SIZE,
+        platform_height: float = PLATFORM_HEIGHT,
+    ):
+        self.platform_center = tuple(platform_center)
+        self.charger_center = tuple(charger_center)
+        self.platform_size = platform_size
+        self.field_size = field_size
+        self.platform_height = platform_height
+        self.start(None)
+
+    @classmethod
+    def from_arena(cls, arena: Arena, **kwargs: Any) -> Any:
+        """The skill on the map of ``arena`` (``kwargs``: the skill's other parameters)."""
+        return cls(arena.platform_center, arena.charger_center, arena.platform_size,
+                   field_size=arena.field_size, platform_height=arena.platform_height,
+                   **kwargs)
+
+    def map(self) -> dict[str, Any]:
+        """The map as keyword arguments of another skill's constructor."""
+        return {"platform_center": self.platform_center,
+                "charger_center": self.charger_center, "platform_size": self.platform_size,
+                "field_size": self.field_size, "platform_height": self.platform_height}
+
+    def start(self, obs: Observation | None) -> None:  # pragma: no cover - abstract
+        """Begin a run from ``obs`` (None: before the first)."""
+        raise NotImplementedError
+
+
+class ApproachBall(MapSkill):
     """Turn to and drive at the nearest visible ball until it can be gripped.
 
     In view: ``omega = -2 x_b`` (x_b > 0 is right of centre); ``v`` falls from 0.6 m/s
@@ -157,17 +213,6 @@ class ApproachBall:
     """
 
     name = "approach_ball"
-
-    def __init__(
-        self,
-        platform_center: Sequence[float] = PLATFORM_CENTER,
-        charger_center: Sequence[float] = CHARGER_CENTER,
-        platform_size: float = PLATFORM_SIZE,
-    ):
-        self.platform_center = tuple(platform_center)
-        self.charger_center = tuple(charger_center)
-        self.platform_size = platform_size
-        self.start(None)
 
     def error(self, obs: Observation) -> float:
         """Eq. 1, :func:`~sporadic.skills.errors.approach_ball_error`."""
@@ -204,7 +249,7 @@ class ApproachBall:
         ang = 0.5 * math.pi * self._searches
         rot = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
         q = c + rot @ u * (0.5 * self.platform_size + 1.5)
-        lim = 0.5 * FIELD_SIZE - 0.8
+        lim = 0.5 * self.field_size - 0.8
         self._searches += 1
         return np.clip(q, -lim, lim)
 
@@ -379,7 +424,7 @@ class LiftBall:
         return self.failed or self.steps >= 100
 
 
-class ApproachGoal:
+class ApproachGoal(MapSkill):
     """Carry the lifted ball to the platform, release it over the edge, back off.
 
     The robot triangulates its pose from the landmarks (:func:`pose_from_landmarks`) and
@@ -395,20 +440,15 @@ class ApproachGoal:
 
     name = "approach_goal"
 
-    def __init__(
-        self,
-        platform_center: Sequence[float] = PLATFORM_CENTER,
-        charger_center: Sequence[float] = CHARGER_CENTER,
-        platform_size: float = PLATFORM_SIZE,
-    ):
-        self.platform_center = tuple(platform_center)
-        self.charger_center = tuple(charger_center)
-        self.platform_size = platform_size
-        self.start(None)
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._error = arena_errors(
+            Arena(platform_size=self.platform_size, platform_height=self.platform_height)
+        )["approach_goal"]
 
     def error(self, obs: Observation) -> float:
-        """:func:`~sporadic.skills.errors.approach_goal_error`."""
-        return approach_goal_error(obs)
+        """The approach-goal error of this platform's size and height (``arena_errors``)."""
+        return self._error(obs)
 
     def start(self, obs: Observation | None) -> None:
         """Back to the staging phase."""
@@ -438,7 +478,7 @@ class ApproachGoal:
         self.steps += 1
         self._phase_steps += 1
         hold = _command(0.0, 0.0, 0.0, LIFT_COMMAND)
-        if self._phase in ("stage", "align", "drive") and obs.h_b < 0.5 * PLATFORM_HEIGHT:
+        if self._phase in ("stage", "align", "drive") and obs.h_b < 0.5 * self.platform_height:
             self.failed = True
             return _command(0.0, 0.0, 1.0, 0.0)
         pose = pose_from_landmarks(obs, self.platform_center, self.charger_center)
@@ -494,7 +534,7 @@ class ApproachGoal:
         return self.succeeded or self.failed or self.steps >= STEP_TIMEOUT
 
 
-class PushBall:
+class PushBall(MapSkill):
     """Push a ball along the floor towards the platform (lift down).
 
     Phases: ``retreat`` -- back off 1.2 s so the ball leaves the mouth; ``behind`` -- from
@@ -540,20 +580,18 @@ class PushBall:
     pull_steps = 60
     """Longest pull (control steps; 6 s at 0.3 m/s, about 1.8 m)."""
 
-    def __init__(
-        self,
-        platform_center: Sequence[float] = PLATFORM_CENTER,
-        charger_center: Sequence[float] = CHARGER_CENTER,
-    ):
-        self.platform_center = tuple(platform_center)
-        self.charger_center = tuple(charger_center)
-        self._eye = ApproachBall(platform_center, charger_center)
-        self.start(None)
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._eye = ApproachBall(*args, **kwargs)
+        super().__init__(*args, **kwargs)
+        self._goal_error = arena_errors(
+            Arena(platform_size=self.platform_size, platform_height=self.platform_height)
+        )["approach_goal"]
 
     def error(self, obs: Observation) -> float:
         """Approach-goal distance and bearing (no held-ball term: nothing is lifted)."""
         return float(
-            approach_goal_error(obs) - NOT_HELD_PENALTY * (obs.h_b < 0.5 * PLATFORM_HEIGHT)
+            self._goal_error(obs)
+            - NOT_HELD_PENALTY * (obs.h_b < 0.5 * self.platform_height)
         )
 
     def start(self, obs: Observation | None) -> None:
@@ -606,7 +644,7 @@ class PushBall:
         b = self._ball
         u = np.asarray(self.platform_center, dtype=float) - b
         u /= max(float(np.linalg.norm(u)), 1e-6)
-        lim = 0.5 * FIELD_SIZE - 0.45
+        lim = 0.5 * self.field_size - 0.45
         if self._phase == "retreat":
             if self._phase_steps >= 12:
                 self._next("behind")
@@ -671,9 +709,9 @@ class PushBall:
             b = self._ball
             u = np.asarray(self.platform_center, dtype=float) - b
             u /= max(float(np.linalg.norm(u)), 1e-6)
-            free = self._excess(b, u, 0.5 * FIELD_SIZE - 0.45) < -self.pull_margin
+            free = self._excess(b, u, 0.5 * self.field_size - 0.45) < -self.pull_margin
             rear = pose[:2] - 0.6 * np.array([math.cos(pose[2]), math.sin(pose[2])])
-            blocked = float(np.max(np.abs(rear))) > 0.5 * FIELD_SIZE - 0.1
+            blocked = float(np.max(np.abs(rear))) > 0.5 * self.field_size - 0.1
             if free or blocked or self._phase_steps > self.pull_steps:
                 self._next("wall_release")
                 return _command(0.0, 0.0, 0.0, 0.0)
@@ -739,17 +777,6 @@ class PlatformApproach(ApproachGoal):
 
     name = "approach_goal"
 
-    def __init__(self, *args: object, platform_height: float = PLATFORM_HEIGHT,
-                 **kwargs: object) -> None:
-        super().__init__(*args, **kwargs)
-        self._error = arena_errors(
-            Arena(platform_size=self.platform_size, platform_height=platform_height)
-        )["approach_goal"]
-
-    def error(self, obs: Observation) -> float:
-        """The approach-goal error of this platform's size and height (:func:`arena_errors`)."""
-        return self._error(obs)
-
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:  # noqa: D102
         cmd = super().act(dataclasses.replace(obs, h_b=max(obs.h_b, LIFT_TARGET)), actuators)
         if self._phase not in ("stage", "align", "drive") or (
@@ -787,7 +814,7 @@ class HoldingApproach(PlatformApproach):
     def start(self, obs: Observation | None) -> None:
         """Choose the mode from the gripper's load, then start."""
         super().start(obs)
-        self.holding = obs is not None and obs.h_b >= 0.5 * PLATFORM_HEIGHT
+        self.holding = obs is not None and obs.h_b >= 0.5 * self.platform_height
 
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
         """Command (4,) of the current phase."""

@@ -27,6 +27,8 @@ from scipy.spatial.distance import pdist
 from sklearn.decomposition import PCA
 from sklearn.preprocessing import PolynomialFeatures, StandardScaler
 
+from sporadic._arrays import Size
+
 from .traces import Traces
 
 __all__ = [
@@ -430,10 +432,7 @@ class SituationPCA:
             pca.explained_variance_ratio_.copy(),
         )
 
-    @property
-    def n_components(self) -> int:
-        """Number of kept components ``k``."""
-        return int(self.components.shape[0])
+    n_components = Size("components", 0, "Number of kept components ``k``.")
 
     def transform(self, S: np.ndarray) -> np.ndarray:
         """Situations (M, D) -> PCA coordinates (M, k)."""

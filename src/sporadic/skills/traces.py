@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from sporadic._arrays import Size
+
 __all__ = ["ACTION_KINDS", "Trace", "Traces", "make_traces"]
 
 #: How a trace's action ``A`` turns into the actuator command held during the trace:
@@ -177,20 +179,9 @@ class Traces:
         return names
 
     # ------------------------------------------------------------------ views
-    @property
-    def n_traces(self) -> int:
-        """Number of traces ``N``."""
-        return int(self.lengths.shape[0])
-
-    @property
-    def n_act(self) -> int:
-        """Number of actuators."""
-        return int(self.A.shape[1])
-
-    @property
-    def n_obs(self) -> int:
-        """Number of perception dimensions."""
-        return int(self.O.shape[1])
+    n_traces = Size("lengths", 0, "Number of traces ``N``.")
+    n_act = Size("A", 1, "Number of actuators.")
+    n_obs = Size("O", 1, "Number of perception dimensions.")
 
     def __len__(self) -> int:
         return self.n_traces

@@ -16,6 +16,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
+from sporadic._checks import check_id
+
 __all__ = ["AbstractionEvent", "EVENT_KINDS", "NearestNeighbourAbstraction"]
 
 #: Kinds of :class:`AbstractionEvent`.
@@ -377,14 +379,9 @@ class NearestNeighbourAbstraction:
 
     # ------------------------------------------------------------------ changes
     def _check_region(self, region: object, name: str) -> int:
-        if isinstance(region, bool) or not isinstance(region, int | np.integer):
-            raise TypeError(f"{name}: expected an int region id; got {type(region).__name__}")
-        if not 0 <= region < self.n_regions_:
-            raise ValueError(
-                f"{name}: unknown region {region}; the abstraction has "
-                f"{self.n_regions_} regions (0..{self.n_regions_ - 1})"
-            )
-        return int(region)
+        n = self.n_regions_
+        return check_id(name, region, n, "region", lambda: (
+            f"unknown region {region}; the abstraction has {n} regions (0..{n - 1})"))
 
     def _bump(self, event_kw: dict) -> AbstractionEvent:
         self._s.version += 1

@@ -90,6 +90,7 @@ from typing import Any
 
 import numpy as np
 
+from sporadic._checks import check_id
 from sporadic.rng import check_random_state
 from sporadic.skills.base import Skill
 from sporadic.strategy import _steplog
@@ -812,14 +813,10 @@ class Agent:
         return np.array([float(s.error(obs)) for s in self.skills])
 
     def _check_skill_id(self, skill: object) -> int:
-        if isinstance(skill, bool) or not isinstance(skill, int | np.integer):
-            raise TypeError(f"skill: expected an int skill id; got {type(skill).__name__}")
-        if not 0 <= skill < self.n_skills:
-            raise ValueError(
-                f"skill: unknown skill id {skill}; the agent has {self.n_skills} skills "
-                f"{self.skill_names} (ids 0..{self.n_skills - 1}); add_skill() adds one"
-            )
-        return int(skill)
+        n = self.n_skills
+        return check_id("skill", skill, n, "skill", lambda: (
+            f"unknown skill id {skill}; the agent has {n} skills {self.skill_names} (ids "
+            f"0..{n - 1}); add_skill() adds one"))
 
     # ------------------------------------------------------------------ growing
     def add_skill(self, skill: Skill) -> int:

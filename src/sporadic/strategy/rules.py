@@ -31,7 +31,7 @@ The rules an :class:`~sporadic.strategy.Agent` lives by, apart from the agent:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -106,6 +106,15 @@ def ball_edge_gaps(world: World) -> np.ndarray:
     return np.maximum(world.arena.platform_gaps(world.ball_positions()[:, :2]) - BALL_RADIUS, 0.0)
 
 
+def _check_numbers(rule: object, names: Sequence[str], ok: Callable[[float], bool],
+                   expected: str) -> None:
+    """Raise unless every field ``names`` of ``rule`` is a number for which ``ok`` holds."""
+    for name in names:
+        v = getattr(rule, name)
+        if not (isinstance(v, int | float) and ok(v)):
+            raise ValueError(f"{type(rule).__name__}.{name}: expected {expected}; got {v!r}")
+
+
 @dataclass(frozen=True)
 class RewardRule:
     """Rewards per drive of one control step (see the module docstring).
@@ -139,10 +148,8 @@ class RewardRule:
     edge_reach: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("delivery", "edge", "edge_gap", "low_battery_cost", "empty_penalty"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"RewardRule.{name}: expected a finite number >= 0; got {v!r}")
+        _check_numbers(self, ("delivery", "edge", "edge_gap", "low_battery_cost", "empty_penalty"),
+                       lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0")
         r = self.edge_reach
         if r is not None and not (isinstance(r, int | float) and math.isfinite(r) and r > 0):
             raise ValueError(f"RewardRule.edge_reach: expected None or metres > 0; got {r!r}")
@@ -206,19 +213,15 @@ class ExplorationRule:
     optimism_visits: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("epsilon", "epsilon_min", "optimism"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
-                raise ValueError(f"ExplorationRule.{name}: expected a probability; got {v!r}")
+        _check_numbers(self, ("epsilon", "epsilon_min", "optimism"), lambda v: 0.0 <= v <= 1.0,
+                       "a probability")
         if self.epsilon_min > self.epsilon:
             raise ValueError(
                 f"ExplorationRule: epsilon_min ({self.epsilon_min}) must not exceed "
                 f"epsilon ({self.epsilon})"
             )
-        for name in ("epsilon_time", "optimism_time"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and v > 0 and math.isfinite(v)):
-                raise ValueError(f"ExplorationRule.{name}: expected seconds > 0; got {v!r}")
+        _check_numbers(self, ("epsilon_time", "optimism_time"),
+                       lambda v: v > 0 and math.isfinite(v), "seconds > 0")
         if not self.optimism_visits >= 0:
             raise ValueError(
                 f"ExplorationRule.optimism_visits: expected >= 0; got {self.optimism_visits!r}"

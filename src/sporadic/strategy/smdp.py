@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from sporadic._checks import check_id
 from sporadic.strategy.abstraction import NearestNeighbourAbstraction
 
 __all__ = ["SOURCES", "ExperienceLog", "SMDPModel"]
@@ -391,14 +392,10 @@ class SMDPModel:
         self._check_fitted()
         self.update()
         ab = self.abstraction_
+        n = ab.n_regions_
         for name, r in (("s_from", s_from), ("s_to", s_to)):
-            if isinstance(r, bool) or not isinstance(r, int | np.integer):
-                raise TypeError(f"{name}: expected an int region id; got {type(r).__name__}")
-            if not 0 <= r < ab.n_regions_:
-                raise ValueError(
-                    f"{name}: unknown region {r}; there are {ab.n_regions_} "
-                    f"regions (0..{ab.n_regions_ - 1})"
-                )
+            check_id(name, r, n, "region", lambda r=r: (
+                f"unknown region {r}; there are {n} regions (0..{n - 1})"))
         self._check_action(action)
         self.log_.append(
             ab.representative(int(s_from)),
@@ -412,15 +409,10 @@ class SMDPModel:
         self.update()
 
     def _check_action(self, action: object) -> int:
-        if isinstance(action, bool) or not isinstance(action, int | np.integer):
-            raise TypeError(f"action: expected an int skill id; got {type(action).__name__}")
-        if not 0 <= action < self.n_actions_:
-            raise ValueError(
-                f"action: skill {action} does not exist; the model has "
-                f"{self.n_actions_} skills (0..{self.n_actions_ - 1}); call "
-                f"add_action() to add one"
-            )
-        return int(action)
+        n = self.n_actions_
+        return check_id("action", action, n, "skill", lambda: (
+            f"skill {action} does not exist; the model has {n} skills (0..{n - 1}); call "
+            "add_action() to add one"))
 
     # ------------------------------------------------------------------ estimates
     @property

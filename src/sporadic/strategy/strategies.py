@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sporadic._checks import check_id
 from sporadic.strategy.abstraction import AbstractionEvent, NearestNeighbourAbstraction
 from sporadic.strategy.adapt import SplitMergeRules
 from sporadic.strategy.smdp import ExperienceLog, SMDPModel
@@ -156,13 +157,9 @@ class DriveStrategies:
         """
         self._check_fitted()
         S = self.values_.shape[1]
-        if isinstance(region, bool) or not isinstance(region, int | np.integer):
-            raise TypeError(f"region: expected an int region id; got {type(region).__name__}")
-        if not 0 <= region < S:
-            raise ValueError(
-                f"region: unknown region {region}; the strategies know {S} "
-                f"regions (0..{S - 1}); replan after the abstraction changed"
-            )
+        check_id("region", region, S, "region", lambda: (
+            f"unknown region {region}; the strategies know {S} regions (0..{S - 1}); replan "
+            "after the abstraction changed"))
         m = np.asarray(motivations, dtype=np.float64)
         if m.shape != (self.n_drives,) or not np.all(np.isfinite(m)) or m.min() < 0:
             raise ValueError(
@@ -250,13 +247,9 @@ class StrategyLayer:
     ) -> None:
         """Log one skill execution (and extend the regions by novel observations)."""
         n_sk = getattr(self.model, "n_actions_", self.model.n_actions)
-        if isinstance(skill, bool) or not isinstance(skill, int | np.integer):
-            raise TypeError(f"skill: expected an int skill id; got {type(skill).__name__}")
-        if not 0 <= skill < n_sk:
-            raise ValueError(
-                f"skill: skill {skill} does not exist; there are {n_sk} skills "
-                f"(0..{n_sk - 1}); call add_skill() first"
-            )
+        check_id("skill", skill, n_sk, "skill", lambda: (
+            f"skill {skill} does not exist; there are {n_sk} skills (0..{n_sk - 1}); call "
+            "add_skill() first"))
         self.log.append(obs_from, skill, obs_to, rewards, duration, weight=weight, source=source)
         if self.extend_on_record:
             self.abstraction.extend(

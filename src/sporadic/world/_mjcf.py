@@ -169,6 +169,27 @@ def _f(values: Sequence[float]) -> str:
     return " ".join(f"{v:.6g}" for v in values)
 
 
+def _wheel_xml(r: str, side: str, y: float) -> str:
+    """One drive wheel of robot ``r`` on ``side`` ("l" or "r") at lateral offset ``y``."""
+    return f"""      <body name="{r}_wheel_{side}" pos="0 {y:.6g} {WHEEL_RADIUS}">
+        <joint name="{r}_wheel_{side}_joint" type="hinge" axis="0 1 0" damping="0.01"/>
+        <geom class="wheel_col" type="sphere" size="{WHEEL_RADIUS}" mass="{WHEEL_MASS}"/>
+        <geom class="visual" type="cylinder" size="{WHEEL_RADIUS} {0.5 * WHEEL_WIDTH}"
+              zaxis="0 1 0" rgba="0.05 0.05 0.05 1"/>
+      </body>"""
+
+
+def _paddle_xml(r: str, side: str, y: float, z: float, axis: str) -> str:
+    """One gripper paddle of robot ``r``, closing along ``axis``."""
+    x = 0.5 * PADDLE_LENGTH
+    return f"""        <body name="{r}_paddle_{side}" pos="{x:.6g} {y:.6g} {z:.6g}">
+          <joint name="{r}_paddle_{side}_joint" type="slide" axis="{axis}"
+                 range="0 {PADDLE_TRAVEL}" damping="{PADDLE_DAMPING}"/>
+          <geom name="{r}_paddle_{side}_geom" class="paddle" type="box"
+                size="{0.5 * PADDLE_LENGTH:.6g} {0.5 * PADDLE_THICKNESS:.6g} {PADDLE_HALF_HEIGHT}"/>
+        </body>"""
+
+
 def _robot_xml(i: int, x: float, y: float) -> str:
     """One robot: chassis with free joint, wheels, caster, skid, ballast, gripper, camera."""
     r = f"robot{i}"
@@ -203,18 +224,8 @@ def _robot_xml(i: int, x: float, y: float) -> str:
               fovy="{CAMERA_FOVY:.8g}"/>
       <site name="{r}_grip" pos="{GRIP_X + BALL_RADIUS:.6g} 0 {ball_z:.6g}" size="0.01"
             group="4"/>
-      <body name="{r}_wheel_l" pos="0 {y_wheel:.6g} {WHEEL_RADIUS}">
-        <joint name="{r}_wheel_l_joint" type="hinge" axis="0 1 0" damping="0.01"/>
-        <geom class="wheel_col" type="sphere" size="{WHEEL_RADIUS}" mass="{WHEEL_MASS}"/>
-        <geom class="visual" type="cylinder" size="{WHEEL_RADIUS} {0.5 * WHEEL_WIDTH}"
-              zaxis="0 1 0" rgba="0.05 0.05 0.05 1"/>
-      </body>
-      <body name="{r}_wheel_r" pos="0 {-y_wheel:.6g} {WHEEL_RADIUS}">
-        <joint name="{r}_wheel_r_joint" type="hinge" axis="0 1 0" damping="0.01"/>
-        <geom class="wheel_col" type="sphere" size="{WHEEL_RADIUS}" mass="{WHEEL_MASS}"/>
-        <geom class="visual" type="cylinder" size="{WHEEL_RADIUS} {0.5 * WHEEL_WIDTH}"
-              zaxis="0 1 0" rgba="0.05 0.05 0.05 1"/>
-      </body>
+{_wheel_xml(r, "l", y_wheel)}
+{_wheel_xml(r, "r", -y_wheel)}
       <body name="{r}_carriage" pos="{GRIPPER_X} 0 0">
         <joint name="{r}_lift_joint" type="slide" axis="0 0 1" range="0 {LIFT_TRAVEL}"
                damping="{LIFT_DAMPING}"/>
@@ -223,18 +234,8 @@ def _robot_xml(i: int, x: float, y: float) -> str:
               size="{0.5 * PLATE_THICKNESS:.6g} 0.13 {PLATE_HALF_HEIGHT}" mass="0.3"/>
         <geom class="visual" type="box" pos="{0.5 * PLATE_THICKNESS:.6g} 0 {ball_z + 0.075:.6g}"
               size="{0.5 * PLATE_THICKNESS:.6g} 0.18 0.012" rgba="0.15 0.15 0.15 1"/>
-        <body name="{r}_paddle_l" pos="{0.5 * PADDLE_LENGTH:.6g} {paddle_y:.6g} {ball_z:.6g}">
-          <joint name="{r}_paddle_l_joint" type="slide" axis="0 -1 0"
-                 range="0 {PADDLE_TRAVEL}" damping="{PADDLE_DAMPING}"/>
-          <geom name="{r}_paddle_l_geom" class="paddle" type="box"
-                size="{0.5 * PADDLE_LENGTH:.6g} {0.5 * PADDLE_THICKNESS:.6g} {PADDLE_HALF_HEIGHT}"/>
-        </body>
-        <body name="{r}_paddle_r" pos="{0.5 * PADDLE_LENGTH:.6g} {-paddle_y:.6g} {ball_z:.6g}">
-          <joint name="{r}_paddle_r_joint" type="slide" axis="0 1 0"
-                 range="0 {PADDLE_TRAVEL}" damping="{PADDLE_DAMPING}"/>
-          <geom name="{r}_paddle_r_geom" class="paddle" type="box"
-                size="{0.5 * PADDLE_LENGTH:.6g} {0.5 * PADDLE_THICKNESS:.6g} {PADDLE_HALF_HEIGHT}"/>
-        </body>
+{_paddle_xml(r, "l", paddle_y, ball_z, "0 -1 0")}
+{_paddle_xml(r, "r", -paddle_y, ball_z, "0 1 0")}
       </body>
     </body>"""
 

@@ -79,6 +79,11 @@ def _obs_vector(obs: Observation, actuators: np.ndarray, space: spaces.Box) -> n
     return np.clip(vec, space.low, space.high)
 
 
+def _check_render_mode(render_mode: str | None, modes: list[str]) -> None:
+    if render_mode is not None and render_mode not in modes:
+        raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
+
+
 def _check_action(action: Any, space: spaces.Box, who: str) -> np.ndarray:
     try:
         a = np.asarray(action, dtype=float)
@@ -214,11 +219,7 @@ class BallToPlatformEnv(gym.Env):
         render_width: int = 640,
         render_height: int = 480,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
+        _check_render_mode(render_mode, self.metadata["render_modes"])
         if not (np.isfinite(shaping) and shaping >= 0.0):
             raise ValueError(f"shaping must be a finite weight >= 0, got {shaping}")
         cfg = world_config if world_config is not None else WorldConfig()
@@ -346,11 +347,7 @@ class BallToPlatformParallelEnv(ParallelEnv):
         render_width: int = 640,
         render_height: int = 480,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
+        _check_render_mode(render_mode, self.metadata["render_modes"])
         if isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or max_cycles < 1:
             raise ValueError(f"max_cycles must be an int >= 1, got {max_cycles!r}")
         cfg = world_config if world_config is not None else WorldConfig(

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
+from sporadic._arrays import Size
 from sporadic.world.perception import wrap_angle
 from sporadic.world.sight import sight_matrix
 
@@ -160,10 +161,7 @@ class ObservedEpisode:
     def __len__(self) -> int:
         return int(self.times.shape[0])
 
-    @property
-    def n_balls(self) -> int:
-        """Number of balls."""
-        return int(self.balls.shape[1])
+    n_balls = Size("balls", 1, "Number of balls.")
 
     @property
     def visible_fraction(self) -> float:

@@ -51,6 +51,8 @@ from typing import Any
 
 import numpy as np
 
+from sporadic._arrays import Size
+
 __all__ = [
     "FORMAT_NAME",
     "FORMAT_VERSION",
@@ -174,15 +176,8 @@ class Episode:
     def __len__(self) -> int:
         return int(self.times.shape[0])
 
-    @property
-    def n_robots(self) -> int:
-        """Number of robots R."""
-        return int(self.robot_pose.shape[1])
-
-    @property
-    def n_balls(self) -> int:
-        """Number of balls B."""
-        return int(self.balls.shape[1])
+    n_robots = Size("robot_pose", 1, "Number of robots R.")
+    n_balls = Size("balls", 1, "Number of balls B.")
 
     @property
     def drive_names(self) -> tuple[str, ...]:

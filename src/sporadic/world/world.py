@@ -29,7 +29,7 @@ pitch exceeds :data:`TIP_ANGLE` is reported in ``StepReport.tipped`` at every st
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import mujoco
 import numpy as np
@@ -105,6 +105,10 @@ class SimulationDiverged(RuntimeError):
     """MuJoCo raised a warning (bad qacc, contact buffer full, ...): the state is invalid."""
 
 
+_ARENA_FIELDS = tuple(f.name for f in fields(Arena))
+"""The fields of :class:`WorldConfig` that are its :class:`Arena` (same names)."""
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """Configuration of a :class:`World`. No seed: seeds go to :meth:`World.reset`."""
@@ -168,14 +172,7 @@ class WorldConfig:
     @property
     def arena(self) -> Arena:
         """The field, platform and charger of this world, with their named queries."""
-        return Arena(
-            field_size=self.field_size,
-            platform_center=self.platform_center,
-            platform_size=self.platform_size,
-            platform_height=self.platform_height,
-            charger_center=self.charger_center,
-            charger_radius=self.charger_radius,
-        )
+        return Arena(**{name: getattr(self, name) for name in _ARENA_FIELDS})
 
     @classmethod
     def in_arena(cls, arena: Arena | None, **kwargs) -> WorldConfig:
@@ -189,15 +186,7 @@ class WorldConfig:
         a = arena if arena is not None else Arena()
         if not isinstance(a, Arena):
             raise TypeError(f"arena must be an Arena or None, got {type(a).__name__}")
-        return cls(
-            field_size=a.field_size,
-            platform_center=a.platform_center,
-            platform_size=a.platform_size,
-            platform_height=a.platform_height,
-            charger_center=a.charger_center,
-            charger_radius=a.charger_radius,
-            **kwargs,
-        )
+        return cls(**{name: getattr(a, name) for name in _ARENA_FIELDS}, **kwargs)
 
 
 @dataclass(frozen=True)
