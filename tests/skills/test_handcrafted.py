@@ -97,3 +97,26 @@ def test_holding_approach_carries_a_held_ball_and_rests_otherwise():
     cmd = sk.act(_held_obs(0.0), np.array([0.0, 0.0, 1.0, 0.0]))
     assert cmd[2] == 1.0 and cmd[3] == 0.0  # gripper at rest
     assert sk.name == "approach_goal"
+
+
+def test_the_map_skills_take_the_arena_they_run_in():
+    from sporadic.experiments.guided import GuidedConfig
+    from sporadic.skills.demonstrators import ScriptedDemonstrator
+    from sporadic.world import Arena, WorldConfig
+
+    arena = Arena(platform_center=(-2.0, 2.0), platform_height=0.2, field_size=8.0)
+    sk = HoldingApproach.from_arena(arena)
+    assert (sk.platform_center, sk.platform_height, sk.field_size) == ((-2.0, 2.0), 0.2, 8.0)
+    sk.start(_held_obs(0.12))  # above half this platform's height, below the default's
+    assert sk.holding
+    default = HoldingApproach()
+    default.start(_held_obs(0.12))
+    assert not default.holding
+    push = PushBall.from_arena(arena)
+    # no held-ball term with this platform's height either (nothing is lifted)
+    assert push.error(_held_obs(0.12)) == pytest.approx(push.error(_held_obs(0.0)))
+    demo = ScriptedDemonstrator.from_world(World(WorldConfig.in_arena(arena)))
+    assert {s.platform_center for s in (demo.skills["approach_ball"],
+                                       demo.skills["approach_goal"])} == {(-2.0, 2.0)}
+    assert demo.skills["approach_goal"].field_size == 8.0
+    assert GuidedConfig(arena=arena).paper().arena == arena

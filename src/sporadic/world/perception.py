@@ -208,14 +208,7 @@ class PinholeCamera:
     def project(
         self, points_world: np.ndarray, cam_pose: tuple[np.ndarray, np.ndarray]
     ) -> np.ndarray:
-        """Normalised image coordinates of world points.
-
-        Parameters
-        ----------
-        points_world : ndarray of shape (N, 3)
-            World points.
-        cam_pose : (pos (3,), mat (3, 3))
-            Camera pose, MuJoCo convention.
+        """Normalised image coordinates of world points (arguments as :meth:`to_camera`).
 
         Returns
         -------
