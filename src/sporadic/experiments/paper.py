@@ -118,6 +118,7 @@ from sporadic.world import (
     World,
     WorldConfig,
 )
+from sporadic.world.observer import lose_bursts
 from sporadic.world.perception import robot_camera_pose
 
 __all__ = [
@@ -491,41 +492,6 @@ def train_imitator(
 
 
 # --------------------------------------------------------------------------- observing
-
-
-def lose_bursts(
-    observed: ObservedEpisode,
-    fraction: float,
-    burst_seconds: tuple[float, float],
-    rng: np.random.Generator,
-) -> ObservedEpisode:
-    """``observed`` with bursts of frames lost (unseen), until ``fraction`` of them are.
-
-    Bursts of a length uniform in ``burst_seconds`` start at uniformly drawn frames (they may
-    overlap and merge) until at least ``fraction`` of all frames are lost; lost frames get
-    ``visible = False`` and zero values, as a gap in sight does.
-    """
-    if not 0.0 <= fraction < 1.0:
-        raise ValueError(f"lost_fraction must lie in [0, 1); got {fraction!r}")
-    lo, hi = (float(x) for x in burst_seconds)
-    if not 0.0 < lo <= hi:
-        raise ValueError(f"burst_seconds must be (lo, hi) with 0 < lo <= hi; got {burst_seconds}")
-    n = len(observed)
-    lost = np.zeros(n, dtype=bool)
-    if fraction <= 0.0 or n < 2:
-        return observed
-    dt = float(np.median(np.diff(observed.times)))
-    while lost.mean() < fraction:
-        length = max(1, int(round(rng.uniform(lo, hi) / dt)))
-        start = int(rng.integers(0, n))
-        lost[start:start + length] = True
-    vis = observed.visible & ~lost
-    return dataclasses.replace(
-        observed, visible=vis,
-        pose=np.where(vis[:, None], observed.pose, 0.0),
-        balls=np.where(vis[:, None, None], observed.balls, 0.0),
-        wellbeing=np.where(vis, observed.wellbeing, 0.0),
-    )
 
 
 @dataclass(frozen=True)

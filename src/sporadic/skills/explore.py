@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from sporadic.rng import check_random_state
 from sporadic.skills.errors import (
     WAY_FIELDS,
     approach_ball_error,
@@ -70,14 +71,6 @@ GRIP_CENTRED = 0.12
 def ball_grippable(obs: Any) -> bool:
     """The ball is centred and at gripping size (in view, ``w_b >= 0.47``, ``|x_b| <= 0.12``)."""
     return bool(obs.ball_in_view and obs.w_b >= GRIP_WIDTH and abs(obs.x_b) <= GRIP_CENTRED)
-
-
-def _rng(seed: int | np.random.Generator | None) -> np.random.Generator:
-    if isinstance(seed, np.random.Generator):
-        return seed
-    if seed is None or isinstance(seed, int | np.integer):
-        return np.random.default_rng(seed)
-    raise TypeError(f"rng must be an int, a numpy Generator or None; got {type(seed).__name__}")
 
 
 # ---------------------------------------------------------------- starting situations
@@ -251,7 +244,7 @@ def explore(
     h0, h1 = config.hold
     if not 0 < h0 <= h1:
         raise ValueError(f"hold must be a range 0 < low <= high (s); got {config.hold}")
-    gen = _rng(rng)
+    gen = check_random_state(rng, "rng")
     dt = world.config.control_dt
     n_robots = world.config.n_robots
     A_list: list[np.ndarray] = []
@@ -394,7 +387,7 @@ def _learn(
     learner_kwargs: dict[str, Any],
 ) -> LearnedResult:
     world = World() if world is None else world
-    gen = _rng(rng)
+    gen = check_random_state(rng, "rng")
     t0 = time.perf_counter()
     traces = explore(world, n_traces, config=config, rng=gen, progress=progress)
     t1 = time.perf_counter()
@@ -612,7 +605,7 @@ def reach_charger(
         raise ValueError(f"n must be a positive integer; got {n}")
     if starts not in REACH_STARTS:
         raise ValueError(f"starts must be one of {REACH_STARTS}; got {starts!r}")
-    gen = _rng(rng)
+    gen = check_random_state(rng, "rng")
     charger = np.asarray(world.config.charger_center, dtype=float)
     succ, times, reasons, poses = [], [], [], []
     for _ in range(int(n)):

@@ -14,6 +14,7 @@ every step is visible, still with noise.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -22,6 +23,7 @@ import mujoco
 import numpy as np
 
 from sporadic._arrays import Size
+from sporadic.rng import check_random_state
 from sporadic.world.perception import wrap_angle
 from sporadic.world.sight import sight_matrix
 
@@ -32,17 +34,10 @@ __all__ = [
     "ObservedEpisode",
     "Observer",
     "ObserverConfig",
+    "lose_bursts",
     "observe_episode",
     "target_visible",
 ]
-
-
-def _as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
-    if isinstance(seed, np.random.Generator):
-        return seed
-    if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool)):
-        return np.random.default_rng(seed)
-    raise TypeError(f"seed must be an int, a numpy Generator or None, got {type(seed)!r}")
 
 
 @dataclass(frozen=True)
@@ -170,6 +165,41 @@ class ObservedEpisode:
 
 
 # --------------------------------------------------------------------------- geometry
+def lose_bursts(
+    observed: ObservedEpisode,
+    fraction: float,
+    burst_seconds: tuple[float, float],
+    rng: np.random.Generator,
+) -> ObservedEpisode:
+    """``observed`` with bursts of frames lost (unseen), until ``fraction`` of them are.
+
+    Bursts of a length uniform in ``burst_seconds`` start at uniformly drawn frames (they may
+    overlap and merge) until at least ``fraction`` of all frames are lost; lost frames get
+    ``visible = False`` and zero values, as a gap in sight does.
+    """
+    if not 0.0 <= fraction < 1.0:
+        raise ValueError(f"lost_fraction must lie in [0, 1); got {fraction!r}")
+    lo, hi = (float(x) for x in burst_seconds)
+    if not 0.0 < lo <= hi:
+        raise ValueError(f"burst_seconds must be (lo, hi) with 0 < lo <= hi; got {burst_seconds}")
+    n = len(observed)
+    lost = np.zeros(n, dtype=bool)
+    if fraction <= 0.0 or n < 2:
+        return observed
+    dt = float(np.median(np.diff(observed.times)))
+    while lost.mean() < fraction:
+        length = max(1, int(round(rng.uniform(lo, hi) / dt)))
+        start = int(rng.integers(0, n))
+        lost[start:start + length] = True
+    vis = observed.visible & ~lost
+    return dataclasses.replace(
+        observed, visible=vis,
+        pose=np.where(vis[:, None], observed.pose, 0.0),
+        balls=np.where(vis[:, None, None], observed.balls, 0.0),
+        wellbeing=np.where(vis, observed.wellbeing, 0.0),
+    )
+
+
 def _body_id(model: mujoco.MjModel, name: str) -> int:
     bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
     if bid < 0:
@@ -269,7 +299,7 @@ class Observer:
         if self.observer is not None and self.observer == self.target:
             raise ValueError(f"observer and target must differ, both are {self.target}")
         self.config = config or ObserverConfig()
-        self._rng = _as_generator(seed)
+        self._rng = check_random_state(seed)
         self._times: list[float] = []
         self._visible: list[bool] = []
         self._pose: list[np.ndarray] = []

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, fields
 import mujoco
 import numpy as np
 
+from sporadic.rng import check_random_state
 from sporadic.world import _mjcf
 from sporadic.world._mjcf import (
     BALL_RADIUS,
@@ -225,14 +226,6 @@ class StepReport:
         return bool(self.tipped.any())
 
 
-def _as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
-    if isinstance(seed, np.random.Generator):
-        return seed
-    if seed is None or isinstance(seed, int | np.integer):
-        return np.random.default_rng(seed)
-    raise TypeError(f"seed must be an int, a numpy Generator or None, got {type(seed).__name__}")
-
-
 class World:
     """Walled field, platform, charger, balls and Pioneer-like robots in MuJoCo.
 
@@ -368,7 +361,7 @@ class World:
         ball_positions : array-like of shape (n_balls, 2) or (n_balls, 3) or None
             Ball centres; with 2 columns the ball rests on the floor. None draws them.
         """
-        rng = _as_generator(seed)
+        rng = check_random_state(seed)
         poses = self._check_poses(robot_poses) if robot_poses is not None else None
         balls = self._check_balls(ball_positions) if ball_positions is not None else None
         if poses is None:
