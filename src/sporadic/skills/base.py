@@ -7,6 +7,7 @@ is done: its goal is reached or its error stopped improving.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -54,3 +55,23 @@ class Skill(Protocol):
     def done(self, obs: Observation) -> bool:
         """Whether the skill has finished."""
         ...
+
+
+@dataclass(frozen=True)
+class Trials:
+    """Repeated runs or episodes of a skill or an agent: which succeeded, how long each took.
+
+    The outcomes of :func:`~sporadic.skills.reach_charger`,
+    :func:`~sporadic.strategy.edge_trials` and :func:`~sporadic.strategy.delivery_trials`
+    add what else they record.
+    """
+
+    success: np.ndarray
+    """Whether each succeeded, bool (n,) (what success is: the subclass says)."""
+    time: np.ndarray
+    """Simulated seconds until it succeeded, or until it stopped, (n,)."""
+
+    @property
+    def rate(self) -> float:
+        """Fraction of successes (0.0 without any)."""
+        return float(self.success.mean()) if self.success.size else 0.0

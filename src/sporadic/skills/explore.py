@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from sporadic.rng import check_random_state
+from sporadic.skills.base import Trials
 from sporadic.skills.errors import (
     WAY_FIELDS,
     approach_ball_error,
@@ -549,22 +550,16 @@ REACH_STARTS = ("random", "behind_platform")
 
 
 @dataclass(frozen=True)
-class Reach:
-    """Outcome of :func:`reach_charger`, one entry per start."""
+class Reach(Trials):
+    """Outcome of :func:`reach_charger`, one entry per start.
 
-    success: np.ndarray
-    """Whether the robot's centre came within ``dock_radius`` of the charger's, (n,)."""
-    time: np.ndarray
-    """Simulated seconds until then, or until the run ended, (n,)."""
+    ``success``: the robot's centre came within ``dock_radius`` of the charger's.
+    """
+
     reason: list[str]
     """How each run ended (:attr:`Execution.reason`)."""
     starts: np.ndarray
     """Starting pose (x, y, yaw) of each run, (n, 3)."""
-
-    @property
-    def rate(self) -> float:
-        """Fraction of runs that reached the spot."""
-        return float(self.success.mean()) if self.success.size else 0.0
 
 
 def reach_charger(

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sporadic.rng import check_random_state
-from sporadic.skills.base import Skill
+from sporadic.skills.base import Skill, Trials
 from sporadic.strategy._steplog import run_arrays
 from sporadic.strategy.agent import Agent, idle_commands
 from sporadic.strategy.rules import DELIVERY_TASK, EDGE_TASK, END_REASONS, Task
@@ -449,7 +449,7 @@ class _Progress:
 
 # ---------------------------------------------------------------------- evaluation
 @dataclass(frozen=True)
-class EdgeTrials:
+class EdgeTrials(Trials):
     """Outcome of :func:`edge_trials`.
 
     Attributes
@@ -464,15 +464,8 @@ class EdgeTrials:
         The skills run in each episode, in order.
     """
 
-    success: np.ndarray
-    time: np.ndarray
     end: list[str]
     skills: list[list[str]] = field(default_factory=list)
-
-    @property
-    def rate(self) -> float:
-        """Fraction of successful episodes."""
-        return float(self.success.mean()) if self.success.size else 0.0
 
 
 def edge_trials(
@@ -600,7 +593,7 @@ def live(
 
 # ---------------------------------------------------------------------- the delivery task
 @dataclass(frozen=True)
-class DeliveryTrials:
+class DeliveryTrials(Trials):
     """Outcome of :func:`delivery_trials`.
 
     Attributes
@@ -613,14 +606,7 @@ class DeliveryTrials:
         The skills run in each episode, in order.
     """
 
-    success: np.ndarray
-    time: np.ndarray
     skills: list[list[str]]
-
-    @property
-    def rate(self) -> float:
-        """Fraction of successful episodes."""
-        return float(self.success.mean()) if self.success.size else 0.0
 
 
 def delivery_trials(
