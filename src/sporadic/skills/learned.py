@@ -169,18 +169,13 @@ class LearnedSkill:
     # ------------------------------------------------------------- construction
     @classmethod
     def from_learner(
-        cls,
-        learner: Any,
-        *,
-        name: str,
-        error: Callable[[Any], float],
-        goal_error: float | None = None,
-        patience: int = 10,
-        min_delta: float = 0.0,
-        clip: bool = True,
-        error_name: str | None = None,
+        cls, learner: Any, *, name: str, error: Callable[[Any], float], **stopping: Any
     ) -> LearnedSkill:
-        """Take the fitted arrays of a :class:`~sporadic.skills.pipeline.SkillLearner`."""
+        """Take the fitted arrays of a :class:`~sporadic.skills.pipeline.SkillLearner`.
+
+        ``stopping``: the constructor's ``goal_error``, ``patience``, ``min_delta``, ``clip``
+        and ``error_name`` (its defaults where not given).
+        """
         learner._check_fitted()
         pca = learner.pca_
         return cls(
@@ -189,8 +184,7 @@ class LearnedSkill:
             components=pca.components, powers=learner.powers_, coefs=learner.coefs_,
             act_names=learner.act_names_, obs_names=learner.obs_names_,
             action_kind=learner.action_kind_, z_range=learner.z_range_,
-            action_range=learner.action_range_, goal_error=goal_error, patience=patience,
-            min_delta=min_delta, clip=clip, error_name=error_name,
+            action_range=learner.action_range_, **stopping,
         )
 
     # --------------------------------------------------------------- the law

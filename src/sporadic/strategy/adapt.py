@@ -103,6 +103,7 @@ class MergeGroup:
     version: int
 
 
+@dataclass(frozen=True, kw_only=True)
 class SplitMergeRules:
     """The split and merge rules (see the module docstring for the split test).
 
@@ -125,24 +126,17 @@ class SplitMergeRules:
         units); default ``2 * novelty_radius`` of the abstraction.
     """
 
-    def __init__(
-        self,
-        *,
-        alpha: float = 0.01,
-        min_samples: int = 10,
-        min_part: int = 3,
-        min_gain: float = 0.25,
-        criterion: str = "both",
-        merge_epsilon: float = 0.05,
-        merge_radius: float | None = None,
-    ) -> None:
-        self.alpha = alpha
-        self.min_samples = min_samples
-        self.min_part = min_part
-        self.min_gain = min_gain
-        self.criterion = criterion
-        self.merge_epsilon = merge_epsilon
-        self.merge_radius = merge_radius
+    alpha: float = 0.01
+    min_samples: int = 10
+    min_part: int = 3
+    min_gain: float = 0.25
+    criterion: str = "both"
+    merge_epsilon: float = 0.05
+    merge_radius: float | None = None
+
+    def __post_init__(self) -> None:
+        alpha, min_samples, min_part = self.alpha, self.min_samples, self.min_part
+        min_gain, criterion, merge_epsilon = self.min_gain, self.criterion, self.merge_epsilon
         if criterion not in SPLIT_CRITERIA:
             raise ValueError(f"criterion: expected one of {SPLIT_CRITERIA}; got {criterion!r}")
         if not 0 < alpha < 1:

@@ -11,6 +11,7 @@ and :func:`load_strategy` store it without pickle.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from collections.abc import Sequence
@@ -363,15 +364,7 @@ def save_strategy(layer: StrategyLayer, path: str | os.PathLike) -> Path:
             "stopping": st.stopping,
             "choice": st.choice,
         },
-        "rules": {
-            "alpha": r.alpha,
-            "min_samples": r.min_samples,
-            "min_part": r.min_part,
-            "min_gain": r.min_gain,
-            "criterion": r.criterion,
-            "merge_epsilon": r.merge_epsilon,
-            "merge_radius": r.merge_radius,
-        },
+        "rules": dataclasses.asdict(r),
         "n_skills": int(layer.model.n_actions),
         "abstraction": ab_meta,
         "extend_on_record": layer.extend_on_record,
