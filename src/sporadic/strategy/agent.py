@@ -61,19 +61,8 @@ A skill run, step by step:
    iteration on the changed model). Every ``adapt_every`` runs the regions are split and
    merged (:meth:`~sporadic.strategy.StrategyLayer.adapt`), after which it replans again.
 
-Rewards per drive (:class:`~sporadic.strategy.rules.RewardRule`), summed over the control
-steps of a run:
-
-* task: ``delivery`` (+1) for each ball that came to rest on the platform, and the shaping
-  ``edge`` (+0.5) when a ball on the floor comes within ``edge_gap`` of the platform's
-  side (its surface to the platform's footprint, horizontally): without a lift this is
-  the best the imitator can do, and it is where a lift would be needed next. In a world of
-  several robots a ball at the edge is everyone's event (who pushed it is not known).
-* energy: the change of the battery in the step (charge gained minus energy spent, in
-  full charges), minus ``low_battery_cost * max(0, 1 - b / low_battery)`` per second of
-  running on a battery below ``low_battery`` (discomfort, so that the value of a low
-  battery falls steadily rather than only at the brink), minus ``empty_penalty`` when the
-  battery runs empty.
+Rewards per drive are :class:`~sporadic.strategy.rules.RewardRule`'s (see
+:mod:`sporadic.strategy.rules`), summed over the control steps of a run.
 
 Every control step of every run is also kept (:meth:`Agent.step_arrays`): the skill, the
 error of *every* skill before and after the step and the full observation, so that a

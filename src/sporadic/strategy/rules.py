@@ -20,7 +20,19 @@ The rules an :class:`~sporadic.strategy.Agent` lives by, apart from the agent:
   one unit means "the whole range" in every dimension. Bearings are left out: they wrap
   at +-pi, which a Euclidean nearest neighbour would misread, and the skills steer by
   them themselves;
-* the **rewards** per drive of one control step (:class:`RewardRule`);
+* the **rewards** per drive of one control step (:class:`RewardRule`), summed over the
+  control steps of a run:
+
+  * task: ``delivery`` (+1) for each ball that came to rest on the platform, and the shaping
+    ``edge`` (+0.5) when a ball on the floor comes within ``edge_gap`` of the platform's
+    side (its surface to the platform's footprint, horizontally): without a lift this is
+    the best the imitator can do, and it is where a lift would be needed next. In a world of
+    several robots a ball at the edge is everyone's event (who pushed it is not known).
+  * energy: the change of the battery in the step (charge gained minus energy spent, in
+    full charges), minus ``low_battery_cost * max(0, 1 - b / low_battery)`` per second of
+    running on a battery below ``low_battery`` (discomfort, so that the value of a low
+    battery falls steadily rather than only at the brink), minus ``empty_penalty`` when the
+    battery runs empty.
 * the **exploration** while learning (:class:`ExplorationRule`);
 * the **task** (:class:`Task`): which events end a skill run, and the episode with it, and
   which of them count as the task done. :data:`EDGE_TASK` is the imitator's task while it
