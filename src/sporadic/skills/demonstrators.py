@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from sporadic.world import (
     PLATFORM_CENTER,
     PLATFORM_SIZE,
     Observation,
+    World,
 )
 
 __all__ = [
@@ -82,7 +83,7 @@ class MapDemonstrator:
         raise NotImplementedError
 
     @classmethod
-    def from_world(cls, world: Any, **kwargs: Any) -> Any:
+    def from_world(cls, world: World, **kwargs: Any) -> Self:
         """A demonstrator with the map (platform, charger, field) of ``world``'s arena."""
         a = world.config.arena
         return cls(a.platform_center, a.charger_center, a.platform_size,

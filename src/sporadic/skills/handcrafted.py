@@ -34,7 +34,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
@@ -179,7 +179,7 @@ class MapSkill:
         self.start(None)
 
     @classmethod
-    def from_arena(cls, arena: Arena, **kwargs: Any) -> Any:
+    def from_arena(cls, arena: Arena, **kwargs: Any) -> Self:
         """The skill on the map of ``arena`` (``kwargs``: the skill's other parameters)."""
         return cls(arena.platform_center, arena.charger_center, arena.platform_size,
                    field_size=arena.field_size, platform_height=arena.platform_height,
