@@ -29,9 +29,11 @@ average smoother: on the development seeds it beat the RTS smoother at 1x noise,
 development seeds and with lost bursts; ``--set smoother=rts`` for the RTS).
 
 Per-episode results are appended to ``<out>/episodes.jsonl`` and reused when the command
-is run again (a stopped run resumes). Writes ``docs/figures/robustness.png`` (``--figure``)
-and ends with one line: ``agreement_fresh=... noise3_agreement=... noise3_link_found=...
-gaps20_link_found=... wander_refused=...`` (viterbi decoder).
+is run again with the same configuration and the same library code (a stopped run
+resumes; a changed ``src/sporadic`` runs everything again). Writes
+``docs/figures/robustness.png`` (``--figure``) and ends with one line:
+``agreement_fresh=... noise3_agreement=... noise3_link_found=... gaps20_link_found=...
+wander_refused=...`` (viterbi decoder).
 """
 
 from __future__ import annotations
@@ -180,6 +182,20 @@ def figure(summary: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def code_fingerprint() -> str:
+    """A hash of the installed ``sporadic`` package's source files (what the episodes ran)."""
+    import hashlib
+
+    import sporadic
+
+    root = Path(sporadic.__file__).resolve().parent
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*.py")):
+        h.update(str(f.relative_to(root)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; see the module docstring."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -214,7 +230,9 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(a.out or ("runs/robustness-dev" if a.dev else "runs/robustness"))
     out.mkdir(parents=True, exist_ok=True)
     log = out / "episodes.jsonl"
-    tag = json.dumps(dataclasses.asdict(cfg), sort_keys=True, default=str)
+    # episodes are reused only if both the configuration and the library code are the same
+    tag = json.dumps(dataclasses.asdict(cfg) | {"code": code_fingerprint()}, sort_keys=True,
+                     default=str)
     done: list[dict] = []
     if log.exists():
         for line in log.read_text().splitlines():
