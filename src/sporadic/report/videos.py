@@ -18,9 +18,12 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from sporadic.strategy import Agent
 
 __all__ = ["CLASS_NAMES", "SKILL_NAMES", "poster_png", "recognition_video",
            "running_skill_caption", "skill_captions"]
@@ -53,7 +56,7 @@ def _skill(label: Any) -> str:
     return name.replace("_", " ")
 
 
-def running_skill_caption(agent: Any, who: str = "imitator") -> Any:
+def running_skill_caption(agent: Agent, who: str = "imitator") -> Any:
     """``caption(world)`` of a :class:`~sporadic.world.VideoRecorder` filming ``agent``.
 
     The caption bar reads the time and the skill the agent is running at that frame (its
