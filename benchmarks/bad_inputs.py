@@ -14,7 +14,7 @@ Outcome of a case:
   data_loss     a file of the user's (inside the run directory or not) changed or vanished
   escaped       a file outside the run directory changed, or a link target's text was shown
 
-    nice -n 10 .venv/bin/python benchmarks/bad_inputs.py [--jobs 2] [--only CLASS]
+    nice -n 10 .venv/bin/python benchmarks/bad_inputs.py [--jobs 1] [--only CLASS] [--match TEXT]
 
 The last line: cases=... clear_error=... traceback=... silent_wrong=... data_loss=...
 escaped=...
@@ -117,7 +117,9 @@ def classify(case: Case, work: Path) -> tuple[str, str]:
         return "traceback", proc.stderr.strip().splitlines()[-1][:120]
     if case.check is not None:
         ok = proc.returncode == case.expect and case.check(sb, proc)
-        return ("clear_error" if ok else "silent_wrong"), f"rc={proc.returncode}"
+        seen = getattr(case, "result", None)
+        return ("clear_error" if ok else "silent_wrong"), (
+            f"rc={proc.returncode}" + (f" {seen}" if seen and not ok else ""))
     if proc.returncode == 0:
         return "silent_wrong", "exit 0"
     one = (proc.returncode == case.expect and len(err_lines) == 1
@@ -147,8 +149,9 @@ def _config_cases() -> list[Case]:
                 bad.append(limit.low if limit.low_open else limit.low - 1)
             if tp is float:
                 bad.append(math.inf if exp.name in ("learn-strategy", "guided") else math.nan)
-            if limit.parity is not None:
-                bad.append(int(limit.low or 0) + 3 - limit.parity % 2)
+            if limit.parity is not None:  # the first allowed number above low, plus one
+                ok = int(limit.low or 0) + 2
+                bad.append(ok + (1 if ok % 2 == limit.parity else 0))
             for value in bad[:2]:
                 text = repr(value) if not isinstance(value, float) or math.isfinite(value) \
                     else str(value)
@@ -423,7 +426,9 @@ def _interrupt_runner(sig):
         after = _ledger(ledger)
         once = all(len(after.get(s, [])) - before.get(s, 0) == (0 if s in done else 1)
                    for s in range(6))
-        case.result = dict(quick=quick, orphans=orphans, once=once, resumed=resumed.returncode)
+        case.result = dict(quick=quick, orphans=orphans, once=once, resumed=resumed.returncode,
+                           rc=proc.returncode, stderr=err.strip().splitlines()[-3:],
+                           resumed_stderr=resumed.stderr.strip().splitlines()[-1:])
         expected = 130 if sig == signal.SIGINT else -signal.SIGKILL
         ok = (quick and not orphans and once and resumed.returncode == 0
               and proc.returncode == expected)
@@ -482,6 +487,7 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", default=None, help="one class: config, ownership, integrity, "
                     "links, sweep, world")
+    ap.add_argument("--match", default=None, help="only the cases whose name holds this text")
     ap.add_argument("--out", type=Path, default=None, help="write the per-case table (JSON)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="bad-inputs-") as tmp:
@@ -492,6 +498,8 @@ def main() -> None:
                  + _links_cases() + _sweep_cases() + _world_cases())
         if args.only:
             cases = [c for c in cases if c.cls == args.only]
+        if args.match:
+            cases = [c for c in cases if args.match in c.name]
         if any(c.cls == "integrity" for c in cases):
             _explore_run(cache)
 
@@ -503,12 +511,13 @@ def main() -> None:
             except Exception as err:  # noqa: BLE001 - a broken case is counted, not hidden
                 return "silent_wrong", f"case setup failed: {err!r}"
 
-        with ThreadPoolExecutor(args.jobs) as pool:
-            results = list(pool.map(one, range(len(cases))))
-    rows = []
-    for case, (outcome, detail) in zip(cases, results, strict=True):
-        rows.append({"class": case.cls, "case": case.name, "outcome": outcome, "detail": detail})
-        print(f"{case.cls:<10} {outcome:<12} {case.name:<48} {detail}")
+        rows = []
+        with ThreadPoolExecutor(args.jobs) as pool:  # each row printed as its case ends
+            for case, (outcome, detail) in zip(cases, pool.map(one, range(len(cases))),
+                                               strict=True):
+                rows.append({"class": case.cls, "case": case.name, "outcome": outcome,
+                             "detail": detail})
+                print(f"{case.cls:<10} {outcome:<12} {case.name:<48} {detail}", flush=True)
     by_class: dict[str, dict[str, int]] = {}
     for r in rows:
         by_class.setdefault(r["class"], {}).setdefault(r["outcome"], 0)
