@@ -397,18 +397,32 @@ def _alive(pid: int) -> bool:
         return False
 
 
+SWEEP_SECONDS = 5
+"""Seconds each trial of the interrupted sweep sleeps (6 trials on 2 workers: 15 s)."""
+
+
+def _records(run: Path) -> set[int]:
+    return {json.loads(p.read_text())["trial"]["seed"] for p in (run / "trials").glob("*.json")}
+
+
 def _interrupt_runner(sig):
-    """Start a sweep, interrupt it mid-way, check no worker lives on, resume it once."""
+    """Start a sweep, interrupt it once a trial has finished and others run, then resume it.
+
+    The resume is the same command (a different config would be other trials); it must
+    run each trial that has no record exactly once and none of the others.
+    """
 
     def runner(case, sb, argv):
         ledger = sb.root / "ledger"
         args = ["sweep", "sleepy", "--seeds", 6, "--workers", 2, "--out", sb.run,
-                "--no-progress", "--no-report", "--set", f"ledger={ledger}"]
-        proc = subprocess.Popen([*_sporadic(), *map(str, args), "--set", "seconds=3"],
+                "--no-progress", "--no-report", "--set", f"ledger={ledger}",
+                "--set", f"seconds={SWEEP_SECONDS}"]
+        proc = subprocess.Popen([*_sporadic(), *map(str, args)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                 env=_env(), start_new_session=True)
         deadline = time.monotonic() + TIMEOUT
-        while len(_ledger(ledger)) < 2 and time.monotonic() < deadline:
+        while not ((sb.run / "trials").is_dir() and _records(sb.run) and len(_ledger(ledger)) >= 3
+                   ) and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.1)
         workers = {p for ps in _ledger(ledger).values() for p in ps}
         t0 = time.monotonic()
@@ -420,18 +434,18 @@ def _interrupt_runner(sig):
         for p in orphans:
             os.kill(p, signal.SIGKILL)
         before = {s: len(p) for s, p in _ledger(ledger).items()}
-        done = {json.loads(p.read_text())["trial"]["seed"] for p in (sb.run / "trials").glob(
-            "*.json")}
-        resumed = _run([*args, "--set", "seconds=0.2"])
+        done = _records(sb.run)
+        resumed = _run(args)
         after = _ledger(ledger)
         once = all(len(after.get(s, [])) - before.get(s, 0) == (0 if s in done else 1)
-                   for s in range(6))
+                   for s in range(6)) and _records(sb.run) == set(range(6))
         case.result = dict(quick=quick, orphans=orphans, once=once, resumed=resumed.returncode,
-                           rc=proc.returncode, stderr=err.strip().splitlines()[-3:],
+                           rc=proc.returncode, done=sorted(done),
+                           stderr=err.strip().splitlines()[-3:],
                            resumed_stderr=resumed.stderr.strip().splitlines()[-1:])
         expected = 130 if sig == signal.SIGINT else -signal.SIGKILL
         ok = (quick and not orphans and once and resumed.returncode == 0
-              and proc.returncode == expected)
+              and proc.returncode == expected and 0 < len(done) < 6)
         lines = [ln for ln in err.splitlines() if ln.strip()]
         if sig == signal.SIGINT and not (len(lines) == 1 and "interrupted" in lines[0]):
             ok = False

@@ -59,11 +59,16 @@ def _wait_for(predicate, timeout, proc=None):
     return False
 
 
+SECONDS = 5.0
+"""Each trial's sleep: 6 trials on 2 workers take 15 s, time to interrupt them mid-way."""
+
+
 def _resume(cli, sandbox, ledger):
+    """The same command again (another config would be other trials, not a resume)."""
     before = {s: len(p) for s, p in _ledger(ledger).items()}
     done_before = {json.loads(p.read_text())["trial"]["seed"] for p in _records(sandbox.run)}
     proc = cli("sweep", "sleepy", "--seeds", SEEDS, "--workers", 2, "--out", sandbox.run,
-               "--no-progress", "--no-report", "--set", "seconds=0.2", "--set",
+               "--no-progress", "--no-report", "--set", f"seconds={SECONDS}", "--set",
                f"ledger={ledger}")
     return proc, before, done_before
 
@@ -73,10 +78,11 @@ def test_interrupted_sweep_leaves_no_worker_and_resumes_each_unfinished_trial_on
     cli, cli_start, sandbox, how
 ):
     sandbox.freeze()
-    proc, ledger = _start_sweep(cli_start, sandbox, seconds=3.0)
+    proc, ledger = _start_sweep(cli_start, sandbox, seconds=SECONDS)
     try:
-        # two workers busy, so the driver has work in flight when it is interrupted
-        assert _wait_for(lambda: len(_ledger(ledger)) >= 2, 120, proc), proc.communicate()
+        # a trial finished and two more started: a resume has both kinds to tell apart
+        assert _wait_for(lambda: _records(sandbox.run) and len(_ledger(ledger)) >= 3, 120,
+                         proc), proc.communicate()
         workers = {pid for pids in _ledger(ledger).values() for pid in pids}
         t0 = time.monotonic()
         if how == "ctrl-c":
@@ -97,6 +103,7 @@ def test_interrupted_sweep_leaves_no_worker_and_resumes_each_unfinished_trial_on
             os.killpg(proc.pid, signal.SIGKILL)
     assert not (sandbox.run / "COMPLETE").exists()
     resumed, before, done_before = _resume(cli, sandbox, ledger)
+    assert 0 < len(done_before) < SEEDS, done_before
     assert resumed.returncode == 0, resumed.stderr
     after = _ledger(ledger)
     for seed in range(SEEDS):
