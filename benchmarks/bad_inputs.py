@@ -253,6 +253,19 @@ def _ownership_cases() -> list[Case]:
         (sb.run / "meta.json").write_text("{")
         return _sleepy(sb)
 
+    def killed(sb, *extra):
+        """A real run SIGKILLed mid-way (no COMPLETE), then a file of the user's put in."""
+        holder = subprocess.Popen([*_sporadic(), *map(str, _sleepy(sb, "--set", "seconds=120"))],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                  env=_env(), start_new_session=True)
+        deadline = time.monotonic() + TIMEOUT
+        while not (sb.run / "run.log").exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        os.killpg(holder.pid, signal.SIGKILL)
+        holder.communicate()
+        sb.user_file("notes.md")
+        return _sleepy(sb, *extra)
+
     def sweeper(sb):
         return ["sweep", "sleepy", "--seeds", 4, "--out", sb.run, "--no-progress", "--set",
                 "seconds=60"]
@@ -265,6 +278,11 @@ def _ownership_cases() -> list[Case]:
              check=lambda sb, p: not (sb.run / "models/stale.txt").exists()
              and "models/stale.txt" not in _complete_files(sb)),
         Case("ownership", "user file added to a finished run", added, needles=("notes.md",)),
+        Case("ownership", "user file put into a killed run", killed,
+             needles=("notes.md", "--force")),
+        Case("ownership", "--force after a kill keeps the user's file",
+             lambda sb: killed(sb, "--force"), expect=0,
+             check=lambda sb, p: "notes.md" not in _complete_files(sb)),
         Case("ownership", "corrupt meta.json of a finished run", corrupt_meta,
              needles=("refusing",)),
         Case("ownership", "--out is a file", out_is_a_file, needles=("not a directory",)),
