@@ -419,8 +419,15 @@ SWEEP_SECONDS = 5
 """Seconds each trial of the interrupted sweep sleeps (6 trials on 2 workers: 15 s)."""
 
 
+def _record_files(run: Path) -> list[Path]:
+    """The trial records (not the hidden temporaries of a write in progress)."""
+    folder = run / "trials"
+    return [p for p in folder.glob("*.json") if not p.name.startswith(".")] if (
+        folder.is_dir()) else []
+
+
 def _records(run: Path) -> set[int]:
-    return {json.loads(p.read_text())["trial"]["seed"] for p in (run / "trials").glob("*.json")}
+    return {json.loads(p.read_text())["trial"]["seed"] for p in _record_files(run)}
 
 
 def _interrupt_runner(sig):
@@ -439,7 +446,7 @@ def _interrupt_runner(sig):
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                 env=_env(), start_new_session=True)
         deadline = time.monotonic() + TIMEOUT
-        while not ((sb.run / "trials").is_dir() and _records(sb.run) and len(_ledger(ledger)) >= 3
+        while not (_record_files(sb.run) and len(_ledger(ledger)) >= 3
                    ) and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.1)
         workers = {p for ps in _ledger(ledger).values() for p in ps}

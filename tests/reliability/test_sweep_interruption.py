@@ -37,7 +37,10 @@ def _ledger(folder):
 
 
 def _records(out):
-    return sorted((out / "trials").glob("*.json")) if (out / "trials").is_dir() else []
+    """The trial records (not the hidden temporaries of a write in progress)."""
+    folder = out / "trials"
+    return sorted(p for p in folder.glob("*.json") if not p.name.startswith(".")) if (
+        folder.is_dir()) else []
 
 
 def _start_sweep(cli_start, sandbox, seconds):
