@@ -9,6 +9,7 @@ same entry point in this process, for the many cases that need no process of the
 
 import hashlib
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -93,15 +94,22 @@ def cli():
     return run
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.fixture
 def cli_start():
     """Start ``sporadic ARGS`` in a subprocess of its own session (a process group to signal)."""
     started = []
 
     def start(*args):
+        # Ctrl-C as at a terminal: the command starts with SIGINT at its default even when
+        # this test runs under a parent that ignores it (a background job of a shell without
+        # job control, as `make test &` is), since an ignored SIGINT is inherited by exec
         proc = subprocess.Popen(cli_command(*args), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, env=cli_env(),
-                                start_new_session=True)
+                                start_new_session=True, preexec_fn=_default_sigint)
         started.append(proc)
         return proc
 
