@@ -442,9 +442,12 @@ def _interrupt_runner(sig):
         args = ["sweep", "sleepy", "--seeds", 6, "--workers", 2, "--out", sb.run,
                 "--no-progress", "--no-report", "--set", f"ledger={ledger}",
                 "--set", f"seconds={SWEEP_SECONDS}"]
+        # Ctrl-C as at a terminal: SIGINT at its default even if this benchmark runs as a
+        # background job of a shell without job control (an ignored SIGINT is inherited)
         proc = subprocess.Popen([*_sporadic(), *map(str, args)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                env=_env(), start_new_session=True)
+                                env=_env(), start_new_session=True,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         deadline = time.monotonic() + TIMEOUT
         while not (_record_files(sb.run) and len(_ledger(ledger)) >= 3
                    ) and time.monotonic() < deadline and proc.poll() is None:
