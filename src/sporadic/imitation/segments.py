@@ -9,7 +9,7 @@ r"""Where an episode's missing links are, and how a missing link splits into sub
 from __future__ import annotations
 
 import numbers
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -110,6 +110,19 @@ def trim_unknown_edges(links: np.ndarray, unknown: np.ndarray, evidence: np.ndar
                 links[lo:hi] = False
 
 
+def _step_flags(name: str, flags: Any, n_step: int) -> np.ndarray | None:
+    """``flags`` as a bool array of one entry per step (T-1,), or None; ValueError otherwise."""
+    if flags is None:
+        return None
+    arr = np.asarray(flags)
+    if arr.dtype != np.bool_ or arr.shape != (n_step,):
+        raise ValueError(
+            f"{name} must be a bool array of shape (T-1,) = ({n_step},); got dtype "
+            f"{arr.dtype} and shape {arr.shape}"
+        )
+    return arr
+
+
 def explained_segments(
     step_votes: np.ndarray,
     theta: float,
@@ -202,23 +215,10 @@ def explained_segments(
     min_explained = check_count("min_explained", min_explained)
     n_step = votes.shape[0]
     low = votes.max(axis=1) < theta if n_step else np.zeros(0, dtype=bool)
-    ev = None
-    if evidence is not None:
-        ev = np.asarray(evidence)
-        if ev.dtype != np.bool_ or ev.shape != (n_step,):
-            raise ValueError(
-                f"evidence must be a bool array of shape (T-1,) = ({n_step},); got dtype "
-                f"{ev.dtype} and shape {ev.shape}"
-            )
+    ev = _step_flags("evidence", evidence, n_step)
     reach = check_reach("reach", reach)
-    unseen = None
-    if unknown is not None:
-        unseen = np.asarray(unknown)
-        if unseen.dtype != np.bool_ or unseen.shape != (n_step,):
-            raise ValueError(
-                f"unknown must be a bool array of shape (T-1,) = ({n_step},); got dtype "
-                f"{unseen.dtype} and shape {unseen.shape}"
-            )
+    unseen = _step_flags("unknown", unknown, n_step)
+    if unseen is not None:
         low = reach_over_unknown(low, unseen, ev, join=min_explained - 1)
     if min_gap > 1:
         for a, b in true_runs(low):

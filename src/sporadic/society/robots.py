@@ -456,17 +456,7 @@ class Learner:
         fit = learn_unguided_skill(Traces.concatenate(self.parts),
                                    np.concatenate(self.part_errors),
                                    config=self.settings.exploration, random_state=self.seed)
-        if fit is None or (self.fit is not None and fit.n_improving <= self.fit.n_improving):
-            return
-        self.fit = fit
-        if self.skill_id is None:
-            self.skill_id = self.agent.add_skill(fit.skill)
-            self.can_lift = True
-            self.acquired_at = self.agent.world.time
-            if self.on_acquire is not None:
-                self.on_acquire(self, None)
-        else:
-            self.agent.skills[self.skill_id] = fit.skill
+        self._take(fit, None, lambda: self.agent.add_skill(fit.skill))
 
     def _learn(self, hint: Any) -> None:
         s = self.settings
@@ -475,19 +465,31 @@ class Learner:
         fit = learn_gap_skill(Traces.concatenate(self.parts), hint.goal, config=s.exploration,
                               min_improvement=s.min_improvement, goal_error=s.goal_error,
                               random_state=self.seed)
-        if fit is None or (self.fit is not None and fit.n_improving <= self.fit.n_improving):
-            return
-        self.fit = fit
-        if self.skill_id is None:
-            kind = self.kind_explored
+        kind = self.kind_explored
+
+        def integrate() -> int:
             _, entry = self.hints.combined(kind)
-            self.skill_id = integrate_skill(
+            return integrate_skill(
                 self.agent, fit.skill, hint, entry.recognition, credit=True,
                 wellbeing=entry.wellbeing, region_vectors=entry.region_vectors,
                 weight=s.credit_weight)
-            self.can_lift = True
-            self.acquired_at = self.agent.world.time
-            if self.on_acquire is not None:
-                self.on_acquire(self, kind)
-        else:
+
+        self._take(fit, kind, integrate)
+
+    def _take(self, fit: Any, kind: tuple | None, integrate: Any) -> None:
+        """Keep ``fit`` if it has more improving traces than the last one kept.
+
+        The first kept joins the agent (``integrate()`` returns its skill id) and is an
+        acquisition; later ones replace its skill.
+        """
+        if fit is None or (self.fit is not None and fit.n_improving <= self.fit.n_improving):
+            return
+        self.fit = fit
+        if self.skill_id is not None:
             self.agent.skills[self.skill_id] = fit.skill
+            return
+        self.skill_id = integrate()
+        self.can_lift = True
+        self.acquired_at = self.agent.world.time
+        if self.on_acquire is not None:
+            self.on_acquire(self, kind)
