@@ -44,6 +44,7 @@ import argparse
 import math
 import os
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -76,23 +77,44 @@ def run(args: argparse.Namespace) -> None:
     """Every trial in its own process, ``--workers`` at once (a trial resumes its checkpoint)."""
     import multiprocessing as mp
 
-    conditions = [c for c in args.conditions.split(",") if c]
     out = Path(args.out)
     ctx = mp.get_context("spawn")
     procs = []
-    for cond in conditions:
-        for seed in range(args.seeds):
-            p = ctx.Process(target=_one, args=(cond, seed, args.ppo_steps, args.sac_steps,
-                                                  args.eval_every, str(out / "sweep")))
-            p.start()
-            procs.append((cond, seed, p))
-            if len([q for q in procs if q[2].is_alive()]) >= args.workers:
-                while len([q for q in procs if q[2].is_alive()]) >= args.workers:
-                    time.sleep(5)
+    for cond, seed in trial_order(args.conditions, args.first_seed, args.seeds, args.order):
+        p = ctx.Process(target=_one, args=(cond, seed, args.ppo_steps, args.sac_steps,
+                                              args.eval_every, str(out / "sweep")))
+        p.start()
+        procs.append((cond, seed, p))
+        while len([q for q in procs if q[2].is_alive()]) >= args.workers:
+            time.sleep(5)
     for cond, seed, p in procs:
         p.join()
         if p.exitcode:
             print(f"{cond} seed {seed}: exit code {p.exitcode}")
+
+
+def trial_order(conditions: str, first_seed: int, n_seeds: int,
+                order: str = "arm") -> list[tuple[str, int]]:
+    """The (condition, seed) trials in the order they are started.
+
+    ``order="arm"``: every seed of the first arm, then of the next (``--conditions``'
+    order); ``"seed"``: the first seed of every arm, then the second, ... -- so that a
+    sweep stopped early has one seed of each arm rather than all seeds of a few.
+    """
+    conds = [c for c in conditions.split(",") if c]
+    unknown = [c for c in conds if c not in P.CONDITIONS]
+    if unknown or not conds:
+        raise SystemExit(f"--conditions: unknown {unknown or conditions!r}; "
+                         f"choose from {','.join(P.CONDITIONS)}")
+    if n_seeds < 1 or first_seed < 0:
+        raise SystemExit(f"--seeds must be >= 1 and --first-seed >= 0; got {n_seeds}, "
+                         f"{first_seed}")
+    seeds = range(first_seed, first_seed + n_seeds)
+    if order == "seed":
+        return [(c, s) for s in seeds for c in conds]
+    if order == "arm":
+        return [(c, s) for c in conds for s in seeds]
+    raise SystemExit(f"--order must be 'arm' or 'seed'; got {order!r}")
 
 
 def _config(cond: str, ppo_steps: int, sac_steps: int, eval_every: int) -> P.PeersConfig:
@@ -103,9 +125,11 @@ def _config(cond: str, ppo_steps: int, sac_steps: int, eval_every: int) -> P.Pee
 
 def _one(cond: str, seed: int, ppo_steps: int, sac_steps: int, eval_every: int,
          sweep_dir: str) -> None:
+    # a sweep directory per trial: a sweep holds its directory's lock while it runs, so
+    # trials running at once (--workers > 1) cannot share one
     cfg = _config(cond, ppo_steps, sac_steps, eval_every)
-    sweep_experiment("peers", cfg, [seed], sweep_dir, conditions=[cond], backend="serial",
-                     progress=False, console=False)
+    sweep_experiment("peers", cfg, [seed], Path(sweep_dir) / f"{cond}-s{seed}",
+                     conditions=[cond], backend="serial", progress=False, console=False)
 
 
 def _guided_rows(sweep_dir: Path) -> dict[str, list[dict]]:
@@ -256,25 +280,40 @@ def report(args: argparse.Namespace) -> None:
           f"bc10_success={bc(10)} best_peer_success_at_guided_budget={best[1]:.2f}")
 
 
+def _cpu_seconds(pids: Sequence[int] = ()) -> float:
+    """CPU seconds of this process and of the live processes ``pids`` (Linux ``/proc``)."""
+    total = time.process_time()
+    tick = os.sysconf("SC_CLK_TCK")
+    for pid in pids:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime
+    return total
+
+
 def throughput(seconds: float = 10.0) -> None:
-    """Control steps per second: World.step, the env, SB3 PPO / SAC on 1 and 2 envs."""
+    """Control steps per second: World.step, the env, SB3 PPO / SAC on 1 and 2 envs.
+
+    Each rate both per wall-clock second and per CPU second (this process and, for the
+    ``SubprocVecEnv`` rows, its env processes): on a shared machine the wall clock also
+    measures the other jobs, the CPU time does not.
+    """
     import stable_baselines3 as sb3
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from sporadic.world import World
 
-    def rate(fn, unit_steps: int) -> float:
-        n, t0 = 0, time.perf_counter()
+    def rate(fn, unit_steps: int, pids: Sequence[int] = ()) -> tuple[float, float]:
+        n, t0, c0 = 0, time.perf_counter(), _cpu_seconds(pids)
         while time.perf_counter() - t0 < seconds:
             fn()
             n += unit_steps
-        return n / (time.perf_counter() - t0)
+        return n / (time.perf_counter() - t0), n / (_cpu_seconds(pids) - c0)
 
     w = World()
     w.reset(seed=0)
     cmd = np.array([[0.3, 0.5, 1.0, 0.0]])
-    raw = rate(lambda: w.step(cmd), 1)
+    out = {"world_step": rate(lambda: w.step(cmd), 1)}
     env = P.make_env(1.0)
     env.reset(seed=0)
     a = env.action_space.sample()
@@ -284,26 +323,36 @@ def throughput(seconds: float = 10.0) -> None:
         if term or trunc:
             env.reset()
 
-    gym_rate = rate(env_step, 1)
-    out = {"world_step": raw, "env_step": gym_rate}
+    out["env_step"] = rate(env_step, 1)
     for name, algo, n_env, chunk in (("ppo_1env", sb3.PPO, 1, 2048), ("ppo_2env", sb3.PPO, 2, 2048),
                                      ("sac_1env", sb3.SAC, 1, 200), ("sac_2env", sb3.SAC, 2, 200)):
         venv = make_vec_env(lambda: P.make_env(1.0), n_envs=n_env, seed=0,
                             vec_env_cls=SubprocVecEnv if n_env > 1 else None)
+        pids = [q.pid for q in getattr(venv, "processes", [])]
         kw = {"n_steps": 2048 // n_env} if algo is sb3.PPO else {"learning_starts": 100}
         model = algo("MlpPolicy", venv, seed=0, device="cpu", **kw)
         model.learn(chunk)  # warm up (SAC: past learning_starts)
-        out[name] = rate(lambda m=model, c=chunk: m.learn(c, reset_num_timesteps=False), chunk)
+        out[name] = rate(lambda m=model, c=chunk: m.learn(c, reset_num_timesteps=False), chunk,
+                         pids)
         venv.close()
-    print("throughput (control steps/s, one run, ratios to World.step):")
-    for k, v in out.items():
-        print(f"  {k:<10} {v:8.0f}  {v / raw:5.2f}x")
-    print("throughput_" + " throughput_".join(f"{k}={v:.0f}" for k, v in out.items()))
+    raw = out["world_step"]
+    print(f"throughput (control steps per wall s and per CPU s, {seconds:.0f} s each; "
+          f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} at the end):")
+    print(f"  {'':<10} {'/wall s':>8} {'x World':>8} {'/CPU s':>8} {'x World':>8}")
+    for k, (v, c) in out.items():
+        print(f"  {k:<10} {v:8.0f} {v / raw[0]:8.2f} {c:8.0f} {c / raw[1]:8.2f}")
+    print("throughput_" + " throughput_".join(f"{k}={v:.0f}" for k, (v, _) in out.items()))
+    print("throughput_cpu_" + " throughput_cpu_".join(f"{k}={c:.0f}" for k, (_, c) in
+                                                      out.items()))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=3, help="seeds per arm")
+    ap.add_argument("--first-seed", type=int, default=0, help="first seed of every arm")
+    ap.add_argument("--order", choices=("arm", "seed"), default="arm",
+                    help="start all seeds of an arm before the next arm (arm), or one seed "
+                         "of every arm before the next seed (seed)")
     ap.add_argument("--ppo-steps", type=int, default=1_000_000)
     ap.add_argument("--sac-steps", type=int, default=200_000)
     ap.add_argument("--eval-every", type=int, default=50_000)
@@ -319,7 +368,8 @@ def main() -> None:
     ap.add_argument("--figure", default=str(REPO / "docs" / "figures" / "peers.png"))
     args = ap.parse_args()
     if args.throughput:
-        throughput()
+        throughput()  # only the throughput: no sweep, no report
+        return
     if not args.report:
         run(args)
     report(args)

@@ -157,3 +157,47 @@ def test_ppo_on_the_shaped_reward_raises_its_return():
     model.learn(12_288)
     after, _ = evaluate_policy(model, env, n_eval_episodes=8, deterministic=True)
     assert after > before, (before, after)
+
+
+def _bench():
+    """benchmarks/peers.py as a module (no SB3 needed to import it)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "peers.py"
+    spec = importlib.util.spec_from_file_location("peers_bench", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_benchmark_starts_trials_by_arm_or_by_seed():
+    bench = _bench()
+    assert bench.trial_order("bc1,ppo_shaped", 0, 2, "arm") == [
+        ("bc1", 0), ("bc1", 1), ("ppo_shaped", 0), ("ppo_shaped", 1)]
+    assert bench.trial_order("bc1,ppo_shaped", 5, 2, "seed") == [
+        ("bc1", 5), ("ppo_shaped", 5), ("bc1", 6), ("ppo_shaped", 6)]
+    with pytest.raises(SystemExit, match="unknown.*ppo"):
+        bench.trial_order("bc1,ppo", 0, 1, "arm")
+    with pytest.raises(SystemExit, match="--order"):
+        bench.trial_order("bc1", 0, 1, "random")
+
+
+def test_curves_are_read_from_a_sweep_and_from_per_trial_sweeps(tmp_path):
+    from sporadic.experiments.registry import sweep_experiment
+
+    cfg = P.PeersConfig(n_test=2, test_time=20.0)
+    # the benchmark's layout (a sweep per trial, in <condition>-s<seed>/) and a single sweep's
+    for seed in (0, 1):
+        sweep_experiment("peers", cfg, [seed], tmp_path / "per_trial" / f"bc1-s{seed}",
+                         conditions=["bc1"], backend="serial", progress=False, console=False)
+    sweep_experiment("peers", cfg, [0, 1], tmp_path / "single", conditions=["bc1"],
+                     backend="serial", progress=False, console=False)
+    per_trial, single = (P.load_curves(tmp_path / d) for d in ("per_trial", "single"))
+    assert sorted(r["config"]["seed"] for r in per_trial["bc"]) == [0, 1]
+    for r in per_trial["bc"]:
+        assert not r["partial"] and r["config"]["n_demos"] == 1
+        assert [p["seconds"] for p in r["curve"]] == [0.0]
+    # the same trials give the same curves in either layout
+    assert [r["curve"] for r in per_trial["bc"]] == [r["curve"] for r in single["bc"]]
+    assert P.load_curves(tmp_path / "absent") == {}

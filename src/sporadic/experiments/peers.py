@@ -518,12 +518,15 @@ def seconds_to_goal(curve: Sequence[dict[str, float]], goal: float = 0.8) -> flo
 def load_curves(sweep_dir: str | Path) -> dict[str, list[dict[str, Any]]]:
     """The curves of a peers sweep (finished trials and partial SB3 runs), by condition.
 
-    A trial still running (or stopped) contributes the points in its ``sb3/curve.json``,
-    marked ``"partial": True``.
+    The trials' run directories are ``runs/*`` of the sweep directory or of its
+    subdirectories (``benchmarks/peers.py`` runs each trial as a sweep of its own, in
+    ``<condition>-s<seed>/``). A trial still running (or stopped) contributes the points in
+    its ``sb3/curve.json``, marked ``"partial": True``.
     """
     out: dict[str, list[dict[str, Any]]] = {}
-    root = Path(sweep_dir) / "runs"
-    for d in sorted(root.glob("*")) if root.exists() else []:
+    root = Path(sweep_dir)
+    dirs = sorted({*root.glob("runs/*"), *root.glob("*/runs/*")}) if root.is_dir() else []
+    for d in dirs:
         cfg_path = d / "config.json"
         if not cfg_path.exists():
             continue
