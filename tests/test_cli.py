@@ -107,6 +107,18 @@ def _one_error_line(proc, *needles):
 # ----------------------------------------------------------------------------- subprocess
 
 
+def test_the_command_line_starts_without_the_heavy_numerics():
+    # `sporadic --help`, a config error or a sweep's worker start-up import the CLI and
+    # every registered experiment; scikit-learn and scipy.stats (about 2 s of CPU between
+    # them, most of the start-up before) load only where a skill is fitted or a test run
+    probe = ("import sys, sporadic.cli; print(' '.join(m for m in ('sklearn', 'scipy.stats', "
+             "'torch', 'ray', 'matplotlib') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          timeout=120, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == [], proc.stdout
+
+
 def test_help_lists_the_commands_and_each_command_explains_its_options():
     top = run_cli("--help")
     assert top.returncode == 0, top.stderr

@@ -62,8 +62,8 @@ def _wait_for(predicate, timeout, proc=None):
     return False
 
 
-SECONDS = 5.0
-"""Each trial's sleep: 6 trials on 2 workers take 15 s, time to interrupt them mid-way."""
+SECONDS = 3.0
+"""Each trial's sleep: 6 trials on 2 workers take 9 s, time to interrupt them mid-way."""
 
 
 def _resume(cli, sandbox, ledger):

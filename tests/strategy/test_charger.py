@@ -64,10 +64,11 @@ def test_charge_on_arrival_restarts_a_skill_that_ended_off_the_spot():
     assert runs[30.0].obs_to.d_c <= 0.36 and runs[30.0].obs_to.battery >= 0.98
 
 
-@pytest.mark.parametrize("seeds", [(1, 2, 3)])
+@pytest.mark.parametrize("seeds", [(1, 2)])
 def test_learned_charger_on_a_small_budget_reaches_the_spot_from_random_starts(seeds):
-    # half the benchmark's 2,000 traces, learned with three seeds: the rate over all their
-    # runs, and none of them far below it (a small budget varies by seed)
+    # half the benchmark's 2,000 traces, learned with two seeds: the rate over all their
+    # runs, and none of them far below it (a small budget varies by seed; 11 s of CPU a
+    # seed, most of it physics: learning seeds 1-5 gave 0.9, 0.9, 1.0, 0.9, 0.8)
     w = World()
     rates = []
     for seed in seeds:

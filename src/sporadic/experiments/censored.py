@@ -40,7 +40,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 __all__ = ["TimeToGoal", "ratio_bound", "time_to_goal"]
 
@@ -122,6 +121,8 @@ def time_to_goal(times: Sequence[float], reached: Sequence[bool], *,
     if not r.any():
         return TimeToGoal(int(t.size), 0, math.inf, min_cens, math.inf, min_cens,
                           float(t.max()), confidence)
+    from scipy import stats  # here, not at import: scipy.stats loads in about 1 s
+
     res = stats.ecdf(stats.CensoredData(uncensored=t[r], right=t[~r]))
     q = res.sf.quantiles
     with warnings.catch_warnings():

@@ -34,7 +34,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import norm
+from scipy.special import ndtri
 
 __all__ = ["RISE_LEVEL", "RISE_STRETCH", "RiseTest", "rise_test"]
 
@@ -141,7 +141,7 @@ def rise_test(
         return RiseTest(False, f"the well-being was seen in {v.size} frame(s); a rise needs "
                         "at least 2", 0.0, -math.inf, math.inf, level, 0, 0)
     m = int(min(stretch, v.size // 2))
-    crit = float(norm.isf(level / m))
+    crit = float(-ndtri(level / m))  # the normal's isf, without importing scipy.stats
     first = float(v[:m].mean())
     k = np.arange(1, m + 1)
     last = np.cumsum(v[::-1][:m]) / k

@@ -24,8 +24,6 @@ from typing import Any
 import numpy as np
 from scipy.cluster import hierarchy
 from scipy.spatial.distance import pdist
-from sklearn.decomposition import PCA
-from sklearn.preprocessing import PolynomialFeatures, StandardScaler
 
 from sporadic._arrays import Size
 
@@ -407,6 +405,10 @@ class SituationPCA:
         if not 0.0 < variance <= 1.0:
             raise ValueError(f"variance must lie in (0, 1]; got {variance}")
         if standardize:
+            # scikit-learn (and the scipy.stats it loads) only where it is used: `sporadic
+            # --help` and a config error need none of it
+            from sklearn.preprocessing import StandardScaler
+
             scaler = StandardScaler().fit(S)
             mean, scale = scaler.mean_.copy(), scaler.scale_.copy()
         else:
@@ -418,6 +420,8 @@ class SituationPCA:
                 "all situations (I_0, O_0) of the kept traces are identical; PCA needs "
                 "traces that start from varied situations"
             )
+        from sklearn.decomposition import PCA
+
         if variance < 1.0:
             pca = PCA(n_components=variance, svd_solver="full").fit(X)
         else:
@@ -454,6 +458,8 @@ def polynomial_design(Z: np.ndarray, powers: np.ndarray) -> np.ndarray:
 
 def polynomial_powers(n_features: int, degree: int) -> np.ndarray:
     """Exponents of all monomials of total degree <= ``degree`` (sklearn's order)."""
+    from sklearn.preprocessing import PolynomialFeatures
+
     pf = PolynomialFeatures(degree=degree, include_bias=True)
     pf.fit(np.zeros((1, n_features)))
     return pf.powers_.astype(np.int64)

@@ -36,7 +36,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 from scipy.spatial.distance import cdist
 
 from sporadic.strategy.abstraction import AbstractionEvent, NearestNeighbourAbstraction
@@ -320,6 +319,8 @@ class SplitMergeRules:
             cols = np.unique(succ, return_inverse=True)[1]
             table = np.zeros((2, cols.max() + 1))
             np.add.at(table, (parts, cols), 1.0)
+            from scipy import stats  # here, not at import: scipy.stats loads in about 1 s
+
             p = float(stats.chi2_contingency(table).pvalue)
         return p, gain
 
@@ -481,4 +482,6 @@ def _welch_p(a: np.ndarray, b: np.ndarray) -> float:
         return 0.0 if diff != 0.0 else 1.0
     t = abs(diff) / np.sqrt(se2)
     df = se2**2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))
+    from scipy import stats
+
     return float(2.0 * stats.t.sf(t, df))
