@@ -139,8 +139,20 @@ def _guided_rows(sweep_dir: Path) -> dict[str, list[dict]]:
     if not sweep_dir.exists():
         return rows
     for rec in load_records(sweep_dir).records:
-        rows.setdefault(rec["trial"]["condition"], []).append(rec["metrics"])
+        rows.setdefault(rec["trial"]["condition"], []).append(
+            {**rec["metrics"], "seed": rec["trial"]["seed"]})
     return rows
+
+
+def seed_ranges(seeds: list[int]) -> str:
+    """``[0, 1, 2, 5]`` -> ``"0-2,5"``."""
+    out: list[str] = []
+    for s in sorted(set(seeds)):
+        if out and out[-1].split("-")[-1] == str(s - 1):
+            out[-1] = f"{out[-1].split('-')[0]}-{s}"
+        else:
+            out.append(str(s))
+    return ",".join(out)
 
 
 def _times(curves: list[dict], cap: float | None = None) -> tuple[list[float], list[bool]]:
@@ -193,7 +205,8 @@ def report(args: argparse.Namespace) -> None:
         km[cond] = time_to_goal(t, [bool(r["reached"]) for r in rs])
         fs = [float(r.get("final_success", r["success"])) for r in rs]
         print(f"{cond:<14} {len(rs):>5} {min(t):>11,.0f}-{max(t):<11,.0f} "
-              f"{np.mean(fs):>10.2f} ({min(fs):.2f}-{max(fs):.2f}) {str(km[cond]):>44}")
+              f"{np.mean(fs):>10.2f} ({min(fs):.2f}-{max(fs):.2f}) {str(km[cond]):>44}"
+              f"  seeds {seed_ranges([r['seed'] for r in rs])}")
     for cond in P.CONDITIONS:
         rs = by_cond.get(cond, [])
         if not rs:
@@ -206,7 +219,9 @@ def report(args: argparse.Namespace) -> None:
         part = sum(c["partial"] for c in rs)
         print(f"{cond:<14} {len(rs):>5} {min(exp):>11,.0f}-{max(exp):<11,.0f} "
               f"{np.mean(fs):>10.2f} ({min(fs):.2f}-{max(fs):.2f}) "
-              f"{str(km.get(cond, 'n/a')):>44}" + (f"  ({part} unfinished)" if part else ""))
+              f"{str(km.get(cond, 'n/a')):>44}  seeds "
+              f"{seed_ranges([c['config']['seed'] for c in rs])}"
+              + (f"  ({part} unfinished)" if part else ""))
 
     # the figure: success against own experience, log axis, 95 % bands over seeds
     fig, ax = plt.subplots(figsize=(8, 5))

@@ -181,6 +181,7 @@ def test_benchmark_starts_trials_by_arm_or_by_seed():
         bench.trial_order("bc1,ppo", 0, 1, "arm")
     with pytest.raises(SystemExit, match="--order"):
         bench.trial_order("bc1", 0, 1, "random")
+    assert bench.seed_ranges([3002, 3000, 3001, 3005, 3007, 3008]) == "3000-3002,3005,3007-3008"
 
 
 def test_curves_are_read_from_a_sweep_and_from_per_trial_sweeps(tmp_path):
