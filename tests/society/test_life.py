@@ -204,3 +204,37 @@ def test_a_run_killed_with_sigkill_resumes_and_ends_as_the_unkilled_run(tmp_path
     for name in ("provenance.json", "diffusion.json", "sightings.json"):
         assert (cut / name).read_text() == (full / name).read_text()
     assert [p[0] for p in a["f_t"]] == [20.0, 40.0, 60.0]
+
+
+@pytest.mark.parametrize("back_off", [0.0, 2.0])
+def test_a_learner_backs_off_the_platform_edge_after_its_approach_goal(kind, back_off):
+    """With ``back_off`` its approach goal ending at the edge is followed by a reversing
+    reflex of that many seconds (label ``back_off``), then it lives on; without, it stays."""
+    soc = build_society(SocietyConfig(**TINY, back_off=back_off), kind)
+    w = soc.world
+    (cx, cy), half = w.config.platform_center, 0.5 * w.config.platform_size
+    w.reset(robot_poses=[[-4.0, -1.0, 0.0], [cx, cy - half - 1.5, 1.57], [-4.0, 1.0, 0.0]],
+            ball_positions=[[-4.0, 4.0], [4.0, -4.0]])
+    soc._obs = [w.perceive(i) for i in range(w.n_robots)]
+    learner = soc.robots[1]
+    goal = learner.agent.skill_names.index("approach_goal")
+    learner.agent.start_skill(goal, obs=soc._obs[1])
+    k = 0
+    while learner.agent.current is not None and k < 900:
+        soc.step()
+        k += 1
+    assert learner.agent.current is None and learner.agent.runs[-1].skill == goal
+    gap = w.arena.platform_gap(w.robot_pose(1)[:2])
+    assert gap < 0.6  # it ended at the edge
+    if back_off == 0.0:
+        assert learner.mode != "back" and learner.n_back_offs == 0
+        return
+    assert learner.mode == "back" and learner.label == "back_off"
+    labels = []
+    for _ in range(round(back_off / w.config.control_dt)):
+        labels.append(learner.label)
+        soc.step()
+    assert set(labels) == {"back_off"} and learner.n_back_offs == 1
+    assert w.arena.platform_gap(w.robot_pose(1)[:2]) > gap + 0.3  # it left the edge
+    soc.step()
+    assert learner.mode == "live"

@@ -99,6 +99,19 @@ class SocietyConfig:
     """Simulated seconds of exploration after which a learner gives a gap up."""
     min_rise: float = 0.1
     """Rise of a seen robot's well-being that makes a window worth imitating."""
+    back_off: float = 0.0
+    """Seconds a learner reverses after its approach goal ended at the platform's edge
+    (0: it stays there; :attr:`~sporadic.society.LearnerSettings.back_off`)."""
+    learner_unstick: bool = False
+    """Wrap the learners' skills in the stall reflex of robots living alone
+    (:class:`~sporadic.skills.Unstick`: back off when driving without moving) in the
+    society (False: their trained skills as they are)."""
+    teacher_free_face: bool = False
+    """The teacher delivers at the platform's free face nearest to it
+    (:class:`~sporadic.society.FreeFaceGoal`; False: the face it is on the side of)."""
+    teacher_yield: float = 0.0
+    """Seconds a teacher pushes without moving before it yields (backs off and waits; 0:
+    it pushes on; :class:`~sporadic.society.Teacher`'s ``yield_after``)."""
     video: bool = False
     """Write the overview video of the first ``video_seconds``."""
     video_seconds: float = 60.0
@@ -114,6 +127,8 @@ class SocietyConfig:
         "own_time": greater_than(0), "tries_per_bout": at_least(1),
         "bout_every": greater_than(0), "explore_budget": greater_than(0),
         "min_rise": in_range(0, 1, low_open=True), "video_seconds": greater_than(0),
+        "back_off": at_least(0),
+        "teacher_yield": at_least(0),
     }
 
     def __post_init__(self) -> None:
@@ -196,14 +211,22 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
     settings = LearnerSettings(tries_per_bout=config.tries_per_bout,
                                bout_every=config.bout_every,
                                explore_budget=config.explore_budget,
-                               unguided=config.arm == "alone")
+                               unguided=config.arm == "alone", back_off=config.back_off)
+    skills = kind.skills
+    if config.learner_unstick:
+        from sporadic.skills import Unstick
+
+        skills = [Unstick(sk) for sk in skills]
     robots: list = []
     for i, s in enumerate(s_robots.spawn(config.n_robots)):
         if i < config.n_teachers:
-            robots.append(Teacher(world, i))
+            rng = (np.random.default_rng(s.spawn(1)[0]) if config.teacher_yield > 0
+                   else None)
+            robots.append(Teacher(world, i, yield_after=config.teacher_yield, rng=rng,
+                                  free_face=config.teacher_free_face))
             continue
         a_seed, l_seed = s.spawn(2)
-        agent = Agent(world, copy.deepcopy(kind.skills), robot=i, layer=copy.deepcopy(k.layer),
+        agent = Agent(world, copy.deepcopy(skills), robot=i, layer=copy.deepcopy(k.layer),
                       fields=k.fields, skill_timeout=pc.skill_timeout,
                       novelty_radius=pc.region_radius, novel_regions=True,
                       seed=np.random.default_rng(a_seed), task=LIFE_TASK,

@@ -25,6 +25,7 @@ from sporadic.society.recognition import (
 from sporadic.society.robots import (
     LIFE_TASK,
     REPERTOIRE,
+    FreeFaceGoal,
     Learner,
     LearnerSettings,
     Teacher,
@@ -39,6 +40,7 @@ __all__ = [
     "Acquisition",
     "ArenaConfig",
     "BallReturn",
+    "FreeFaceGoal",
     "HintPool",
     "Learner",
     "LearnerSettings",

@@ -58,14 +58,17 @@ import numpy as np
 from sporadic.imitation import GapExplorationConfig, learn_gap_skill, learn_unguided_skill
 from sporadic.skills import ScriptedDemonstrator, Traces
 from sporadic.skills.charger import ApproachCharger
+from sporadic.skills.handcrafted import STAGE_DISTANCE, ApproachGoal
 from sporadic.skills.wrappers import gripper_at_rest
 from sporadic.strategy.agent import Agent
 from sporadic.strategy.credit import integrate_skill
 from sporadic.strategy.rules import RewardRule, Task
 from sporadic.world import ACTUATOR_NAMES, Observation
+from sporadic.world.arena import segment_samples_in_square
 from sporadic.world.perception import OBS_ALL_FIELDS
 
-__all__ = ["LIFE_TASK", "LearnerSettings", "Learner", "Teacher", "REPERTOIRE", "life_rewards"]
+__all__ = ["LIFE_TASK", "FreeFaceGoal", "LearnerSettings", "Learner", "Teacher", "REPERTOIRE",
+           "life_rewards"]
 
 REST = np.array([0.0, 0.0, 1.0, 0.0])
 """Standing, paddles open, lift down."""
@@ -73,9 +76,62 @@ REST = np.array([0.0, 0.0, 1.0, 0.0])
 LIFE_TASK = Task(ends=("delivered", "tipped", "empty"), goals=("delivered",))
 """What ends a learner's skill run in the society; after each such event it lives on."""
 
-REPERTOIRE = frozenset({"approach_ball", "approach_goal", "charge", "idle", "rest"})
+REPERTOIRE = frozenset({"approach_ball", "approach_goal", "charge", "idle", "rest",
+                        "back_off"})
 """What every naive robot can do: a window whose true labels are all in it has nothing to
 learn (its missing links are false links)."""
+
+
+class FreeFaceGoal(ApproachGoal):
+    """The demonstrator's approach goal at the free face of the platform nearest to it.
+
+    :class:`~sporadic.skills.ApproachGoal` approaches the face the robot is on the side of;
+    in a society, that is the face the others crowd. This one (the teacher is scripted on a
+    map, and knows where the others are) picks, whenever it stages -- at its start, and
+    again after a stalled creep -- the face whose staging point costs least: the distance
+    to it plus ``crowd_cost`` m per other robot within ``crowd_radius`` of its staging point
+    or its lane; a face whose straight path crosses the platform (with a margin) is out.
+    """
+
+    def __init__(self, world: Any, robot: int, *args: Any, crowd_radius: float = 1.0,
+                 crowd_cost: float = 3.0, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.world, self.robot = world, int(robot)
+        self.crowd_radius, self.crowd_cost = float(crowd_radius), float(crowd_cost)
+        self.faces_chosen = 0
+
+    def _choose_face(self, obs: Observation) -> None:
+        from sporadic.skills.handcrafted import pose_from_landmarks
+
+        pose = pose_from_landmarks(obs, self.platform_center, self.charger_center)
+        centre = np.asarray(self.platform_center, dtype=float)
+        half = 0.5 * self.platform_size
+        others = np.delete(self.world.robot_poses()[:, :2], self.robot, axis=0)
+        best, best_cost = None, math.inf
+        for k in (0, 1):
+            for sign in (-1.0, 1.0):
+                n = np.zeros(2)
+                n[k] = sign
+                stage = centre + n * (half + STAGE_DISTANCE)
+                lane = centre + n * (half + 0.4)
+                if segment_samples_in_square(pose[:2], stage, centre, half + 0.3):
+                    continue
+                near = np.minimum(np.hypot(*(others - stage).T), np.hypot(*(others - lane).T))
+                seg = stage - pose[:2]
+                u = np.clip((others - pose[:2]) @ seg / max(float(seg @ seg), 1e-9), 0.0, 1.0)
+                on_way = np.hypot(*(others - (pose[:2] + u[:, None] * seg)).T)
+                crowd = int(np.sum((near < self.crowd_radius) | (on_way < 0.5)))
+                cost = float(np.hypot(*seg)) + self.crowd_cost * crowd
+                if cost < best_cost:
+                    best, best_cost = n, cost
+        self._normal = best  # None: the face it is on the side of (ApproachGoal's rule)
+        self.faces_chosen += 1
+
+    def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """As :meth:`ApproachGoal.act`, with the face chosen when it stages."""
+        if self._phase == "stage" and self._normal is None:
+            self._choose_face(obs)
+        return super().act(obs, actuators)
 
 
 class Teacher:
@@ -91,15 +147,48 @@ class Teacher:
 
     kind = "teacher"
 
-    def __init__(self, world: Any, robot: int, low_battery: float = 0.3) -> None:
+    def __init__(self, world: Any, robot: int, low_battery: float = 0.3,
+                 yield_after: float = 0.0, yield_wait: tuple[float, float] = (1.0, 4.0),
+                 rng: np.random.Generator | None = None, free_face: bool = False) -> None:
         self.robot = int(robot)
         self.low_battery = float(low_battery)
+        if yield_after < 0 or not 0 <= yield_wait[0] <= yield_wait[1]:
+            raise ValueError(f"yield_after must be >= 0 and yield_wait a range 0 <= low <= "
+                             f"high; got {yield_after}, {yield_wait}")
+        if yield_after > 0 and rng is None:
+            raise ValueError("a teacher that yields needs an rng (its waits are random)")
+        self.yield_after = float(yield_after)
+        self.yield_wait = (float(yield_wait[0]), float(yield_wait[1]))
+        self.rng = rng
+        self.world = world
         self.demo = ScriptedDemonstrator.from_world(world)
+        if free_face:
+            a = world.config.arena
+            self.demo.skills["approach_goal"] = FreeFaceGoal(
+                world, robot, a.platform_center, a.charger_center, a.platform_size,
+                field_size=a.field_size, platform_height=a.platform_height)
         self.charger = ApproachCharger()
         self.mode = "task"
         self.depth = 0
         self.can_lift = True
         self.demo.reset(None)
+        self._yield_reset()
+        self.n_yields = 0
+
+    def __setstate__(self, state: dict) -> None:
+        # checkpoints written before the yield existed
+        if "yield_after" not in state:
+            state.update(yield_after=0.0, yield_wait=(1.0, 4.0), rng=None, world=None,
+                         n_yields=0)
+        self.__dict__.update(state)
+        if "_moves" not in state:
+            self._yield_reset()
+
+    def _yield_reset(self) -> None:
+        self._moves: list[tuple[float, float, float]] = []  # (x, y, commanded |v|) per step
+        self._yield_steps = 0  # steps of the yield left (backing, then waiting)
+        self._wait_steps = 0
+        self._yield_cmd = REST.copy()
 
     @property
     def label(self) -> str:
@@ -120,7 +209,47 @@ class Teacher:
             self.demo.reset(obs)
         if self.demo.finished:
             self.demo.reset(obs)
+        if self.yield_after > 0:
+            return self._yielding(obs, actuators)
         return self.demo.act(obs, actuators)
+
+    def _yielding(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
+        """The rule's command, or the yield when it pushed without moving for a while.
+
+        Stalled: over the last ``yield_after`` s it commanded at least 0.1 m/s on average
+        and moved less than 5 cm (its true position: the teacher is scripted). It then
+        reverses for 1 s at 0.2 m/s and stands for a random ``yield_wait`` s (paddles and
+        lift as commanded, so a held ball stays held) -- letting whoever blocks it go by --
+        and starts its current skill again.
+        """
+        dt = self.world.config.control_dt
+        if self._yield_steps > 0:
+            self._yield_steps -= 1
+            cmd = self._yield_cmd.copy()
+            if self._yield_steps < self._wait_steps:  # the wait, after reversing
+                cmd[:2] = 0.0
+            if self._yield_steps == 0:
+                name = self.demo.current_skill
+                if name in self.demo.skills:
+                    self.demo.skills[name].start(obs)
+                self._moves = []
+            return cmd
+        cmd = self.demo.act(obs, actuators)
+        x, y, _ = self.world.robot_pose(self.robot)
+        self._moves.append((x, y, abs(float(cmd[0]))))
+        n = max(2, int(round(self.yield_after / dt)))
+        if len(self._moves) > n:
+            del self._moves[0]
+        if len(self._moves) == n:
+            m = np.array(self._moves)
+            if m[:, 2].mean() >= 0.1 and math.hypot(*(m[-1, :2] - m[0, :2])) < 0.05:
+                wait = self.rng.uniform(*self.yield_wait)
+                back = int(round(1.0 / dt))
+                self._wait_steps = int(round(wait / dt))
+                self._yield_steps = back + self._wait_steps
+                self._yield_cmd = np.array([-0.2, 0.0, cmd[2], cmd[3]])
+                self.n_yields += 1
+        return cmd
 
     def after_step(self, report: Any, obs: Observation, world: Any) -> None:
         """Nothing to learn: the teacher's rule is fixed."""
@@ -159,6 +288,14 @@ class LearnerSettings:
     unguided: bool = False
     """Explore without hints (the ``alone`` arm): bouts of random actions from wherever it
     is, learned from its own deliveries only."""
+    back_off: float = 0.0
+    """Seconds it reverses (turning) after a run of its approach goal ended without a ball
+    held -- at the platform's edge, where it would otherwise stay and block the others; a
+    reflex outside its SMDP, like the charger rule (0: it stays, as the robot alone does)."""
+    back_speed: float = 0.3
+    """Reversing speed (m/s) of the back-off."""
+    back_turn: float = 0.8
+    """Turn rate (rad/s) of the back-off (its side drawn at random each time)."""
 
 
 def life_rewards(settings: LearnerSettings) -> RewardRule:
@@ -346,6 +483,16 @@ class Learner:
         self.n_bouts = 0
         self.acquired_at: float | None = None
         self.on_acquire = None  # callable(learner, hint_kind) set by the society
+        self.back_steps = 0  # control steps of back-off left
+        self.back_cmd = REST.copy()
+        self.n_back_offs = 0
+
+    def __setstate__(self, state: dict) -> None:
+        # checkpoints written before the back-off existed
+        state.setdefault("back_steps", 0)
+        state.setdefault("back_cmd", REST.copy())
+        state.setdefault("n_back_offs", 0)
+        self.__dict__.update(state)
 
     @property
     def label(self) -> str:
@@ -354,6 +501,8 @@ class Learner:
             return "charge"
         if self.mode == "bout":
             return "explore"
+        if self.mode == "back":
+            return "back_off"
         run = self.agent.current
         if run is None:
             return "idle"
@@ -382,6 +531,11 @@ class Learner:
             self.mode = "live"
         if self.mode == "bout":
             return self.bout.command(obs, actuators)
+        if self.mode == "back":
+            if self.back_steps > 0:
+                self.back_steps -= 1
+                return self.back_cmd.copy()
+            self.mode = "live"
         if self.agent.current is None:
             self._next(obs)
             if self.mode != "live":
@@ -434,6 +588,17 @@ class Learner:
                     self.deliveries_with_skill += 1
                 if a.episode_end is not None:  # no episodes in a life: it lives on
                     a.begin_episode()
+                if (self.settings.back_off > 0 and done.end in ("done", "timeout")
+                        and a.skill_names[done.skill] == "approach_goal" and obs.h_b < 0.05):
+                    self._begin_back_off()
+
+    def _begin_back_off(self) -> None:
+        s = self.settings
+        side = 1.0 if self.rng.random() < 0.5 else -1.0
+        self.mode = "back"
+        self.back_steps = max(1, int(round(s.back_off / self.agent.dt)))
+        self.back_cmd = np.array([-s.back_speed, side * s.back_turn, 1.0, 0.0])
+        self.n_back_offs += 1
 
     def _end_bout(self) -> None:
         bout, self.bout = self.bout, None
