@@ -238,3 +238,36 @@ def test_a_learner_backs_off_the_platform_edge_after_its_approach_goal(kind, bac
     assert w.arena.platform_gap(w.robot_pose(1)[:2]) > gap + 0.3  # it left the edge
     soc.step()
     assert learner.mode == "live"
+
+
+@pytest.mark.parametrize("radius", [0.0, 1.0])
+def test_a_charging_pad_serves_three_low_robots_at_once_and_each_charges_full(kind, radius):
+    """``charger_radius``: every robot's charger stops inside the pad's rim, so three robots
+    that need to charge at once all charge; on the world's 0.4 m spot one fits at a time,
+    and in the same 120 s they do not all get charged."""
+    cfg = SocietyConfig(**TINY, charger_radius=radius, charger_unstick=True, forget=30.0)
+    soc = build_society(cfg, kind)
+    w = soc.world
+    assert w.config.charger_radius == (radius or 0.4) and soc.config.sight.forget == 30.0
+    cx, cy = w.charger_center
+    # the three start 2.5 m from the pad on three sides, facing away, nearly empty
+    w.reset(robot_poses=[[cx + 2.5, cy, 3.14], [cx, cy + 2.5, -1.57], [cx + 1.8, cy + 1.8, 0.0]],
+            ball_positions=[[3.0, 4.0], [4.0, -4.0]])
+    for e in w.energy_drives:
+        e.battery = 0.2
+    soc._obs = [w.perceive(i) for i in range(w.n_robots)]
+    for r in soc.robots:  # the stall reflex around a charger that docks 0.15 m inside the rim
+        assert r.charger.skill.dock_radius == pytest.approx(radius - 0.15 if radius else 0.15)
+    charging = np.zeros(3, dtype=int)
+    for _ in range(round(120.0 / w.config.control_dt)):
+        before = [e.battery for e in w.energy_drives]
+        soc.step()
+        charging += np.array([e.battery for e in w.energy_drives]) > np.array(before)
+    assert not soc.c.battery_empty_steps.any()
+    full = min(e.battery for e in w.energy_drives) > 0.9
+    if radius == 0.0:
+        assert not full  # one at a time: 0.2 -> full takes 48 s each
+        return
+    # every one charged on the pad (at 1/60 a second: 0.2 -> full in 48 s)
+    assert np.all(charging * w.config.control_dt > 30.0), charging
+    assert full

@@ -112,6 +112,16 @@ class SocietyConfig:
     teacher_yield: float = 0.0
     """Seconds a teacher pushes without moving before it yields (backs off and waits; 0:
     it pushes on; :class:`~sporadic.society.Teacher`'s ``yield_after``)."""
+    charger_radius: float = 0.0
+    """Radius (m) of the charging spot, a pad several robots charge on at once; the chargers
+    of teachers and learners stop 0.15 m inside its rim (0: the world's 0.4 m spot, one
+    robot at a time, whose crowd let batteries run empty within two hours at N = 10)."""
+    charger_unstick: bool = False
+    """Wrap the teachers' and learners' charger approach in the stall reflex
+    (:class:`~sporadic.skills.Unstick`; a jammed robot backs off and tries again)."""
+    forget: float = 10.0
+    """Seconds out of sight after which a sighting window ends
+    (:attr:`~sporadic.society.SightConfig.forget`)."""
     video: bool = False
     """Write the overview video of the first ``video_seconds``."""
     video_seconds: float = 60.0
@@ -129,6 +139,7 @@ class SocietyConfig:
         "min_rise": in_range(0, 1, low_open=True), "video_seconds": greater_than(0),
         "back_off": at_least(0),
         "teacher_yield": at_least(0),
+        "charger_radius": at_least(0), "forget": greater_than(0),
     }
 
     def __post_init__(self) -> None:
@@ -202,7 +213,10 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
     from sporadic.strategy import Agent
     from sporadic.world import World, WorldConfig
 
-    world = World(WorldConfig(n_robots=config.n_robots, n_balls=config.balls))
+    wc = WorldConfig(n_robots=config.n_robots, n_balls=config.balls)
+    if config.charger_radius > 0:
+        wc = dataclasses.replace(wc, charger_radius=config.charger_radius)
+    world = World(wc)
     ss = np.random.SeedSequence([config.seed, 1400])
     s_start, s_robots = ss.spawn(2)
     world.reset(seed=np.random.default_rng(s_start))
@@ -234,9 +248,19 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
         agent.age = float(kind.imitator.stats.get("life_sim_s", 0.0))  # it lives on
         robots.append(Learner(agent, k, settings, np.random.default_rng(l_seed),
                               seed=config.seed * 1000 + i))
+    if config.charger_radius > 0 or config.charger_unstick:
+        from sporadic.skills import Unstick
+        from sporadic.skills.charger import ApproachCharger
+
+        a = world.config.arena
+        dock = max(0.15, config.charger_radius - 0.15)  # the spot's own 0.15 without a pad
+        for r in robots:
+            c = ApproachCharger(dock_radius=dock, platform_center=a.platform_center,
+                                charger_center=a.charger_center, platform_size=a.platform_size)
+            r.charger = Unstick(c) if config.charger_unstick else c
     life = LifeConfig(observe=config.arm != "alone",
                       leave_after=config.leave_after if config.arm == "teacher_leaves" else 0,
-                      sight=SightConfig(min_rise=config.min_rise))
+                      sight=SightConfig(min_rise=config.min_rise, forget=config.forget))
     return Society(world, robots, life, seed=config.seed, moved=kind.moved)
 
 
