@@ -60,6 +60,9 @@ from sporadic.report.fig_learning import curve_on_grid, mean_band  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 DEEP = ("ppo_sparse", "ppo_shaped", "sac_shaped")
+GUIDED_BUDGET_STEPS = 14_130
+"""The guided learner's KM median time to 80 % on seeds 3000-3019 (1,413 s) in control
+steps: deep RL is tested there too (``--eval-at``), which every 5x10^4 steps would miss."""
 LABELS = {
     "guided": "guided (ours)", "unguided": "unguided (ours)",
     "ppo_sparse": "PPO, sparse", "ppo_shaped": "PPO, shaped", "sac_shaped": "SAC, shaped",
@@ -82,7 +85,8 @@ def run(args: argparse.Namespace) -> None:
     procs = []
     for cond, seed in trial_order(args.conditions, args.first_seed, args.seeds, args.order):
         p = ctx.Process(target=_one, args=(cond, seed, args.ppo_steps, args.sac_steps,
-                                              args.eval_every, str(out / "sweep")))
+                                              args.eval_every, parse_steps(args.eval_at),
+                                              str(out / "sweep")))
         p.start()
         procs.append((cond, seed, p))
         while len([q for q in procs if q[2].is_alive()]) >= args.workers:
@@ -117,17 +121,34 @@ def trial_order(conditions: str, first_seed: int, n_seeds: int,
     raise SystemExit(f"--order must be 'arm' or 'seed'; got {order!r}")
 
 
-def _config(cond: str, ppo_steps: int, sac_steps: int, eval_every: int) -> P.PeersConfig:
-    """The base config of an arm (its budget is part of the trial's id and directory)."""
+def _config(cond: str, ppo_steps: int, sac_steps: int, eval_every: int,
+            eval_at: tuple[int, ...] = ()) -> P.PeersConfig:
+    """The base config of an arm (part of the trial's id and directory).
+
+    Only the deep-RL arms get the budget and the test schedule: BC and BCO do not use
+    them, so their trials are the same whatever ``--ppo-steps`` says.
+    """
+    if cond not in DEEP:
+        return P.PeersConfig()
     steps = sac_steps if cond.startswith("sac") else ppo_steps
-    return P.PeersConfig(steps=steps, eval_every=eval_every)
+    return P.PeersConfig(steps=steps, eval_every=eval_every,
+                         eval_at=tuple(k for k in eval_at if k < steps))
+
+
+def parse_steps(text: str) -> tuple[int, ...]:
+    """``"14130,19560"`` -> ``(14130, 19560)`` (``""``: none)."""
+    try:
+        return tuple(int(float(k)) for k in text.split(",") if k.strip())
+    except ValueError as err:
+        raise SystemExit(f"--eval-at takes step counts separated by commas; got {text!r}"
+                         ) from err
 
 
 def _one(cond: str, seed: int, ppo_steps: int, sac_steps: int, eval_every: int,
-         sweep_dir: str) -> None:
+         eval_at: tuple[int, ...], sweep_dir: str) -> None:
     # a sweep directory per trial: a sweep holds its directory's lock while it runs, so
     # trials running at once (--workers > 1) cannot share one
-    cfg = _config(cond, ppo_steps, sac_steps, eval_every)
+    cfg = _config(cond, ppo_steps, sac_steps, eval_every, eval_at)
     sweep_experiment("peers", cfg, [seed], Path(sweep_dir) / f"{cond}-s{seed}",
                      conditions=[cond], backend="serial", progress=False, console=False)
 
@@ -371,6 +392,9 @@ def main() -> None:
     ap.add_argument("--ppo-steps", type=int, default=1_000_000)
     ap.add_argument("--sac-steps", type=int, default=200_000)
     ap.add_argument("--eval-every", type=int, default=50_000)
+    ap.add_argument("--eval-at", default=str(GUIDED_BUDGET_STEPS),
+                    help="deep RL: further tests at these step counts (comma-separated; "
+                         "default: the guided learner's KM median on fresh seeds, 1,413 s)")
     ap.add_argument("--workers", type=int, default=9, help="trials at once")
     ap.add_argument("--conditions", default=",".join(P.CONDITIONS))
     ap.add_argument("--out", default=str(REPO / "runs" / "bench-peers"))

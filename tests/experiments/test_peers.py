@@ -129,10 +129,10 @@ def test_bc_trial_is_a_registered_sweep_arm(tmp_path):
 def test_sb3_learns_is_tested_and_resumes_from_its_checkpoint(tmp_path, peer, steps):
     pytest.importorskip("stable_baselines3", reason="the peers extra (make test-slow)")
     cfg = P.PeersConfig(peer=peer, steps=steps, eval_every=steps, n_test=2, test_time=10.0)
-    out = tmp_path / peer
+    out = tmp_path / "runs" / "short"
     m = run_experiment("peers", cfg, out, console=False)
     assert [p["seconds"] for p in m["curve"]] == [0.0, pytest.approx(steps * 0.1)]
-    ckpt = out / "sb3" / "model.zip"
+    ckpt = out / "sb3" / P.CHECKPOINT["model"]
     assert ckpt.exists()
     # resume with a larger budget: from the checkpoint's steps, one more test
     longer = P.PeersConfig(peer=peer, steps=2 * steps, eval_every=steps, n_test=2,
@@ -140,8 +140,23 @@ def test_sb3_learns_is_tested_and_resumes_from_its_checkpoint(tmp_path, peer, st
     m2 = run_experiment("peers", longer, out, console=False)
     assert [p["seconds"] for p in m2["curve"]] == [0.0, pytest.approx(steps * 0.1),
                                                    pytest.approx(2 * steps * 0.1)]
-    assert "resumed at" in (out / "run.log").read_text()
-    assert json.loads((out / "sb3" / "curve.json").read_text()) == m2["curve"]
+    assert m2["curve"][:2] == m["curve"]
+    assert f"resumed at {steps} steps" in (out / "run.log").read_text()
+    assert json.loads((out / "sb3" / P.CHECKPOINT["curve"]).read_text()) == m2["curve"]
+    # a sweep names a larger budget's trial anew: it goes on from its sibling's checkpoint
+    # (the furthest that fits), and a checkpoint of another config is not taken
+    other = P.PeersConfig(peer=peer, steps=2 * steps, eval_every=steps, n_test=2,
+                          test_time=10.0, shaping=0.5)
+    assert P._find_checkpoint(other, type("R", (), {"path": tmp_path / "runs" / "x"})) is None
+    ext = P.PeersConfig(peer=peer, steps=3 * steps, eval_every=steps, n_test=2,
+                        test_time=10.0)
+    m3 = run_experiment("peers", ext, tmp_path / "runs" / "extended", console=False)
+    log = (tmp_path / "runs" / "extended" / "run.log").read_text()
+    assert "continuing from the checkpoint of short" in log
+    assert f"resumed at {2 * steps} steps" in log
+    assert m3["curve"][:3] == m2["curve"] and len(m3["curve"]) == 4
+    assert json.loads((out / "sb3" / P.CHECKPOINT["meta"]).read_text())["num_timesteps"] == \
+        2 * steps  # the sibling is left as it was
 
 
 @pytest.mark.slow

@@ -392,6 +392,11 @@ class PeersConfig:
     """Deep RL: control steps of own experience (0.1 s each)."""
     eval_every: int = 5_000
     """Deep RL: steps between two tests."""
+    eval_at: tuple[int, ...] = ()
+    """Deep RL: further tests at these step counts (e.g. the guided learner's budget, which
+    the ``eval_every`` schedule may miss). A test runs at the first checkpoint at or past
+    each: PPO learns in whole rollouts (2,048 steps), so its test can come up to a rollout
+    late; the curve records the steps actually learned."""
     shaping: float = 1.0
     """Weight of the env's potential-based shaping (per m) in the shaped arms."""
     n_demos: int = 1
@@ -405,7 +410,8 @@ class PeersConfig:
 
     LIMITS: ClassVar[lim.Limits] = {
         "seed": lim.at_least(0),
-        **dict.fromkeys(("steps", "eval_every", "n_demos", "n_test"), lim.at_least(1)),
+        **dict.fromkeys(("steps", "eval_every", "eval_at", "n_demos", "n_test"),
+                        lim.at_least(1)),
         "shaping": lim.at_least(0),
         **dict.fromkeys(("bco_seconds", "test_time"), lim.greater_than(0)),
     }
@@ -413,9 +419,60 @@ class PeersConfig:
     def __post_init__(self) -> None:
         lim.check_limits(self)
 
+    def next_test(self, done: int) -> int:
+        """The step count of the next test after ``done`` steps (at most :attr:`steps`)."""
+        every = (done // self.eval_every + 1) * self.eval_every
+        return min([every, self.steps, *(int(k) for k in self.eval_at if k > done)])
+
 
 def _curve_point(seconds: float, res: Any) -> dict[str, float]:
     return {"seconds": float(seconds), "success": float(res.rate)}
+
+
+CHECKPOINT = {"model": "checkpoint_model.zip", "buffer": "checkpoint_replay_buffer.pkl",
+              "curve": "checkpoint_curve.json", "meta": "checkpoint_meta.json"}
+"""A deep-RL trial's checkpoint files in ``RUN/sb3/`` (names a rerun of the run directory
+keeps: :attr:`~sporadic.experiments.rundir.RunDir.CHECKPOINTS`)."""
+
+
+def _resumable(config: PeersConfig) -> dict[str, Any]:
+    """What a checkpoint must match to be resumed: the config but its budget (``steps``)."""
+    from sporadic.experiments.config import to_dict
+
+    return {k: v for k, v in to_dict(config).items() if k != "steps"}
+
+
+def _checkpoint_steps(folder: Path, config: PeersConfig) -> int | None:
+    """Steps learned by the checkpoint in ``folder`` if it fits ``config``, else None.
+
+    It fits when it was written for the same config but the budget and has learned no
+    more than ``config.steps`` (a longer run is not cut back).
+    """
+    try:
+        meta = json.loads((folder / CHECKPOINT["meta"]).read_text())
+    except (OSError, ValueError):
+        return None
+    if not all((folder / CHECKPOINT[k]).exists() for k in ("model", "curve")):
+        return None
+    if meta.get("config") != json.loads(json.dumps(_resumable(config))):
+        return None
+    done = int(meta.get("num_timesteps", -1))
+    return done if 0 <= done <= config.steps else None
+
+
+def _find_checkpoint(config: PeersConfig, run: Any) -> Path | None:
+    """The checkpoint to go on from: the run's own, else a sibling trial's of a smaller budget.
+
+    A sweep names a trial's run directory by its whole config, so the same arm and seed
+    with a larger ``steps`` is a new directory beside the old one (``runs/``); it goes on
+    from the furthest sibling checkpoint that fits (copied, the sibling is left as it was).
+    """
+    own = run.path / "sb3"
+    if _checkpoint_steps(own, config) is not None:
+        return own
+    siblings = [(n, d) for d in run.path.parent.glob("*/sb3") if d != own
+                and (n := _checkpoint_steps(d, config)) is not None]
+    return max(siblings, key=lambda x: x[0])[1] if siblings else None
 
 
 def _sb3(config: PeersConfig, run: Any) -> dict[str, Any]:
@@ -423,20 +480,26 @@ def _sb3(config: PeersConfig, run: Any) -> dict[str, Any]:
         import stable_baselines3 as sb3
     except ImportError as err:  # pragma: no cover - depends on the extra
         raise ImportError(SB3_HINT) from err
+    import shutil
+
     from sporadic.world import CONTROL_DT
 
     algo = sb3.SAC if config.peer.startswith("sac") else sb3.PPO
     shaping = config.shaping if config.peer.endswith("shaped") else 0.0
     env = make_env(shaping, config.test_time)
-    ckpt = run.path / "sb3" / "model.zip"
-    buffer = run.path / "sb3" / "replay_buffer.pkl"
-    curve_path = run.path / "sb3" / "curve.json"
-    ckpt.parent.mkdir(parents=True, exist_ok=True)
-    if ckpt.exists() and curve_path.exists():
-        model = algo.load(ckpt, env=env, device="cpu")
-        if algo is sb3.SAC and buffer.exists():
-            model.load_replay_buffer(buffer)
-        curve = json.loads(curve_path.read_text())
+    files = {k: run.claim(Path("sb3") / name) for k, name in CHECKPOINT.items()}
+    files["model"].parent.mkdir(parents=True, exist_ok=True)
+    found = _find_checkpoint(config, run)
+    if found is not None and found != files["model"].parent:
+        for k, name in CHECKPOINT.items():
+            if (found / name).exists():
+                shutil.copy2(found / name, files[k])
+        run.logger.info("continuing from the checkpoint of %s", found.parent.name)
+    if found is not None:
+        model = algo.load(files["model"], env=env, device="cpu")
+        if algo is sb3.SAC and files["buffer"].exists():
+            model.load_replay_buffer(files["buffer"])
+        curve = json.loads(files["curve"].read_text())
         run.logger.info("resumed at %d steps", model.num_timesteps)
     else:
         env.reset(seed=config.seed)
@@ -446,15 +509,18 @@ def _sb3(config: PeersConfig, run: Any) -> dict[str, Any]:
                                             test_time=config.test_time))]
     t0 = time.perf_counter()
     while model.num_timesteps < config.steps:
-        n = min(config.eval_every, config.steps - model.num_timesteps)
-        model.learn(n, reset_num_timesteps=False)
+        model.learn(config.next_test(model.num_timesteps) - model.num_timesteps,
+                    reset_num_timesteps=False)
         res = evaluate(sb3_policy(model, env.observation_space), config.seed,
                        n_test=config.n_test, test_time=config.test_time)
         curve.append(_curve_point(model.num_timesteps * CONTROL_DT, res))
-        model.save(ckpt)
+        model.save(files["model"])
         if algo is sb3.SAC:
-            model.save_replay_buffer(buffer)
-        curve_path.write_text(json.dumps(curve))
+            model.save_replay_buffer(files["buffer"])
+        run.write_json(files["curve"], curve)
+        # the meta last: a checkpoint is resumed only once all of it is written
+        run.write_json(files["meta"], {"config": _resumable(config),
+                                       "num_timesteps": int(model.num_timesteps)})
         run.logger.info("%d steps: success %.2f", model.num_timesteps, res.rate)
     env.close()
     return {"curve": curve, "wall_train_s": round(time.perf_counter() - t0, 1)}
@@ -521,7 +587,7 @@ def load_curves(sweep_dir: str | Path) -> dict[str, list[dict[str, Any]]]:
     The trials' run directories are ``runs/*`` of the sweep directory or of its
     subdirectories (``benchmarks/peers.py`` runs each trial as a sweep of its own, in
     ``<condition>-s<seed>/``). A trial still running (or stopped) contributes the points in
-    its ``sb3/curve.json``, marked ``"partial": True``.
+    its checkpoint's curve (``sb3/checkpoint_curve.json``), marked ``"partial": True``.
     """
     out: dict[str, list[dict[str, Any]]] = {}
     root = Path(sweep_dir)
@@ -533,7 +599,7 @@ def load_curves(sweep_dir: str | Path) -> dict[str, list[dict[str, Any]]]:
         cfg = json.loads(cfg_path.read_text())
         cfg = cfg.get("config", cfg)
         metrics = d / "metrics.json"
-        partial = d / "sb3" / "curve.json"
+        partial = d / "sb3" / CHECKPOINT["curve"]
         if metrics.exists():
             curve, done = json.loads(metrics.read_text())["curve"], True
         elif partial.exists():
