@@ -41,6 +41,7 @@ best_peer_success_at_guided_budget=...``.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import time
@@ -60,6 +61,10 @@ from sporadic.report.fig_learning import curve_on_grid, mean_band  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 DEEP = ("ppo_sparse", "ppo_shaped", "sac_shaped")
+AT_BUDGET_SLACK = 1.5
+"""best_peer_success_at_guided_budget: a peer's test counts for the guided budget up to
+1.5 times it (PPO's first test past 14,130 steps comes at 14,336, whole rollouts; BCO's
+smaller budget is 2,000 s)."""
 GUIDED_BUDGET_STEPS = 14_130
 """The guided learner's KM median time to 80 % on seeds 3000-3019 (1,413 s) in control
 steps: deep RL is tested there too (``--eval-at``), which every 5x10^4 steps would miss."""
@@ -153,16 +158,58 @@ def _one(cond: str, seed: int, ppo_steps: int, sac_steps: int, eval_every: int,
                      conditions=[cond], backend="serial", progress=False, console=False)
 
 
-def _guided_rows(sweep_dir: Path) -> dict[str, list[dict]]:
+def _guided_rows(sources: Sequence[str | Path]) -> dict[str, list[dict]]:
+    """The guided / unguided trials, by condition: from sweep directories of
+    ``benchmarks/guided.py`` (metrics with curves) or recorded JSON files
+    (``benchmarks/data/guided-3000.json``: per seed the time to 80 % or the censoring time
+    and the final success, no curve). A (condition, seed) given twice is taken once (the
+    first source that has it)."""
     from sporadic.experiments.sweep import load_records
 
     rows: dict[str, list[dict]] = {}
-    if not sweep_dir.exists():
-        return rows
-    for rec in load_records(sweep_dir).records:
-        rows.setdefault(rec["trial"]["condition"], []).append(
-            {**rec["metrics"], "seed": rec["trial"]["seed"]})
+    seen: set[tuple[str, int]] = set()
+    for src in sources:
+        src = Path(src)
+        if src.is_file():
+            recs = [({k: v for k, v in t.items() if k not in ("condition", "seed")},
+                     t["condition"], int(t["seed"]))
+                    for t in json.loads(src.read_text())["trials"]]
+        elif src.is_dir():
+            recs = [(r["metrics"], r["trial"]["condition"], int(r["trial"]["seed"]))
+                    for r in load_records(src).records]
+        else:
+            print(f"--guided {src}: not there (skipped)")
+            continue
+        for metrics, cond, seed in recs:
+            if (cond, seed) not in seen:
+                seen.add((cond, seed))
+                rows.setdefault(cond, []).append({**metrics, "seed": seed})
     return rows
+
+
+def first_test_at(curve: Sequence[dict], budget: float, slack: float = AT_BUDGET_SLACK
+                  ) -> tuple[float, float]:
+    """(seconds, success) of the test that stands for ``budget`` s of experience.
+
+    The first test at or past ``budget`` up to ``slack`` times it (the peer gets that much
+    more experience than the guided learner's budget, never less); without one, the last
+    test before ``budget``.
+    """
+    after = [p for p in curve if budget - 1e-9 <= p["seconds"] <= slack * budget]
+    if after:
+        return after[0]["seconds"], after[0]["success"]
+    before = [p for p in curve if p["seconds"] <= budget]
+    p = before[-1] if before else curve[0]
+    return p["seconds"], p["success"]
+
+
+def bco_curves(runs_1x: Sequence[dict], runs_10x: Sequence[dict]) -> list[dict]:
+    """BCO as one learner per seed: its tests at both exploration budgets as one curve."""
+    by_seed: dict[int, list[dict]] = {}
+    for r in (*runs_1x, *runs_10x):
+        by_seed.setdefault(r["config"]["seed"], []).extend(r["curve"])
+    return [{"config": {"seed": s}, "partial": False,
+             "curve": sorted(c, key=lambda p: p["seconds"])} for s, c in sorted(by_seed.items())]
 
 
 def seed_ranges(seeds: list[int]) -> str:
@@ -205,7 +252,12 @@ def report(args: argparse.Namespace) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    peers = P.load_curves(Path(args.out) / "sweep")
+    peers = P.load_curves(args.curves or Path(args.out) / "sweep")
+    if args.record:
+        Path(args.record).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.record).write_text(json.dumps(peers, indent=None, separators=(",", ":"))
+                                     + "\n")
+        print(f"record: {args.record} (the curves of every peer trial read)")
     by_cond: dict[str, list[dict]] = {}
     for runs in peers.values():
         for r in runs:
@@ -214,7 +266,7 @@ def report(args: argparse.Namespace) -> None:
                     "bco": "bco1x" if cfg["bco_seconds"] <= P.GUIDED_SECONDS else "bco10x"
                     }.get(cfg["peer"], cfg["peer"])
             by_cond.setdefault(cond, []).append(r)
-    g = _guided_rows(Path(args.guided))
+    g = _guided_rows(args.guided)
     km: dict = {}
     print(f"{'arm':<14} {'runs':>5} {'experience s (min-max)':>24} {'final success':>22} "
           f"{'KM median s to 80 % [95 % CI]':>44}")
@@ -224,10 +276,14 @@ def report(args: argparse.Namespace) -> None:
             continue
         t = [float(r["seconds_to_goal"] if r["reached"] else r["seconds_censored"]) for r in rs]
         km[cond] = time_to_goal(t, [bool(r["reached"]) for r in rs])
-        fs = [float(r.get("final_success", r["success"])) for r in rs]
+        fs = [float(r["final_success"] if "final_success" in r else r["success"]) for r in rs]
         print(f"{cond:<14} {len(rs):>5} {min(t):>11,.0f}-{max(t):<11,.0f} "
               f"{np.mean(fs):>10.2f} ({min(fs):.2f}-{max(fs):.2f}) {str(km[cond]):>44}"
               f"  seeds {seed_ranges([r['seed'] for r in rs])}")
+    if by_cond.get("bco1x") or by_cond.get("bco10x"):
+        # BCO as one learner: a seed that failed at both budgets is censored at the larger
+        km["bco"] = time_to_goal(*_times(bco_curves(by_cond.get("bco1x", []),
+                                                    by_cond.get("bco10x", []))))
     for cond in P.CONDITIONS:
         rs = by_cond.get(cond, [])
         if not rs:
@@ -244,14 +300,26 @@ def report(args: argparse.Namespace) -> None:
               f"{seed_ranges([c['config']['seed'] for c in rs])}"
               + (f"  ({part} unfinished)" if part else ""))
 
+    if "bco" in km:
+        print(f"{'bco (pooled)':<14} {km['bco'].n:>5} {'':>24} {'':>22} {str(km['bco']):>44}"
+              "  (per seed both budgets: censored at the larger one if neither reached 80 %)")
+
     # the figure: success against own experience, log axis, 95 % bands over seeds
     fig, ax = plt.subplots(figsize=(8, 5))
     grid = np.logspace(1, 6, 400)
     curves = {c: [r["curve"] for r in rs] for c, rs in by_cond.items()}
     for cond in ("guided", "unguided"):
-        if g.get(cond):
+        if g.get(cond) and all("curve" in r for r in g[cond]):
             curves[cond] = [[{"seconds": p["seconds"], "success": p["success"]}
                              for p in r["curve"]] for r in g[cond]]
+        elif g.get(cond) and km[cond].reached_median:
+            # recorded times only: the KM median to 80 % with its 95 % interval
+            k = km[cond]
+            ax.errorbar([k.median], [0.8], xerr=[[k.median - k.low],
+                                                 [(k.high if math.isfinite(k.high)
+                                                   else 2 * k.median) - k.median]],
+                        fmt="*", ms=12, color=COLOURS[cond], capsize=4,
+                        label=f"{LABELS[cond]}: KM median s to 80 % [95 % CI] (n={k.n})")
     for cond, cs in curves.items():
         if cond.startswith("bc") and not cond.startswith("bco"):
             continue
@@ -274,7 +342,9 @@ def report(args: argparse.Namespace) -> None:
             ax.errorbar([x], m, yerr=[m - lo, hi - m], fmt=["o", "^", "D"][k],
                         color=COLOURS[cond], capsize=3, label=f"{LABELS[cond]} (at 0 s)")
     ax.set_xscale("log")
-    ax.set_xlim(10, 1.2e5)
+    most = max([p["seconds"] for cs in curves.values() for c in cs for p in c]
+               + [args.guided_cap])
+    ax.set_xlim(10, 1.5 * most)
     ax.set_ylim(-0.02, 1.02)
     ax.axhline(0.8, color="k", lw=0.6, ls=":")
     ax.set_xlabel("simulated seconds of own experience (BC: none, drawn at the left edge)")
@@ -298,13 +368,18 @@ def report(args: argparse.Namespace) -> None:
     for cond, cs in curves.items():
         if cond in ("guided", "unguided"):
             continue
-        if cond.startswith("bco") and cs[0][-1]["seconds"] > budget:
-            continue
-        at_budget[cond] = float(np.mean([curve_on_grid(c, np.array([budget]))[0]
-                                         for c in cs]))
-    best = max(at_budget.items(), key=lambda kv: kv[1], default=("none", float("nan")))
-    print(f"best peer at the guided learner's budget ({budget:,.0f} s): {best[0]} "
-          f"{best[1]:.2f}")
+        pts = [first_test_at(c, budget) for c in cs]
+        if cond.startswith("bco") and min(x for x, _ in pts) > AT_BUDGET_SLACK * budget:
+            continue  # BCO's larger budget: not a test at the guided budget
+        at_budget[cond] = (float(np.mean([y for _, y in pts])), min(x for x, _ in pts),
+                           max(x for x, _ in pts))
+    print(f"at the guided learner's budget ({budget:,.0f} s; a peer's first test at or past "
+          f"it, up to {AT_BUDGET_SLACK:g}x; BC at 0 s):")
+    for cond, (m, lo, hi) in at_budget.items():
+        print(f"  {cond:<12} mean success {m:.2f} (tests at {lo:,.0f}-{hi:,.0f} s)")
+    best = max(((c, v[0]) for c, v in at_budget.items()), key=lambda kv: kv[1],
+               default=("none", float("nan")))
+    print(f"best peer at the guided learner's budget: {best[0]} {best[1]:.2f}")
 
     def bc(n: int) -> str:
         c = by_cond.get(f"bc{n}")
@@ -312,7 +387,7 @@ def report(args: argparse.Namespace) -> None:
 
     print(f"exploration_ratio_ppo={ratio(('ppo_sparse', 'ppo_shaped'))} "
           f"exploration_ratio_sac={ratio(('sac_shaped',))} "
-          f"exploration_ratio_bco={ratio(('bco1x', 'bco10x'))} bc1_success={bc(1)} "
+          f"exploration_ratio_bco={ratio(('bco',))} bc1_success={bc(1)} "
           f"bc10_success={bc(10)} best_peer_success_at_guided_budget={best[1]:.2f}")
 
 
@@ -398,14 +473,24 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=9, help="trials at once")
     ap.add_argument("--conditions", default=",".join(P.CONDITIONS))
     ap.add_argument("--out", default=str(REPO / "runs" / "bench-peers"))
-    ap.add_argument("--guided", default=str(REPO / "runs" / "bench-guided-3000" / "sweep"),
-                    help="sweep directory of benchmarks/guided.py (guided, unguided arms)")
+    ap.add_argument("--guided", action="append",
+                    help="the guided / unguided arms: a sweep directory of benchmarks/guided.py "
+                         "or a recorded JSON of its per-seed times; repeat to add (default: "
+                         "benchmarks/data/guided-3000.json and runs/bench-guided-3000/sweep)")
+    ap.add_argument("--curves", default=None,
+                    help="--report: the peers' curves from this recorded JSON (--record) "
+                         "instead of OUT/sweep")
+    ap.add_argument("--record", default=None,
+                    help="--report: also write the peers' curves it read to this JSON")
     ap.add_argument("--guided-cap", type=float, default=4000.0,
                     help="the guided sweep's budget (its curves hold to there)")
     ap.add_argument("--report", action="store_true", help="only report what is there")
     ap.add_argument("--throughput", action="store_true", help="measure steps per second")
     ap.add_argument("--figure", default=str(REPO / "docs" / "figures" / "peers.png"))
     args = ap.parse_args()
+    if not args.guided:
+        args.guided = [str(REPO / "benchmarks" / "data" / "guided-3000.json"),
+                       str(REPO / "runs" / "bench-guided-3000" / "sweep")]
     if args.throughput:
         throughput()  # only the throughput: no sweep, no report
         return

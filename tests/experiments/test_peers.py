@@ -199,9 +199,15 @@ def test_benchmark_starts_trials_by_arm_or_by_seed():
     assert bench.seed_ranges([3002, 3000, 3001, 3005, 3007, 3008]) == "3000-3002,3005,3007-3008"
 
 
-def test_curves_are_read_from_a_sweep_and_from_per_trial_sweeps(tmp_path):
+def test_curves_are_read_from_a_sweep_and_from_per_trial_sweeps(tmp_path, monkeypatch):
     from sporadic.experiments.registry import sweep_experiment
 
+    # the layouts are the sweep's; the trial is a stand-in for BC (a real one is
+    # test_bc_trial_is_a_registered_sweep_arm): a curve of its own per seed, at once
+    def fake_bc(config, run):
+        return {"curve": [{"seconds": 0.0, "success": config.seed / 10 + config.n_demos / 100}]}
+
+    monkeypatch.setattr(P, "_bc", fake_bc)
     cfg = P.PeersConfig(n_test=2, test_time=20.0)
     # the benchmark's layout (a sweep per trial, in <condition>-s<seed>/) and a single sweep's
     for seed in (0, 1):
@@ -213,7 +219,59 @@ def test_curves_are_read_from_a_sweep_and_from_per_trial_sweeps(tmp_path):
     assert sorted(r["config"]["seed"] for r in per_trial["bc"]) == [0, 1]
     for r in per_trial["bc"]:
         assert not r["partial"] and r["config"]["n_demos"] == 1
-        assert [p["seconds"] for p in r["curve"]] == [0.0]
+        assert r["curve"] == [{"seconds": 0.0, "success": r["config"]["seed"] / 10 + 0.01}]
     # the same trials give the same curves in either layout
     assert [r["curve"] for r in per_trial["bc"]] == [r["curve"] for r in single["bc"]]
     assert P.load_curves(tmp_path / "absent") == {}
+    # a deep-RL trial stopped before its end: the curve of its checkpoint, marked partial
+    stopped = tmp_path / "per_trial" / "ppo_shaped-s0" / "runs" / "ppo_shaped-s0-x"
+    (stopped / "sb3").mkdir(parents=True)
+    (stopped / "config.json").write_text(json.dumps(
+        {"config": {"peer": "ppo_shaped", "seed": 0}}))
+    part = [{"seconds": 0.0, "success": 0.0}, {"seconds": 1433.6, "success": 0.05}]
+    (stopped / "sb3" / P.CHECKPOINT["curve"]).write_text(json.dumps(part))
+    got = P.load_curves(tmp_path / "per_trial")
+    assert got["ppo_shaped"] == [{"config": {"peer": "ppo_shaped", "seed": 0}, "curve": part,
+                                  "partial": True}]
+    # and a record of what was read reads back the same (benchmarks/peers.py --record)
+    (tmp_path / "record.json").write_text(json.dumps(got))
+    assert P.load_curves(tmp_path / "record.json") == got
+
+
+def test_deep_rl_tests_on_its_schedule_and_at_the_given_steps():
+    cfg = P.PeersConfig(steps=150_000, eval_every=50_000, eval_at=(14_130,))
+    done, tests = 0, []
+    while done < cfg.steps:
+        done = cfg.next_test(done)
+        tests.append(done)
+    assert tests == [14_130, 50_000, 100_000, 150_000]
+    # PPO learns whole rollouts: from 14,336 steps the next test is the schedule's
+    assert cfg.next_test(14_336) == 50_000 and cfg.next_test(0) == 14_130
+    assert P.PeersConfig(steps=30_000, eval_every=50_000).next_test(0) == 30_000
+    with pytest.raises(ValueError, match="eval_at"):
+        P.PeersConfig(eval_at=(0,))
+
+
+def test_report_reads_the_guided_record_and_the_test_at_the_guided_budget():
+    bench = _bench()
+    rows = bench._guided_rows([bench.REPO / "benchmarks" / "data" / "guided-3000.json"])
+    g = rows["guided"]
+    assert sorted(r["seed"] for r in g) == list(range(3000, 3020))
+    km = guided_km(g)
+    # the figures of docs/results.md, "Re-measured on fresh seeds"
+    assert (km.median, km.low, km.high, km.n_reached) == (1413.0, 967.0, 1956.0, 18)
+    assert np.mean([r["final_success"] for r in g]) == pytest.approx(0.9125)
+    curve = [{"seconds": 0.0, "success": 0.0}, {"seconds": 1433.6, "success": 0.1},
+             {"seconds": 5120.0, "success": 0.9}]
+    assert bench.first_test_at(curve, 1413.0) == (1433.6, 0.1)
+    assert bench.first_test_at(curve[::2], 1413.0) == (0.0, 0.0)  # none near: the one before
+    pooled = bench.bco_curves([{"config": {"seed": 1}, "curve": [{"seconds": 2e3, "success": 0}]}],
+                              [{"config": {"seed": 1}, "curve": [{"seconds": 2e4, "success": 0}]}])
+    assert [p["seconds"] for p in pooled[0]["curve"]] == [2e3, 2e4]
+
+
+def guided_km(rows):
+    from sporadic.experiments.censored import time_to_goal
+
+    return time_to_goal([r["seconds_to_goal"] if r["reached"] else r["seconds_censored"]
+                         for r in rows], [r["reached"] for r in rows])

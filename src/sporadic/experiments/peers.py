@@ -588,9 +588,13 @@ def load_curves(sweep_dir: str | Path) -> dict[str, list[dict[str, Any]]]:
     subdirectories (``benchmarks/peers.py`` runs each trial as a sweep of its own, in
     ``<condition>-s<seed>/``). A trial still running (or stopped) contributes the points in
     its checkpoint's curve (``sb3/checkpoint_curve.json``), marked ``"partial": True``.
+    ``sweep_dir`` may also be a JSON file holding what this function returned (a record
+    kept after the run directories are gone).
     """
     out: dict[str, list[dict[str, Any]]] = {}
     root = Path(sweep_dir)
+    if root.is_file():  # a record of what was read before (benchmarks/peers.py --record)
+        return json.loads(root.read_text())
     dirs = sorted({*root.glob("runs/*"), *root.glob("*/runs/*")}) if root.is_dir() else []
     for d in dirs:
         cfg_path = d / "config.json"
