@@ -136,8 +136,7 @@ def _config(cond: str, ppo_steps: int, sac_steps: int, eval_every: int,
     if cond not in DEEP:
         return P.PeersConfig()
     steps = sac_steps if cond.startswith("sac") else ppo_steps
-    return P.PeersConfig(steps=steps, eval_every=eval_every,
-                         eval_at=tuple(k for k in eval_at if k < steps))
+    return P.PeersConfig(steps=steps, eval_every=eval_every, eval_at=tuple(eval_at))
 
 
 def parse_steps(text: str) -> tuple[int, ...]:

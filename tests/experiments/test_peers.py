@@ -275,3 +275,23 @@ def guided_km(rows):
 
     return time_to_goal([r["seconds_to_goal"] if r["reached"] else r["seconds_censored"]
                          for r in rows], [r["reached"] for r in rows])
+
+
+def test_a_checkpoint_is_resumed_for_the_same_learner_whatever_its_budget_and_tests(tmp_path):
+    done = P.PeersConfig(peer="ppo_shaped", steps=14_130, eval_every=50_000)
+    folder = tmp_path / "sb3"
+    folder.mkdir()
+    for k in ("model", "curve"):
+        (folder / P.CHECKPOINT[k]).write_text("{}")
+    (folder / P.CHECKPOINT["meta"]).write_text(json.dumps(
+        {"config": json.loads(json.dumps(P._resumable(done))), "num_timesteps": 14_336}))
+    longer = P.PeersConfig(peer="ppo_shaped", steps=150_000, eval_every=25_000,
+                           eval_at=(14_130,), n_test=5)
+    assert P._checkpoint_steps(folder, longer) == 14_336
+    # not another learner, nor a run that has gone past the budget asked for
+    assert P._checkpoint_steps(folder, P.PeersConfig(peer="ppo_sparse", steps=150_000)) is None
+    assert P._checkpoint_steps(folder, P.PeersConfig(peer="ppo_shaped", steps=150_000,
+                                                     seed=1)) is None
+    assert P._checkpoint_steps(folder, P.PeersConfig(peer="ppo_shaped", steps=10_000)) is None
+    (folder / P.CHECKPOINT["model"]).unlink()  # incomplete: not resumed
+    assert P._checkpoint_steps(folder, longer) is None

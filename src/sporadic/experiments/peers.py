@@ -435,18 +435,24 @@ CHECKPOINT = {"model": "checkpoint_model.zip", "buffer": "checkpoint_replay_buff
 keeps: :attr:`~sporadic.experiments.rundir.RunDir.CHECKPOINTS`)."""
 
 
+_SCHEDULE = ("steps", "eval_every", "eval_at", "n_test")
+"""The fields a checkpoint need not match to be resumed: the budget and the tests (which
+only read the policy: deterministic actions, no random numbers of the learner)."""
+
+
 def _resumable(config: PeersConfig) -> dict[str, Any]:
-    """What a checkpoint must match to be resumed: the config but its budget (``steps``)."""
+    """What a checkpoint must match to be resumed: the config but the budget and the tests."""
     from sporadic.experiments.config import to_dict
 
-    return {k: v for k, v in to_dict(config).items() if k != "steps"}
+    return {k: v for k, v in to_dict(config).items() if k not in _SCHEDULE}
 
 
 def _checkpoint_steps(folder: Path, config: PeersConfig) -> int | None:
     """Steps learned by the checkpoint in ``folder`` if it fits ``config``, else None.
 
-    It fits when it was written for the same config but the budget and has learned no
-    more than ``config.steps`` (a longer run is not cut back).
+    It fits when it was written for the same config but the budget and the test schedule
+    (:data:`_SCHEDULE`) and has learned no more than ``config.steps`` (a longer run is not
+    cut back).
     """
     try:
         meta = json.loads((folder / CHECKPOINT["meta"]).read_text())
