@@ -4,7 +4,7 @@ Run (many CPU-hours at the full budgets; resumable -- rerun the same command and
 trial goes on from its last checkpoint; ``--report`` only reads what is there):
 
     OPENBLAS_NUM_THREADS=1 MUJOCO_GL=egl nice -n 19 .venv/bin/python benchmarks/peers.py \\
-        --guided runs/bench-guided-3000/sweep
+        --first-seed 3000
 
 Needs the ``peers`` extra (``pip install torch==2.13.0 -e '.[peers]'``) for the deep-RL arms.
 One sweep of the registered experiment ``peers`` (:mod:`sporadic.experiments.peers`) over
@@ -20,8 +20,14 @@ at ``nice`` they share the idle CPU, and every arm's seeds advance together):
   exploration, labels the one observed demonstration, cloned.
 
 Each is tested with the guided experiment's test (20 fresh starts with a ball in view,
-60 s, ball onto the platform); deep RL every ``--eval-every`` steps. Against the guided and
-unguided arms of ``benchmarks/guided.py`` (``--guided``: its sweep directory).
+60 s, ball onto the platform); deep RL every ``--eval-every`` steps and at ``--eval-at``
+(default 14,130 steps, the guided learner's 1,413 s). A smaller ``--ppo-steps`` /
+``--sac-steps`` is a trial of its own; a later run with a larger budget goes on from its
+checkpoint. Against the guided and unguided arms of ``benchmarks/guided.py`` (``--guided``:
+its sweep directory, or ``benchmarks/data/guided-3000.json``, the per-seed times of the
+guided arm on seeds 3000-3019 recorded from ``docs/results.md``: the default).
+``--report --record FILE`` keeps the peers' curves in a JSON file, ``--curves FILE`` reports
+from one (``benchmarks/data/peers-3000.json``) when the run directories are gone.
 
 Time to 80 % success: Kaplan-Meier median over seeds (:mod:`sporadic.experiments.censored`),
 a run that never reached 80 % censored at the experience it had (an unfinished run at what
