@@ -233,6 +233,18 @@ def test_curves_are_read_from_a_sweep_and_from_per_trial_sweeps(tmp_path, monkey
     got = P.load_curves(tmp_path / "per_trial")
     assert got["ppo_shaped"] == [{"config": {"peer": "ppo_shaped", "seed": 0}, "curve": part,
                                   "partial": True}]
+    # the same learner given a larger budget went on beside it: the furthest run is read
+    longer = stopped.parent / "ppo_shaped-s0-y"
+    (longer / "sb3").mkdir(parents=True)
+    (longer / "config.json").write_text(json.dumps(
+        {"config": {"peer": "ppo_shaped", "seed": 0, "steps": 100_000}}))
+    more = [*part, {"seconds": 5120.0, "success": 0.1}]
+    (longer / "sb3" / P.CHECKPOINT["curve"]).write_text(json.dumps(more))
+    assert [r["curve"] for r in P.load_curves(tmp_path / "per_trial")["ppo_shaped"]] == [more]
+    (longer / "config.json").write_text(json.dumps(
+        {"config": {"peer": "ppo_shaped", "seed": 1, "steps": 100_000}}))  # another seed
+    assert len(P.load_curves(tmp_path / "per_trial")["ppo_shaped"]) == 2
+    (longer / "config.json").unlink()
     # and a record of what was read reads back the same (benchmarks/peers.py --record)
     (tmp_path / "record.json").write_text(json.dumps(got))
     assert P.load_curves(tmp_path / "record.json") == got

@@ -594,6 +594,8 @@ def load_curves(sweep_dir: str | Path) -> dict[str, list[dict[str, Any]]]:
     subdirectories (``benchmarks/peers.py`` runs each trial as a sweep of its own, in
     ``<condition>-s<seed>/``). A trial still running (or stopped) contributes the points in
     its checkpoint's curve (``sb3/checkpoint_curve.json``), marked ``"partial": True``.
+    Of trials of one learner that differ only in budget and tests (a larger budget goes on
+    from a smaller one's checkpoint, beside it), the one with the most experience is read.
     ``sweep_dir`` may also be a JSON file holding what this function returned (a record
     kept after the run directories are gone).
     """
@@ -618,4 +620,19 @@ def load_curves(sweep_dir: str | Path) -> dict[str, list[dict[str, Any]]]:
             continue
         out.setdefault(cfg["peer"], []).append({"config": cfg, "curve": curve,
                                                 "partial": not done})
-    return out
+    return {peer: _furthest(runs) for peer, runs in out.items()}
+
+
+def _furthest(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One run per learner: the one with the most experience.
+
+    Trials that differ only in budget and tests are one learner (a larger budget went on
+    from a smaller one's checkpoint; its curve starts with that one's).
+    """
+    best: dict[str, dict[str, Any]] = {}
+    for r in runs:
+        key = json.dumps({k: v for k, v in r["config"].items() if k not in _SCHEDULE},
+                         sort_keys=True)
+        if key not in best or r["curve"][-1]["seconds"] > best[key]["curve"][-1]["seconds"]:
+            best[key] = r
+    return list(best.values())
