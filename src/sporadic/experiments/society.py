@@ -55,7 +55,17 @@ ARMS = ("society", "alone", "teacher_leaves")
 
 @dataclass(frozen=True)
 class SocietyConfig:
-    """One society (small defaults; the issue's measurement is 10 robots for 4 hours)."""
+    """One society (small defaults; the issue's measurement is 10 robots for 4 hours).
+
+    The arena's options (``back_off``, ``learner_unstick``, ``teacher_yield``,
+    ``charger_radius``, ``charger_unstick``, ``forget``) and the bout cadence
+    ``bout_every`` are on by default since session 9. They were chosen on development seed 0
+    only (docs/results.md, "A society", sessions 6-8): without them the teacher delivered one
+    ball in half an hour, pressed into a crowd of learners at the platform, and by 7,200 s
+    seven of ten robots had run their batteries empty queueing at the one-robot charging
+    spot. Set each to its "off" value (0, False; forget 10, bout_every 20) for the society
+    of sessions 5-6.
+    """
 
     seed: int = 0
     """Seed of the society: start poses, every robot's randomness, observation noise."""
@@ -93,33 +103,33 @@ class SocietyConfig:
     """Simulated seconds of a learner's own runs watched to find the fields its skills move."""
     tries_per_bout: int = 8
     """Tries per bout of guided exploration."""
-    bout_every: float = 20.0
+    bout_every: float = 2.0
     """Simulated seconds of ordinary living between two bouts."""
     explore_budget: float = 3600.0
     """Simulated seconds of exploration after which a learner gives a gap up."""
     min_rise: float = 0.1
     """Rise of a seen robot's well-being that makes a window worth imitating."""
-    back_off: float = 0.0
+    back_off: float = 3.0
     """Seconds a learner reverses after its approach goal ended at the platform's edge
     (0: it stays there; :attr:`~sporadic.society.LearnerSettings.back_off`)."""
-    learner_unstick: bool = False
+    learner_unstick: bool = True
     """Wrap the learners' skills in the stall reflex of robots living alone
     (:class:`~sporadic.skills.Unstick`: back off when driving without moving) in the
     society (False: their trained skills as they are)."""
     teacher_free_face: bool = False
     """The teacher delivers at the platform's free face nearest to it
     (:class:`~sporadic.society.FreeFaceGoal`; False: the face it is on the side of)."""
-    teacher_yield: float = 0.0
+    teacher_yield: float = 3.0
     """Seconds a teacher pushes without moving before it yields (backs off and waits; 0:
     it pushes on; :class:`~sporadic.society.Teacher`'s ``yield_after``)."""
-    charger_radius: float = 0.0
+    charger_radius: float = 1.0
     """Radius (m) of the charging spot, a pad several robots charge on at once; the chargers
     of teachers and learners stop 0.15 m inside its rim (0: the world's 0.4 m spot, one
     robot at a time, whose crowd let batteries run empty within two hours at N = 10)."""
-    charger_unstick: bool = False
+    charger_unstick: bool = True
     """Wrap the teachers' and learners' charger approach in the stall reflex
     (:class:`~sporadic.skills.Unstick`; a jammed robot backs off and tries again)."""
-    forget: float = 10.0
+    forget: float = 30.0
     """Seconds out of sight after which a sighting window ends
     (:attr:`~sporadic.society.SightConfig.forget`)."""
     video: bool = False
