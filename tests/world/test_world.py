@@ -302,3 +302,50 @@ def test_empty_battery_stops_the_wheels(world):
         r = world.step(np.array([[1.0, 0.0, 1.0, 0.0]]))
     assert r.battery_empty.tolist() == [True]
     assert abs(world.robot_pose(0)[0]) < 0.01
+
+
+def _paddle_robot_contacts(world):
+    """(paddle geom's robot, other robot) pairs in contact now."""
+    m, d = world.model, world.data
+    root = m.body_rootid
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or "" for b in root]
+    out = set()
+    for c in d.contact[:d.ncon]:
+        for g, h in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+            gn = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+            a, b = names[m.geom_bodyid[g]], names[m.geom_bodyid[h]]
+            if "_paddle_" in gn and b.startswith("robot") and a != b:
+                out.add((a, b))
+    return out
+
+
+@pytest.mark.parametrize("hit", [True, False])
+def test_paddles_hit_other_robots_only_when_asked_and_balls_always(hit):
+    """Two robots drive head-on into each other with open paddles, then one grips and lifts
+    a ball: with ``paddles_hit_robots=False`` no paddle touches the other robot, their bodies
+    still stop each other, and the grip is the same."""
+    w = World(WorldConfig(n_robots=2, n_balls=1, paddles_hit_robots=hit))
+    w.reset(robot_poses=[[-0.6, 0.0, 0.0], [0.6, 0.0, math.pi]], ball_positions=[[0.0, 3.0]])
+    seen = set()
+    for _ in range(30):
+        w.step(np.array([[0.3, 0.0, 1.0, 0.0], [0.3, 0.0, 1.0, 0.0]]))
+        seen |= _paddle_robot_contacts(w)
+    gap = np.linalg.norm(w.robot_pose(0)[:2] - w.robot_pose(1)[:2])
+    assert bool(seen) == hit
+    assert 0.3 < gap < 1.2  # they met and did not pass through each other
+    # the grip of the world's own test, with the same result either way
+    w.reset(robot_poses=[[0.0, 0.0, 0.0], [-3.0, 3.0, 0.0]], ball_positions=[[0.33, 0.0]])
+    for _ in range(10):
+        w.step(np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]))
+    assert w.ball_in_gripper(0) == 0
+    for _ in range(20):
+        w.step(np.array([[0.0, 0.0, 0.0, 0.4], [0.0, 0.0, 1.0, 0.0]]))
+    assert w.ball_position(0)[2] == pytest.approx(BALL_RADIUS + 0.4, abs=0.02)
+
+
+def test_the_default_arena_is_built_as_before_paddles_hit_robots():
+    m = mujoco.MjModel.from_xml_string(build_mjcf(3, 2))  # MuJoCo's defaults: all 1/1
+    assert set(zip(m.geom_contype.tolist(), m.geom_conaffinity.tolist())) == {(0, 0), (1, 1)}
+    assert 'contype="4" conaffinity="0"' in build_mjcf(3, 2, paddles_hit_robots=False)
+    with pytest.raises(ValueError, match="paddles_hit_robots"):
+        WorldConfig(paddles_hit_robots="no")

@@ -59,7 +59,8 @@ class SocietyConfig:
 
     The arena's options (``back_off``, ``learner_unstick``, ``teacher_yield``,
     ``charger_radius``, ``charger_unstick``, ``forget``) and the bout cadence
-    ``bout_every`` are on by default since session 9. They were chosen on development seed 0
+    ``bout_every`` are on by default since session 9, and the paddles pass through other
+    robots (``paddles_hit_robots``). They were chosen on development seed 0
     only (docs/results.md, "A society", sessions 6-8): without them the teacher delivered one
     ball in half an hour, pressed into a crowd of learners at the platform, and by 7,200 s
     seven of ten robots had run their batteries empty queueing at the one-robot charging
@@ -129,6 +130,12 @@ class SocietyConfig:
     charger_unstick: bool = True
     """Wrap the teachers' and learners' charger approach in the stall reflex
     (:class:`~sporadic.skills.Unstick`; a jammed robot backs off and tries again)."""
+    paddles_hit_robots: bool = False
+    """Whether the gripper paddles collide with other robots
+    (:attr:`~sporadic.world.WorldConfig.paddles_hit_robots`). Off by default since session 9:
+    on seed 100 robots hooked their open paddles into each other and stayed locked for
+    over an hour (the teacher and a learner on the way to the pad; two learners through
+    their whole exploration budget)."""
     forget: float = 30.0
     """Seconds out of sight after which a sighting window ends
     (:attr:`~sporadic.society.SightConfig.forget`)."""
@@ -223,7 +230,8 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
     from sporadic.strategy import Agent
     from sporadic.world import World, WorldConfig
 
-    wc = WorldConfig(n_robots=config.n_robots, n_balls=config.balls)
+    wc = WorldConfig(n_robots=config.n_robots, n_balls=config.balls,
+                     paddles_hit_robots=config.paddles_hit_robots)
     if config.charger_radius > 0:
         wc = dataclasses.replace(wc, charger_radius=config.charger_radius)
     world = World(wc)

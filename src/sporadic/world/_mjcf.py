@@ -278,6 +278,7 @@ def build_mjcf(
     charger_center: Sequence[float] = CHARGER_CENTER,
     charger_radius: float = CHARGER_RADIUS,
     timestep: float = TIMESTEP,
+    paddles_hit_robots: bool = True,
 ) -> str:
     """Build the MJCF text of the arena.
 
@@ -297,6 +298,12 @@ def build_mjcf(
         Radius of the charging spot (m).
     timestep : float
         Physics time step (s).
+    paddles_hit_robots : bool
+        Whether a robot's gripper paddles collide with other robots. False: they collide with
+        balls, the platform, the walls and the floor only (contype 4, conaffinity 0; robots'
+        bodies 1/1, the rest 5/5), so two robots cannot hook their open paddles into each
+        other -- in a crowd they did, and stayed locked for hours (docs/results.md, "A
+        society"). Robots' bodies still collide.
 
     Returns
     -------
@@ -359,6 +366,13 @@ def build_mjcf(
             f'shellinertia="true" condim="6" friction="{_f(BALL_FRICTION)}" '
             f'rgba="{_f(BALL_RGBA)}"/></body>'
         )
+    # collision bits (MuJoCo collides a pair if contype1 & conaffinity2 or contype2 &
+    # conaffinity1): without paddle-robot contacts, robots' bodies are 1/1, paddles 4/0 and
+    # everything else (floor, walls, platform, balls) 5/5
+    bits, body_bits, paddle_bits = (("", "", "") if paddles_hit_robots else
+                                    ('\n    <geom contype="5" conaffinity="5"/>',
+                                     ' contype="1" conaffinity="1"',
+                                     ' contype="4" conaffinity="0"'))
     return f"""<mujoco model="sporadic_arena">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{timestep}" integrator="implicitfast" cone="elliptic" impratio="10"
@@ -375,9 +389,9 @@ def build_mjcf(
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.6 0.7 0.8" rgb2="0.2 0.25 0.3"
              width="64" height="64"/>
   </asset>
-  <default>
+  <default>{bits}
     <default class="robot">
-      <geom rgba="0.25 0.25 0.3 1" friction="0.6 0.005 0.0001"/>
+      <geom rgba="0.25 0.25 0.3 1" friction="0.6 0.005 0.0001"{body_bits}/>
     </default>
     <default class="visual">
       <geom contype="0" conaffinity="0" group="1" mass="0"/>
@@ -386,14 +400,14 @@ def build_mjcf(
       <geom contype="0" conaffinity="0" group="3" rgba="0 0 0 0"/>
     </default>
     <default class="frictionless">
-      <geom condim="1" priority="1" friction="0 0 0"/>
+      <geom condim="1" priority="1" friction="0 0 0"{body_bits}/>
     </default>
     <default class="wheel_col">
-      <geom group="3" friction="1.0 0.005 0.0001" rgba="0 0 0 0"/>
+      <geom group="3" friction="1.0 0.005 0.0001" rgba="0 0 0 0"{body_bits}/>
     </default>
     <default class="paddle">
       <geom condim="4" friction="{PADDLE_FRICTION} 0.005 0.0001" mass="0.15"
-            rgba="0.1 0.1 0.1 1"/>
+            rgba="0.1 0.1 0.1 1"{paddle_bits}/>
     </default>
     <default class="wall">
       <geom rgba="0.75 0.75 0.78 1" friction="0.6 0.005 0.0001"/>

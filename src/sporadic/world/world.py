@@ -136,6 +136,9 @@ class WorldConfig:
     """Physics time step (s)."""
     control_dt: float = CONTROL_DT
     """Control step (s); must be an integer multiple of ``timestep``."""
+    paddles_hit_robots: bool = True
+    """Whether the gripper paddles collide with other robots (False: with balls, platform,
+    walls and floor only; the society's crowd hooked open paddles into each other)."""
 
     def __post_init__(self):
         for name in ("field_size", "platform_center", "platform_size", "platform_height",
@@ -146,6 +149,8 @@ class WorldConfig:
                 raise ValueError(f"{name} must be finite, got {value!r}")
         if not isinstance(self.n_robots, int | np.integer) or self.n_robots < 1:
             raise ValueError(f"n_robots must be an int >= 1, got {self.n_robots!r}")
+        if not isinstance(self.paddles_hit_robots, bool | np.bool_):
+            raise ValueError(f"paddles_hit_robots must be a bool, got {self.paddles_hit_robots!r}")
         if not isinstance(self.n_balls, int | np.integer) or self.n_balls < 0:
             raise ValueError(f"n_balls must be an int >= 0, got {self.n_balls!r}")
         if self.field_size < 4.0:
@@ -272,6 +277,7 @@ class World:
             charger_center=config.charger_center,
             charger_radius=config.charger_radius,
             timestep=config.timestep,
+            paddles_hit_robots=config.paddles_hit_robots,
         )
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
