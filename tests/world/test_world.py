@@ -345,7 +345,8 @@ def test_paddles_hit_other_robots_only_when_asked_and_balls_always(hit):
 
 def test_the_default_arena_is_built_as_before_paddles_hit_robots():
     m = mujoco.MjModel.from_xml_string(build_mjcf(3, 2))  # MuJoCo's defaults: all 1/1
-    assert set(zip(m.geom_contype.tolist(), m.geom_conaffinity.tolist(), strict=True)) == {(0, 0), (1, 1)}
+    bits = zip(m.geom_contype.tolist(), m.geom_conaffinity.tolist(), strict=True)
+    assert set(bits) == {(0, 0), (1, 1)}
     assert 'contype="4" conaffinity="0"' in build_mjcf(3, 2, paddles_hit_robots=False)
     with pytest.raises(ValueError, match="paddles_hit_robots"):
         WorldConfig(paddles_hit_robots="no")
