@@ -271,3 +271,37 @@ def test_a_charging_pad_serves_three_low_robots_at_once_and_each_charges_full(ki
     # every one charged on the pad (at 1/60 a second: 0.2 -> full in 48 s)
     assert np.all(charging * w.config.control_dt > 30.0), charging
     assert full
+
+
+@pytest.mark.parametrize("give_up_after", [0, 2])
+def test_a_learner_gives_up_a_hint_whose_start_it_never_reaches(kind, give_up_after):
+    """Bouts that never reach the start (a window seen in part put it where the robot cannot
+    be) count up; after ``give_up_after`` in a row the gap's hints are dropped, its traces
+    kept, and it explores no more until another sighting; a bout that reaches resets."""
+    from types import SimpleNamespace as NS
+
+    soc = build_society(SocietyConfig(**TINY, give_up_after=give_up_after), kind)
+    learner = soc.robots[1]
+    goal = NS(novel=True)
+    entry = NS(sighting=7, hint=NS(goal=goal, link=NS(t_start=10, t_end=40)))
+    k = (("h_b",), (1,))
+    learner.hints.entries[k] = [entry]
+    learner.kind_explored = k
+
+    def bout(reached):
+        return NS(hint=entry.hint, seconds=30.0, n_reached=reached, take=lambda: None)
+
+    for reached in (0, 1, 0):  # a reach in between starts the count again
+        learner.bout = bout(reached)
+        learner._end_bout()
+    assert k in learner.hints.entries and learner.unreached_bouts == 1
+    assert learner.wants_to_explore(soc.time + 100.0)
+    learner.bout = bout(0)
+    learner._end_bout()
+    if give_up_after == 0:  # never gives up
+        assert k in learner.hints.entries and learner.given_up == []
+        return
+    assert k not in learner.hints.entries and learner.unreached_bouts == 0
+    assert learner.given_up == [{"time": soc.time, "kind": k, "sightings": [7]}]
+    assert not learner.wants_to_explore(soc.time + 100.0)
+    assert learner.explore_seconds == pytest.approx(4 * 30.0)

@@ -108,6 +108,9 @@ class SocietyConfig:
     """Simulated seconds of ordinary living between two bouts."""
     explore_budget: float = 3600.0
     """Simulated seconds of exploration after which a learner gives a gap up."""
+    give_up_after: int = 3
+    """Bouts in a row without reaching a hint's start after which a learner gives that
+    gap's hints up (:attr:`~sporadic.society.LearnerSettings.give_up_after`; 0: never)."""
     min_rise: float = 0.1
     """Rise of a seen robot's well-being that makes a window worth imitating."""
     back_off: float = 3.0
@@ -154,7 +157,7 @@ class SocietyConfig:
         "own_time": greater_than(0), "tries_per_bout": at_least(1),
         "bout_every": greater_than(0), "explore_budget": greater_than(0),
         "min_rise": in_range(0, 1, low_open=True), "video_seconds": greater_than(0),
-        "back_off": at_least(0),
+        "back_off": at_least(0), "give_up_after": at_least(0),
         "teacher_yield": at_least(0),
         "charger_radius": at_least(0), "forget": greater_than(0),
     }
@@ -243,7 +246,8 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
     settings = LearnerSettings(tries_per_bout=config.tries_per_bout,
                                bout_every=config.bout_every,
                                explore_budget=config.explore_budget,
-                               unguided=config.arm == "alone", back_off=config.back_off)
+                               unguided=config.arm == "alone", back_off=config.back_off,
+                               give_up_after=config.give_up_after)
     skills = kind.skills
     if config.learner_unstick:
         from sporadic.skills import Unstick
@@ -398,6 +402,7 @@ def summarize_society(soc: Any, curve: list[dict], config: SocietyConfig) -> dic
         "battery_empty_seconds": (c.battery_empty_steps * soc.world.config.control_dt).tolist(),
         "bouts": [getattr(r, "n_bouts", 0) for r in soc.robots],
         "explore_seconds": [round(getattr(r, "explore_seconds", 0.0), 1) for r in soc.robots],
+        "hints_given_up": [len(getattr(r, "given_up", [])) for r in soc.robots],
     }
 
 

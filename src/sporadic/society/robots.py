@@ -275,6 +275,11 @@ class LearnerSettings:
     field, or out of view)."""
     explore_budget: float = 3600.0
     """Simulated seconds of exploration after which it stops exploring a gap."""
+    give_up_after: int = 3
+    """Bouts in a row in which it never reached the hint's start after which it gives that
+    gap's hints up and waits for another sighting (0: never). A window seen in part can put
+    the start where the robot cannot be: the ball already half raised (its own skills never
+    raise it), or far at the image's edge where its approach ball never ends."""
     stop_after_deliveries: int = 3
     """Own deliveries with the learned skill after which it stops exploring."""
     credit_weight: float = 0.5
@@ -486,12 +491,16 @@ class Learner:
         self.back_steps = 0  # control steps of back-off left
         self.back_cmd = REST.copy()
         self.n_back_offs = 0
+        self.unreached_bouts = 0  # bouts in a row that never reached the hint's start
+        self.given_up: list[dict] = []  # hints given up: time, kind, sightings
 
     def __setstate__(self, state: dict) -> None:
-        # checkpoints written before the back-off existed
+        # checkpoints written before the back-off and the giving up existed
         state.setdefault("back_steps", 0)
         state.setdefault("back_cmd", REST.copy())
         state.setdefault("n_back_offs", 0)
+        state.setdefault("unreached_bouts", 0)
+        state.setdefault("given_up", [])
         self.__dict__.update(state)
 
     @property
@@ -612,8 +621,19 @@ class Learner:
             self.part_errors.append(got[1])
         if bout.hint is None:
             self._learn_unguided()
-        else:
-            self._learn(bout.hint)
+            return
+        self._learn(bout.hint)
+        self.unreached_bouts = 0 if bout.n_reached else self.unreached_bouts + 1
+        give_up = self.settings.give_up_after
+        if give_up and self.unreached_bouts >= give_up and self.kind_explored is not None:
+            self._give_up(self.kind_explored)
+
+    def _give_up(self, kind: tuple) -> None:
+        """Drop the hints of ``kind`` (their start was out of reach); keep its traces."""
+        entries = self.hints.entries.pop(kind, [])
+        self.given_up.append({"time": self.agent.world.time, "kind": kind,
+                              "sightings": [e.sighting for e in entries]})
+        self.unreached_bouts = 0
 
     def _learn_unguided(self) -> None:
         if not self.parts:
