@@ -47,6 +47,7 @@ STREAMS: dict[str, int] = {
     "paper.wander": 3,
     "paper.vote_noise": 7,
     "paper.evidence_noise": 8,
+    "paper.field_noise": 9,
     # learn-skills (sporadic.experiments.stages): the check runs of each learned skill
     "skills.check.approach-ball": 100,
     "skills.check.approach-charger": 101,

@@ -54,6 +54,12 @@ def test_trained_imitator_is_consistent_and_reloads_from_the_cache(imitator):
     cs = imit.knowledge.change_by_span
     np.testing.assert_allclose(again.knowledge.change_by_span, cs)
     np.testing.assert_allclose(cs[TINY.vote_window - 1], imit.knowledge.change_range)
+    # the own changes of the ball's height: the imitator never lifts, so it never rose
+    assert imit.knowledge.novelty_fields == again.knowledge.novelty_fields == ("h_b",)
+    fs = imit.knowledge.field_by_span
+    np.testing.assert_allclose(again.knowledge.field_by_span, fs)
+    assert fs.shape[1:] == (1, 2) and fs.shape[0] >= TINY.vote_window
+    assert fs[:, 0, 1].max() < 0.01
 
 
 def test_observed_demonstration_shows_all_three_skills_and_no_labels(lift):

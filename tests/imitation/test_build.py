@@ -18,14 +18,18 @@ from sporadic.imitation.build import (
     change_range,
     greedy_policy,
     marginal_log_emission,
+    novel_rises,
     novel_steps,
+    rising_steps,
     span_changes,
+    value_noise,
     window_changes,
 )
 from sporadic.imitation.perspective import SubjectiveEpisode, perspective_transform
 from sporadic.skills.errors import approach_ball_error, approach_goal_error
 from sporadic.strategy import NearestNeighbourAbstraction, StrategyLayer
 from sporadic.world import ObservedEpisode, ObserverConfig
+from sporadic.world.perception import GRIP_POINT
 
 FIELDS = ("ball_in_view", "w_b", "d_z", "d_c", "battery")
 LOW = [0.0, 0.0, 0.0, 0.0, 0.0]
@@ -307,3 +311,183 @@ def test_novel_steps_flag_progress_beyond_the_own_range_only():
         novel_steps(e, valid, [[0.1, -0.1]], 0.01)
     with pytest.raises(ValueError, match="tolerance"):
         novel_steps(e, valid, own, 0.01, tolerance=-1.0)
+
+
+# --------------------------------------------------------------------------- field evidence
+
+H_B = 3  # column of h_b in OBS_FIELDS
+
+
+def _own_flat(S=30):
+    """The own life never moved the field: its largest rise over any span is 0."""
+    return np.zeros((S, 1, 2))
+
+
+def test_novel_rises_flag_a_lift_across_an_unseen_stretch_and_nothing_flat():
+    # the ball's height: on the floor, then held up at 0.39; frames 12-22 not seen
+    h = np.where(np.arange(40) < 16, 0.0, 0.39)[:, None]
+    seen = np.ones(40, bool)
+    seen[12:23] = False
+    got = novel_rises(h, seen, _own_flat(), 0.01, span=9, across=True)
+    # exactly the steps of the unseen stretch (frames 11 -> 23): the rise is there only
+    assert np.flatnonzero(got).tolist() == list(range(11, 23))
+    # not across the stretch: spans reaching into it from one side do not count
+    assert not novel_rises(h, seen, _own_flat(), 0.01, span=9).any()
+    # a flat field, one that falls (a ball set down) or one that rises within the noise
+    # (4 sd of sqrt(2) x 0.1) is no evidence
+    assert not novel_rises(np.zeros((40, 1)), seen, _own_flat(), 0.01, span=9,
+                           across=True).any()
+    assert not novel_rises(0.39 - h, seen, _own_flat(), 0.01, span=9, across=True).any()
+    assert not novel_rises(h, seen, _own_flat(), 0.1, span=9, across=True).any()
+    # a rise the own life also made (0.5 over 11 steps or more) is no evidence either
+    own = np.zeros((30, 1, 2))
+    own[10:, 0, 1] = 0.5
+    assert not novel_rises(h, seen, own, 0.01, span=9, across=True).any()
+    # seen, the rise is novel over the spans of 9 steps that hold it
+    every = novel_rises(h, np.ones(40, bool), _own_flat(), 0.01, span=9)
+    assert np.flatnonzero(every).tolist() == list(range(11, 20))
+    with pytest.raises(ValueError, match="by_span"):
+        novel_rises(h, seen, np.zeros((30, 2, 2)), 0.01)
+    with pytest.raises(ValueError, match="noise"):
+        novel_rises(h, seen, _own_flat(), -1.0)
+
+
+def test_value_noise_is_zero_without_noise_and_holds_the_held_balls_height_noise():
+    n = 30
+    t = 0.1 * np.arange(1, n + 1)
+    pose = np.column_stack([np.linspace(-3, -2, n), np.full(n, -2.0), np.zeros(n)])
+    grip = pose[:, :2] + np.array(GRIP_POINT)
+    held = np.column_stack([grip, np.full(n, 0.5)])[:, None, :]  # a ball up in the gripper
+    floor = np.tile([[[3.0, 2.0, 0.11]]], (n, 1, 1))  # a ball far away on the floor
+
+    def episode(cfg, balls):
+        return ObservedEpisode(times=t, visible=np.ones(n, bool), pose=pose, balls=balls,
+                               wellbeing=np.full(n, 0.5), config=cfg)
+
+    def hb(obs):
+        return obs[:, H_B]
+
+    quiet = ObserverConfig(pose_noise_xy=0.0, pose_noise_yaw=0.0, ball_noise=0.0,
+                           wellbeing_noise=0.0)
+    assert np.allclose(value_noise(episode(quiet, held), perspective_transform, [hb], rng=0), 0)
+    # far from the gripper h_b is 0 whatever the noise
+    assert np.allclose(value_noise(episode(ObserverConfig(), floor), perspective_transform,
+                                   [hb], rng=0), 0.0)
+    one = value_noise(episode(ObserverConfig(), held), perspective_transform, [hb], rng=0)
+    assert one.shape == (n, 1) and np.all(one > 0.002)
+    # the ball's noise is 0.02 per coordinate: the spread of its height is about that or
+    # less (unsmoothed: the transform's defaults smooth nothing)
+    assert 0.01 < np.sqrt(np.mean(one ** 2)) < 0.04
+    # over a window the variance is the mean of the frames' variances (cut at the ends)
+    three = value_noise(episode(ObserverConfig(), held), perspective_transform, [hb],
+                        window=3, rng=0)
+    v = one[:, 0] ** 2
+    want = [v[max(k - 1, 0):k + 2].mean() for k in range(n)]
+    assert three[:, 0] ** 2 == pytest.approx(want)
+
+
+def _lift_unseen(n=40, lift=True):
+    """A synthetic episode: the demonstrator drives, the ball goes up while it is not seen."""
+    obs = np.zeros((n, 6))
+    obs[:, 4] = np.linspace(6.0, 4.0, n)
+    if lift:
+        obs[16:, H_B] = 0.39
+    seen = np.ones(n, bool)
+    seen[12:23] = False
+    return SubjectiveEpisode(
+        times=0.1 * np.arange(1, n + 1), obs=obs, ball_in_view=np.zeros(n, bool),
+        observed=seen.copy(), valid=seen, wellbeing=np.full(n, 0.5),
+        charger=np.column_stack([np.full(n, 5.0), np.zeros(n)]),
+    )
+
+
+def test_a_ball_raised_while_unseen_is_evidence_of_a_missing_link():
+    rng = np.random.default_rng(7)
+    # the own range of the errors is wide (a drop of approach goal's held-ball penalty
+    # across the stretch is within it): only the ball's height can tell
+    k = dataclasses.replace(_knowledge(rng), change_range=np.array([[-3.0, 3.0]] * 2),
+                            novelty_fields=("h_b",), field_by_span=_own_flat())
+    for lift in (True, False):
+        sub = _lift_unseen(lift=lift)
+        plain = build_recognition_model(k, sub, noise=0.01, novelty_noise=0.01, novelty_span=9)
+        assert not plain.novelty.any()
+        m = build_recognition_model(k, sub, noise=0.01, novelty_noise=0.01, novelty_span=9,
+                                    field_noise=0.01)
+        assert m.novelty.any() == lift
+        if lift:
+            assert np.flatnonzero(m.novelty).tolist() == list(range(11, 23))
+        rec = recognize(m, decoding="viterbi", min_gap=5, min_explained=1, evidence_reach=4)
+        links = [(g.t_start, g.t_end) for g in rec.missing_links]
+        assert bool(links) == lift
+        if lift:
+            assert links == [(11, 23)]
+        assert not recognize(plain, decoding="viterbi", min_gap=5, min_explained=1,
+                             evidence_reach=4).missing_links
+
+
+def test_field_evidence_arguments_are_checked():
+    rng = np.random.default_rng(8)
+    k = dataclasses.replace(_knowledge(rng), change_range=np.array([[-3.0, 3.0]] * 2))
+    sub = _lift_unseen()
+    with pytest.raises(ValueError, match="novelty_fields is empty"):
+        build_recognition_model(k, sub, novelty_noise=0.01, field_noise=0.01)
+    kf = dataclasses.replace(k, novelty_fields=("h_b",), field_by_span=_own_flat())
+    with pytest.raises(ValueError, match="needs novelty_noise"):
+        build_recognition_model(kf, sub, field_noise=0.01)
+    with pytest.raises(ValueError, match="field_by_span"):
+        build_recognition_model(dataclasses.replace(kf, field_by_span=None), sub)
+    with pytest.raises(ValueError, match="field_by_span"):
+        build_recognition_model(dataclasses.replace(k, field_by_span=_own_flat()), sub)
+
+
+def test_rising_steps_are_the_steps_of_a_seen_rise_only():
+    # h_b rises from the floor over frames 20-30 (0.039 per step), seen throughout
+    h = (np.clip(np.arange(50.0) - 20, 0, 10) * 0.039)[:, None]
+    seen = np.ones(50, bool)
+    inside = rising_steps(h, seen, _own_flat(), 0.01, span=9)
+    centred = novel_rises(h, seen, _own_flat(), 0.01, span=9)
+    # the centred spans also flag steps before and after the rise; inside does not
+    assert set(np.flatnonzero(inside)) <= set(range(20, 30)) < set(np.flatnonzero(centred))
+    assert set(range(22, 28)) <= set(np.flatnonzero(inside))
+    # with less noise every step of the rise is inside (each side's span holds one step of
+    # it, 0.039, more than 4 sd)
+    assert np.flatnonzero(rising_steps(h, seen, _own_flat(), 0.001, span=9)).tolist() == list(
+        range(20, 30))
+    # nothing inside a flat field, a fall, or a rise the noise explains
+    assert not rising_steps(np.zeros((50, 1)), seen, _own_flat(), 0.01, span=9).any()
+    assert not rising_steps(0.39 - h, seen, _own_flat(), 0.01, span=9).any()
+    assert not rising_steps(h, seen, _own_flat(), 0.2, span=9).any()
+    # a rise not seen (frames 18-32 lost) has no step inside it that was seen
+    seen[18:33] = False
+    assert not rising_steps(h, seen, _own_flat(), 0.01, span=9).any()
+
+
+def test_field_votes_put_no_own_skill_at_the_steps_of_a_seen_lift():
+    rng = np.random.default_rng(9)
+    k = dataclasses.replace(_knowledge(rng), change_range=np.array([[-3.0, 3.0]] * 2),
+                            novelty_fields=("h_b",), field_by_span=_own_flat())
+    n = 50
+    obs = np.zeros((n, 6))
+    obs[:, 4] = 4.0  # the demonstrator stands still and lifts the ball over frames 20-30
+    obs[:, H_B] = np.clip(np.arange(n) - 20, 0, 10) * 0.039
+    sub = SubjectiveEpisode(
+        times=0.1 * np.arange(1, n + 1), obs=obs, ball_in_view=np.zeros(n, bool),
+        observed=np.ones(n, bool), valid=np.ones(n, bool), wellbeing=np.full(n, 0.5),
+        charger=np.column_stack([np.full(n, 5.0), np.zeros(n)]))
+    kw = dict(noise=0.01, novelty_noise=0.01, novelty_span=9, field_noise=0.001)
+    plain = build_recognition_model(k, sub, **kw)
+    m = build_recognition_model(k, sub, **kw, field_votes=True)
+    rising = np.arange(20, 30)
+    assert np.all(m.step_votes[rising] == 0.0)
+    others = np.setdiff1d(np.arange(n - 1), rising)
+    np.testing.assert_array_equal(m.step_votes[others], plain.step_votes[others])
+    np.testing.assert_array_equal(m.novelty, plain.novelty)
+    rec = recognize(m, decoding="viterbi", min_gap=5, min_explained=1, evidence_reach=4)
+    assert any(g.t_start <= 20 and 30 <= g.t_end for g in rec.missing_links)
+    # a flat field changes no vote
+    flat = dataclasses.replace(sub, obs=np.where(np.arange(6) == H_B, 0.0, obs))
+    np.testing.assert_array_equal(
+        build_recognition_model(k, flat, **kw, field_votes=True).step_votes,
+        build_recognition_model(k, flat, **kw).step_votes)
+    with pytest.raises(ValueError, match="field_votes needs field_noise"):
+        build_recognition_model(k, sub, noise=0.01, novelty_noise=0.01, field_votes=True)

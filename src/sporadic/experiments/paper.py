@@ -87,6 +87,7 @@ from sporadic.imitation.build import (
     change_range,
     change_ranges,
     greedy_policy,
+    value_noise,
 )
 from sporadic.imitation.perspective import (
     SubjectiveEpisode,
@@ -109,6 +110,7 @@ from sporadic.skills.handcrafted import (
 from sporadic.skills.learned import LearnedSkill
 from sporadic.strategy import load_strategy, save_strategy
 from sporadic.world import (
+    OBS_FIELDS,
     Arena,
     Episode,
     EpisodeRecorder,
@@ -119,7 +121,7 @@ from sporadic.world import (
     WorldConfig,
 )
 from sporadic.world.observer import lose_bursts
-from sporadic.world.perception import robot_camera_pose
+from sporadic.world.perception import OBS_ALL_FIELDS, robot_camera_pose
 
 __all__ = [
     "DECODERS",
@@ -224,6 +226,15 @@ class PaperConfig:
     votes is one."""
     evidence_tolerance: float = 4.0
     """Noise standard deviations by which a change must leave the imitator's own range."""
+    field_evidence: bool = True
+    """With ``link_evidence``: a step over which the ball's height ``h_b`` rose beyond the
+    imitator's own largest rise over as many steps (it never lifts), by
+    ``evidence_tolerance`` noise standard deviations, is evidence too
+    (:func:`~sporadic.imitation.novelty.novel_rises`; :data:`NOVELTY_FIELDS`)."""
+    field_votes: bool = True
+    """With ``field_evidence``: every skill's vote is 0 at the steps inside a seen rise of
+    ``h_b`` beyond the imitator's own (no skill of its own, nor standing still, raises the
+    ball; :func:`~sporadic.imitation.build.build_recognition_model`'s ``field_votes``)."""
     max_steps: int = 1200
     """Longest observed episode (control steps of 0.1 s)."""
     ball_distance: tuple[float, float] = (1.5, 4.0)
@@ -270,7 +281,7 @@ class PaperConfig:
         check_limits(self)
 
 
-IMITATOR_VERSION = 5
+IMITATOR_VERSION = 6
 """Bumped when training changes, so that cached imitators of older code are not reused."""
 
 
@@ -336,6 +347,9 @@ class TrainedImitator:
                              else np.asarray(self.knowledge.change_range).tolist()),
             "change_by_span": (None if self.knowledge.change_by_span is None
                                else np.asarray(self.knowledge.change_by_span).tolist()),
+            "novelty_fields": list(self.knowledge.novelty_fields),
+            "field_by_span": (None if self.knowledge.field_by_span is None
+                              else np.asarray(self.knowledge.field_by_span).tolist()),
             "stats": self.stats,
             "arena": dataclasses.asdict(self.arena),
         })
@@ -359,8 +373,29 @@ class TrainedImitator:
             change_range=None if rng_ is None else np.asarray(rng_, dtype=np.float64),
             change_by_span=(None if meta.get("change_by_span") is None
                             else np.asarray(meta["change_by_span"], dtype=np.float64)),
+            novelty_fields=tuple(meta.get("novelty_fields", ())),
+            field_by_span=(None if meta.get("field_by_span") is None
+                           else np.asarray(meta["field_by_span"], dtype=np.float64)),
         )
         return cls(knowledge, skill, dict(meta["stats"]), d, arena)
+
+
+NOVELTY_FIELDS = ("h_b",)
+"""Perception fields whose own changes the imitator records for the missing-link evidence
+(:attr:`~sporadic.imitation.build.ImitatorKnowledge.novelty_fields`)."""
+
+
+def _own_field_traces(agent, fields) -> tuple[np.ndarray, np.ndarray]:
+    """The named perception fields over each of the agent's own runs: (values (N, F), lengths)."""
+    a = agent.step_arrays()
+    cols = [OBS_ALL_FIELDS.index(f) for f in fields]
+    vals, lengths = [], []
+    for r in np.unique(a["run"]):
+        m = a["run"] == r
+        v = np.vstack([a["obs_before"][m][:1, cols], a["obs_after"][m][:, cols]])
+        vals.append(v)
+        lengths.append(v.shape[0])
+    return np.concatenate(vals), np.asarray(lengths)
 
 
 def _own_all_error_traces(agent) -> tuple[np.ndarray, np.ndarray]:
@@ -457,6 +492,9 @@ def train_imitator(
     own_range = change_range(*own_traces, span=cfg.vote_window)
     # the own range per span length, for evidence across unseen stretches (up to 10 s)
     own_by_span = change_ranges(*own_traces, max_span=int(round(10.0 / agent.dt)))
+    # and how far its own life moved the ball's height (it never lifts), for the same evidence
+    field_by_span = change_ranges(*_own_field_traces(agent, NOVELTY_FIELDS),
+                                  max_span=int(round(10.0 / agent.dt)))
     stats = {
         "training_key": _training_key(cfg),
         "imitator_seed": cfg.imitator_seed,
@@ -475,6 +513,7 @@ def train_imitator(
         layer=agent.layer, fields=tuple(agent.fields), skill_names=tuple(agent.skill_names),
         error_fns=imitator_errors(arena), votes=tuple(votes), control_dt=agent.dt,
         change_range=own_range, change_by_span=own_by_span,
+        novelty_fields=NOVELTY_FIELDS, field_by_span=field_by_span,
     )
     imitator = TrainedImitator(knowledge, learned.skill, stats, arena=arena)
     if log:
@@ -707,6 +746,12 @@ def _transform(cfg: PaperConfig):
         smoother=cfg.smoother, motion=motion, max_std=cfg.max_track_std, rng=rng)
 
 
+def _field_column(name: str):
+    """The perception field ``name`` of (T, 6) subjective observations, as an error function."""
+    k = OBS_FIELDS.index(name)
+    return lambda obs: np.asarray(obs, dtype=np.float64)[:, k]
+
+
 def prepare_model(
     imitator: TrainedImitator, demo: Demonstration, cfg: PaperConfig | None = None
 ) -> tuple[RecognitionModel, SubjectiveEpisode]:
@@ -718,17 +763,24 @@ def prepare_model(
     noise = change_noise(demo.observed, transform, k.error_fns, window=cfg.vote_window,
                          n_draws=cfg.noise_draws, rng=stream(demo.seed, "paper.vote_noise"),
                          posterior=cfg.smoother == "rts" and cfg.vote_posterior)
-    step_noise = None
+    step_noise = field_noise = None
     if cfg.link_evidence:
         step_noise = change_noise(demo.observed, transform, k.error_fns,
                                   window=cfg.vote_window, n_draws=cfg.noise_draws,
                                   rng=stream(demo.seed, "paper.evidence_noise"),
                                   span=cfg.vote_window,
                                   posterior=cfg.smoother == "rts" and cfg.evidence_posterior)
+        if cfg.field_evidence and k.novelty_fields:
+            field_noise = value_noise(demo.observed, transform,
+                                      [_field_column(f) for f in k.novelty_fields],
+                                      window=cfg.vote_window, n_draws=cfg.noise_draws,
+                                      rng=stream(demo.seed, "paper.field_noise"),
+                                      posterior=cfg.smoother == "rts" and cfg.evidence_posterior)
     model = build_recognition_model(k, sub, noise=noise, theta=cfg.theta,
                                     novelty_noise=step_noise,
                                     novelty_tolerance=cfg.evidence_tolerance,
-                                    novelty_span=cfg.vote_window)
+                                    novelty_span=cfg.vote_window, field_noise=field_noise,
+                                    field_votes=cfg.field_votes and field_noise is not None)
     return model, sub
 
 

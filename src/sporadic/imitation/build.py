@@ -36,7 +36,10 @@ Applicability -- :func:`applicability`
 
 Novelty -- :func:`change_range`, :func:`novel_steps` (:mod:`sporadic.imitation.novelty`)
     A run of low votes is a missing link only if it holds a step whose error progress none
-    of the imitator's own executions ever made (in the paper's experiment, the lift).
+    of the imitator's own executions ever made (in the paper's experiment, the lift), or
+    over which a perception field rose as it never did in the imitator's own life
+    (:func:`~sporadic.imitation.novelty.novel_rises`; the ball's height: the imitator
+    never lifts).
 
 Transitions, durations, prior
     ``transitions`` are the SMDP's :math:`T(s', b, s)`; ``mean_duration`` is the SMDP's mean
@@ -61,12 +64,13 @@ from sporadic.imitation.model import RecognitionModel
 from sporadic.imitation.novelty import NOVELTY_TOLERANCE as NOVELTY_TOLERANCE
 from sporadic.imitation.novelty import change_range as change_range
 from sporadic.imitation.novelty import change_ranges as change_ranges
-from sporadic.imitation.novelty import novel_steps
+from sporadic.imitation.novelty import novel_rises, novel_steps, rising_steps
 from sporadic.imitation.perspective import SubjectiveEpisode
 from sporadic.imitation.step_votes import VOTE_WINDOW as VOTE_WINDOW
 from sporadic.imitation.step_votes import SkillVotes, window_changes
 from sporadic.imitation.step_votes import change_noise as change_noise
 from sporadic.imitation.step_votes import span_changes as span_changes
+from sporadic.imitation.step_votes import value_noise as value_noise
 from sporadic.strategy import NearestNeighbourAbstraction, StrategyLayer
 
 # the votes (step_votes.py) and the novelty (novelty.py) are imported from here as well
@@ -78,7 +82,9 @@ __all__ = [
     "build_recognition_model",
     "greedy_policy",
     "marginal_log_emission",
+    "novel_rises",
     "novel_steps",
+    "rising_steps",
     "smoothed_durations",
     "smoothed_transitions",
     "window_changes",
@@ -250,6 +256,12 @@ class ImitatorKnowledge:
     change_by_span : ndarray of shape (S, B, 2) or None
         :func:`change_ranges` of its own executions (the own range per span length, for
         evidence across unseen stretches); None: the span range scaled linearly.
+    novelty_fields : tuple of str
+        Perception fields (:meth:`SubjectiveEpisode.field` names) whose rise beyond the
+        imitator's own is also evidence of a missing link (:func:`novel_rises`); empty:
+        none.
+    field_by_span : ndarray of shape (S, F, 2) or None
+        :func:`change_ranges` of those fields over its own life (F = len(novelty_fields)).
     """
 
     layer: StrategyLayer
@@ -262,6 +274,8 @@ class ImitatorKnowledge:
     transition_pseudocount: float = 0.5
     change_range: np.ndarray | None = None
     change_by_span: np.ndarray | None = None
+    novelty_fields: tuple[str, ...] = ()
+    field_by_span: np.ndarray | None = None
 
     def check(self) -> None:
         """Raise a clear error if the parts do not describe the same states and skills."""
@@ -300,6 +314,16 @@ class ImitatorKnowledge:
                 f"change_by_span must have shape (S, {B}, 2) (per span length, one [min, max] "
                 f"row per skill's error); got {np.shape(cs)}"
             )
+        F = len(self.novelty_fields)
+        fs = self.field_by_span
+        if F and (fs is None or np.ndim(fs) != 3 or np.shape(fs)[1:] != (F, 2)):
+            raise ValueError(
+                f"field_by_span must have shape (S, {F}, 2) (per span length, one [min, max] "
+                f"row per field of novelty_fields {list(self.novelty_fields)}); got "
+                f"{None if fs is None else np.shape(fs)}"
+            )
+        if not F and fs is not None:
+            raise ValueError("field_by_span was given but novelty_fields is empty")
 
 
 def _region_values(sub: SubjectiveEpisode, fields: Sequence[str]) -> tuple[np.ndarray, list]:
@@ -324,6 +348,8 @@ def build_recognition_model(
     novelty_tolerance: float = NOVELTY_TOLERANCE,
     novelty_span: int = 1,
     novelty_across: bool = True,
+    field_noise: np.ndarray | float | None = None,
+    field_votes: bool = False,
 ) -> RecognitionModel:
     """The RECOGNIZE input for one observed episode (see the module docstring).
 
@@ -349,6 +375,20 @@ def build_recognition_model(
     novelty_across : bool
         ``across`` of :func:`novel_steps`: evidence also from changes across a stretch the
         demonstrator was not seen in.
+    field_noise : float or ndarray of shape (T, F), optional
+        Noise standard deviation of each of ``knowledge.novelty_fields`` at each frame
+        (:func:`~sporadic.imitation.step_votes.value_noise`, the fields as functions).
+        Given (with ``novelty_noise``), a step is also evidence when a field rose over it,
+        between seen frames, beyond ``knowledge.field_by_span`` (:func:`novel_rises`, over
+        ``novelty_span`` steps and, with ``novelty_across``, across stretches not seen);
+        None: errors only.
+    field_votes : bool
+        With ``field_noise``: every skill's vote is 0 at the steps inside a seen rise of a
+        field beyond the own (:func:`~sporadic.imitation.novelty.rising_steps`). A vote
+        weighs "my skill made the step" against "the demonstrator stood still"; neither
+        raises the ball as none of the imitator's own runs ever did, so no own skill
+        explains the step (the votes of a skill whose error the rise does not touch, such
+        as approach goal's while the demonstrator stands and lifts, are otherwise near 1/2).
 
     Returns
     -------
@@ -398,6 +438,22 @@ def build_recognition_model(
         novelty = novel_steps(errors, subjective.valid, knowledge.change_range, novelty_noise,
                               novelty_tolerance, novelty_span, across=novelty_across,
                               by_span=knowledge.change_by_span)
+        if field_noise is not None:
+            if not knowledge.novelty_fields:
+                raise ValueError(
+                    "field_noise was given but knowledge.novelty_fields is empty; record the "
+                    "imitator's own field changes (field_by_span) or pass field_noise=None")
+            fields = np.column_stack([subjective.field(f) for f in knowledge.novelty_fields])
+            novelty |= novel_rises(fields, subjective.observed, knowledge.field_by_span,
+                                   field_noise, novelty_tolerance, novelty_span,
+                                   across=novelty_across)
+            if field_votes:
+                votes[rising_steps(fields, subjective.observed, knowledge.field_by_span,
+                                   field_noise, novelty_tolerance, novelty_span)] = 0.0
+    elif field_noise is not None:
+        raise ValueError("field_noise needs novelty_noise (the evidence of the errors) too")
+    if field_votes and field_noise is None:
+        raise ValueError("field_votes needs field_noise (and novelty_noise)")
 
     visits = model.visits_
     S = ab.n_regions_

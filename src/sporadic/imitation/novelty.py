@@ -15,6 +15,14 @@ but not a few frames before and after it. A run of low votes is a missing link o
 holds a novel step (:func:`~sporadic.imitation.explained_segments`). In the paper's
 experiment the lift is such a step: the approach-goal error drops by its held-ball
 penalty, which no approach of the imitator's (it cannot lift) ever did.
+
+Evidence from perception fields (:func:`novel_rises`): an error function sees the world
+through its own formula, and a change of one of its terms may hide in the range of the
+others (across a stretch the demonstrator was not seen in, approach goal's held-ball
+penalty falls by 1, as much as a long drive lowers its distance term). The imitator also
+records how far its own life ever moved a perception field over each span length (the
+ball's height ``h_b``: it never lifts, so never above the noise), and an observed rise of
+that field beyond it, by ``tolerance`` noise standard deviations, is novel as well.
 """
 
 from __future__ import annotations
@@ -24,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["NOVELTY_TOLERANCE", "change_range", "change_ranges", "novel_steps"]
+__all__ = ["NOVELTY_TOLERANCE", "change_range", "change_ranges", "novel_rises", "novel_steps",
+           "rising_steps"]
 
 NOVELTY_TOLERANCE: float = 4.0
 """Noise standard deviations by which a step's change must leave the own range to be novel."""
@@ -223,3 +232,144 @@ def novel_steps(
     if both_ways:
         out |= d > high + tolerance * sd
     return out.any(axis=1) & ok[a] & ok[b]
+
+
+def novel_rises(
+    values: Any,
+    seen: Any,
+    by_span: Any,
+    noise: Any,
+    tolerance: float = NOVELTY_TOLERANCE,
+    span: int = 1,
+    across: bool = False,
+) -> np.ndarray:
+    r"""Steps over which a perception field rose beyond anything the imitator's own life did.
+
+    The field's change between two seen frames a < b is held against the own largest rise
+    over ``b - a`` steps (``by_span``, linear beyond its longest span) plus ``tolerance``
+    times its noise :math:`\sqrt{\sigma_a^2 + \sigma_b^2}` (``noise``: per frame, from
+    :func:`~sporadic.imitation.step_votes.value_noise`). Two kinds of pairs:
+
+    * the ``span`` steps centred on step t, both ends seen: step t is novel if the field
+      rose beyond that (as :func:`novel_steps` for the errors);
+    * with ``across``, the two seen frames around each stretch not seen: every step of the
+      stretch is novel if the field rose across it beyond that (the rise happened while
+      the demonstrator was not seen, and only there; a span reaching into the stretch from
+      one side is not counted, so the evidence stays where the rise was).
+
+    A fall is not counted: what the imitator cannot do is raise the field (the ball's height
+    ``h_b``: it cannot lift); a ball set down again ends what a rise began.
+
+    Parameters
+    ----------
+    values : array-like of shape (T, F)
+        The fields on the observed episode.
+    seen : array-like of shape (T,) of bool
+        Which frames were seen (frames bridged by interpolation are not).
+    by_span : array-like of shape (S, F, 2)
+        :func:`change_ranges` of the fields over the imitator's own life.
+    noise : float or array-like of shape (T, F)
+        Noise standard deviation of each field at each frame.
+    tolerance : float >= 0
+        Noise standard deviations by which a rise must exceed the own largest.
+    span : int >= 1
+        Steps of the centred spans.
+    across : bool
+        Also the rises across stretches not seen.
+
+    Returns
+    -------
+    ndarray of shape (T - 1,) of bool
+
+    Examples
+    --------
+    The own life never raised the field by more than 0.01; the demonstrator raises it by
+    0.4, partly while unseen (frames 3 and 4):
+
+    >>> own = change_ranges([[0.0], [0.01], [0.0], [0.0], [0.01], [0.0]], max_span=5)
+    >>> h = np.array([[0.0], [0.0], [0.1], [0.3], [0.4], [0.4], [0.4]])
+    >>> seen = np.array([True, True, True, False, False, True, True])
+    >>> novel_rises(h, seen, own, 0.01, span=1).astype(int).tolist()
+    [0, 1, 0, 0, 0, 0]
+    >>> novel_rises(h, seen, own, 0.01, span=1, across=True).astype(int).tolist()
+    [0, 1, 1, 1, 1, 0]
+    >>> novel_rises(np.zeros((7, 1)), seen, own, 0.01, span=1, across=True).any()
+    np.False_
+    """
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim != 2 or v.shape[0] < 2:
+        raise ValueError(f"values must have shape (T >= 2, F); got {v.shape}")
+    T, F = v.shape
+    ok = np.asarray(seen, dtype=bool).reshape(-1)
+    if ok.shape != (T,):
+        raise ValueError(f"seen must have shape (T,) = ({T},); got {ok.shape}")
+    bs = np.asarray(by_span, dtype=np.float64)
+    if bs.ndim != 3 or bs.shape[1:] != (F, 2) or bs.shape[0] < 1:
+        raise ValueError(f"by_span must have shape (S, {F}, 2); got {bs.shape}")
+    sd = np.broadcast_to(np.asarray(noise, dtype=np.float64), (T, F))
+    if not (np.all(np.isfinite(sd)) and np.all(sd >= 0)):
+        raise ValueError("noise must be finite and >= 0")
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be a finite number >= 0; got {tolerance!r}")
+    if isinstance(span, bool) or not isinstance(span, int | np.integer) or span < 1:
+        raise ValueError(f"span must be an int >= 1; got {span!r}")
+
+    def risen(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        m = np.maximum(b - a, 1)
+        own = _across_limit(bs, m, 1)
+        thr = own + tolerance * np.sqrt(sd[a] ** 2 + sd[b] ** 2)
+        return ((v[b] - v[a]) > thr).any(axis=1)
+
+    t = np.arange(T - 1)
+    a = np.clip(t - span // 2, 0, T - 1)
+    b = np.clip(a + span, 0, T - 1)
+    out = risen(a, b) & ok[a] & ok[b] & (b > a)
+    if across:
+        idx = np.flatnonzero(ok)
+        if idx.size >= 2:
+            g0, g1 = idx[:-1], idx[1:]
+            gap = g1 - g0 > 1
+            g0, g1 = g0[gap], g1[gap]
+            up = risen(g0, g1)
+            for lo, hi in zip(g0[up], g1[up], strict=True):
+                out[lo:hi] = True
+    return out
+
+
+def rising_steps(
+    values: Any,
+    seen: Any,
+    by_span: Any,
+    noise: Any,
+    tolerance: float = NOVELTY_TOLERANCE,
+    span: int = 1,
+) -> np.ndarray:
+    """Steps inside a seen rise of a field beyond the own (:func:`novel_rises` on both sides).
+
+    Step t is inside when the field rose beyond the own range (as in :func:`novel_rises`,
+    both ends seen) over the ``span`` steps ending just after it, ``[t + 1 - span, t + 1]``,
+    and over the ``span`` steps starting at it, ``[t, t + span]``. The centred span of
+    :func:`novel_rises` flags about ``span / 2`` steps on either side of a rise as well;
+    these are not inside. Steps within ``span / 2`` of the episode's ends are never inside.
+
+    Examples
+    --------
+    A rise over frames 10-16 (steps 10-15), seen throughout:
+
+    >>> h = np.clip((np.arange(30.0) - 10) / 6, 0, 1)[:, None] * 0.4
+    >>> own = np.zeros((10, 1, 2))
+    >>> np.flatnonzero(rising_steps(h, np.ones(30, bool), own, 0.01, span=5)).tolist()
+    [10, 11, 12, 13, 14, 15]
+    >>> np.flatnonzero(novel_rises(h, np.ones(30, bool), own, 0.01, span=5)).tolist()
+    [8, 9, 10, 11, 12, 13, 14, 15, 16, 17]
+    """
+    centred = novel_rises(values, seen, by_span, noise, tolerance, span)
+    out = np.zeros_like(centred)
+    h = span // 2
+    n = centred.shape[0]
+    # the span ending just after step t is the one centred on t - back, the span starting
+    # at t the one centred on t + ahead
+    back, ahead = span - 1 - h, h
+    if n > back + ahead:
+        out[back:n - ahead] = centred[:n - back - ahead] & centred[back + ahead:]
+    return out

@@ -48,7 +48,8 @@ from sporadic.imitation.perspective import SubjectiveEpisode
 from sporadic.skills.votes import VoteModel
 from sporadic.world import ObservedEpisode
 
-__all__ = ["VOTE_WINDOW", "SkillVotes", "change_noise", "span_changes", "window_changes"]
+__all__ = ["VOTE_WINDOW", "SkillVotes", "change_noise", "span_changes", "value_noise",
+           "window_changes"]
 
 VOTE_WINDOW: int = 9
 """Default window (observation steps, odd) of the median error change of a vote."""
@@ -334,41 +335,95 @@ def change_noise(
     ndarray of shape (T - 1, B)
     """
     window = _check_window(window)
+
+    def changes(sub: SubjectiveEpisode) -> np.ndarray:
+        if span is not None:
+            return span_changes(np.stack([f(sub.obs) for f in error_fns], axis=1), span)
+        return np.stack([window_changes(f(sub.obs), window) for f in error_fns], axis=1)
+
+    base = changes(transform(observed))
+    sq = np.zeros_like(base)
+    for sub in _redraws(observed, transform, n_draws, rng, posterior):
+        sq += (changes(sub) - base) ** 2
+    return np.sqrt(_window_mean(sq / n_draws, window // 2 if span is None else 0))
+
+
+def _window_mean(var: np.ndarray, h: int) -> np.ndarray:
+    """Mean of ``var`` (rows) over the centred window of ``2 h + 1`` rows, cut at the ends."""
+    if not h or var.shape[0] <= 1:
+        return var
+    c = np.vstack([np.zeros((1, var.shape[1])), np.cumsum(var, axis=0)])
+    idx = np.arange(var.shape[0])
+    a, b = np.maximum(idx - h, 0), np.minimum(idx + h + 1, var.shape[0])
+    return (c[b] - c[a]) / (b - a)[:, None]
+
+
+def _redraws(observed: ObservedEpisode, transform, n_draws: int, rng, posterior: bool):
+    """The ``n_draws`` bootstrap transforms of :func:`change_noise` and :func:`value_noise`."""
     if isinstance(n_draws, bool) or not isinstance(n_draws, int) or n_draws < 2:
         raise ValueError(f"n_draws must be an int >= 2; got {n_draws!r}")
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     cfg = observed.config
     vis = np.asarray(observed.visible, dtype=bool)
-
-    def changes(ep: ObservedEpisode, draw: np.random.Generator | None = None) -> np.ndarray:
-        sub = transform(ep) if draw is None else transform(ep, rng=draw)
-        if span is not None:
-            return span_changes(np.stack([f(sub.obs) for f in error_fns], axis=1), span)
-        return np.stack([window_changes(f(sub.obs), window) for f in error_fns], axis=1)
-
-    base = changes(observed)
-    sq = np.zeros_like(base)
     for _ in range(n_draws):
         if posterior:
-            sq += (changes(observed, gen) - base) ** 2
+            yield transform(observed, rng=gen)
             continue
         pose = observed.pose + gen.normal(
             0.0, [cfg.pose_noise_xy, cfg.pose_noise_xy, cfg.pose_noise_yaw], observed.pose.shape
         )
         balls = observed.balls + gen.normal(0.0, cfg.ball_noise, observed.balls.shape)
-        again = ObservedEpisode(
+        yield transform(ObservedEpisode(
             times=observed.times, visible=vis,
             pose=np.where(vis[:, None], pose, 0.0),
             balls=np.where(vis[:, None, None], balls, 0.0),
             wellbeing=observed.wellbeing, target=observed.target, observer=observed.observer,
             config=cfg,
-        )
-        sq += (changes(again) - base) ** 2
-    var = sq / n_draws
-    h = window // 2 if span is None else 0
-    if h and var.shape[0] > 1:
-        c = np.vstack([np.zeros((1, var.shape[1])), np.cumsum(var, axis=0)])
-        idx = np.arange(var.shape[0])
-        a, b = np.maximum(idx - h, 0), np.minimum(idx + h + 1, var.shape[0])
-        var = (c[b] - c[a]) / (b - a)[:, None]
-    return np.sqrt(var)
+        ))
+
+
+def value_noise(
+    observed: ObservedEpisode,
+    transform: Callable[[ObservedEpisode], SubjectiveEpisode],
+    fns: Sequence[Callable[[np.ndarray], np.ndarray]],
+    *,
+    window: int = 1,
+    n_draws: int = 8,
+    rng: int | np.random.Generator | None = None,
+    posterior: bool = False,
+) -> np.ndarray:
+    r"""Per-frame noise standard deviation of each function of the subjective observations.
+
+    The bootstrap of :func:`change_noise` (the observer's noise added once more to what was
+    seen, or posterior draws of the track with ``posterior``) applied to the values
+    ``f(o_t)`` themselves rather than to their changes: the noise of a change between two
+    frames far apart, whose smoothing windows do not overlap, is
+    :math:`\sqrt{\sigma_a^2 + \sigma_b^2}` (:func:`~sporadic.imitation.novelty.novel_rises`
+    holds changes across unseen stretches against it). The variance is averaged over the
+    centred ``window`` frames, as :func:`change_noise` does for the votes: the noise varies
+    slowly, and a field that the perspective transform clips (the ball's height, snapped
+    to the floor within ``floor_tolerance``) has a bootstrap spread near 0 at a frame where
+    what was seen happened to be clipped, though its neighbours show it is not.
+
+    Parameters
+    ----------
+    observed, transform, n_draws, rng, posterior
+        As in :func:`change_noise`.
+    fns : sequence of callable
+        Vectorised functions over (T, 6) subjective observations.
+    window : odd int
+        Frames the variance is averaged over (1: none).
+
+    Returns
+    -------
+    ndarray of shape (T, len(fns))
+    """
+    window = _check_window(window)
+    def values(sub: SubjectiveEpisode) -> np.ndarray:
+        return np.stack([np.asarray(f(sub.obs), dtype=np.float64) for f in fns], axis=1)
+
+    base = values(transform(observed))
+    sq = np.zeros_like(base)
+    for sub in _redraws(observed, transform, n_draws, rng, posterior):
+        sq += (values(sub) - base) ** 2
+    return np.sqrt(_window_mean(sq / n_draws, window // 2))
