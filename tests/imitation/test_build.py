@@ -346,6 +346,16 @@ def test_novel_rises_flag_a_lift_across_an_unseen_stretch_and_nothing_flat():
     # seen, the rise is novel over the spans of 9 steps that hold it
     every = novel_rises(h, np.ones(40, bool), _own_flat(), 0.01, span=9)
     assert np.flatnonzero(every).tolist() == list(range(11, 20))
+    # a margin the perception does not resolve (the transform's floor_tolerance, 0.05 m):
+    # a lift (0.39) is still novel, a rise of 0.03 that the noise estimate missed is not
+    assert np.flatnonzero(novel_rises(h, seen, _own_flat(), 0.01, span=9, across=True,
+                                      margin=0.05)).tolist() == list(range(11, 23))
+    spike = np.where(np.arange(40) == 30, 0.03, 0.0)[:, None]
+    assert novel_rises(spike, np.ones(40, bool), _own_flat(), 0.001, span=9).any()
+    assert not novel_rises(spike, np.ones(40, bool), _own_flat(), 0.001, span=9,
+                           margin=0.05).any()
+    with pytest.raises(ValueError, match="margin"):
+        novel_rises(h, seen, _own_flat(), 0.01, margin=-0.1)
     with pytest.raises(ValueError, match="by_span"):
         novel_rises(h, seen, np.zeros((30, 2, 2)), 0.01)
     with pytest.raises(ValueError, match="noise"):
@@ -425,6 +435,22 @@ def test_a_ball_raised_while_unseen_is_evidence_of_a_missing_link():
                              evidence_reach=4).missing_links
 
 
+def test_a_rise_within_the_field_margin_is_no_evidence():
+    rng = np.random.default_rng(7)
+    k = dataclasses.replace(_knowledge(rng), change_range=np.array([[-3.0, 3.0]] * 2),
+                            novelty_fields=("h_b",), field_by_span=_own_flat())
+    sub = _lift_unseen()
+    small = dataclasses.replace(sub, obs=np.where(np.arange(6) == H_B, sub.obs * 0.03 / 0.39,
+                                                  sub.obs))
+    kw = dict(noise=0.01, novelty_noise=0.01, novelty_span=9, field_noise=0.001)
+    # a rise of 0.03 m (a noise spike the floor clip let through, smoothed) is evidence
+    # without a margin, not with the transform's floor tolerance (0.05 m); the lift is
+    assert build_recognition_model(k, small, **kw).novelty.any()
+    assert not build_recognition_model(k, small, **kw, field_margin=0.05).novelty.any()
+    lifted = build_recognition_model(k, sub, **kw, field_margin=0.05)
+    assert np.flatnonzero(lifted.novelty).tolist() == list(range(11, 23))
+
+
 def test_field_evidence_arguments_are_checked():
     rng = np.random.default_rng(8)
     k = dataclasses.replace(_knowledge(rng), change_range=np.array([[-3.0, 3.0]] * 2))
@@ -457,6 +483,10 @@ def test_rising_steps_are_the_steps_of_a_seen_rise_only():
     assert not rising_steps(np.zeros((50, 1)), seen, _own_flat(), 0.01, span=9).any()
     assert not rising_steps(0.39 - h, seen, _own_flat(), 0.01, span=9).any()
     assert not rising_steps(h, seen, _own_flat(), 0.2, span=9).any()
+    # with a margin of 0.05, a step is inside when each side's span holds more than that:
+    # the rise's first and last step are not
+    assert np.flatnonzero(rising_steps(h, seen, _own_flat(), 0.001, span=9,
+                                       margin=0.05)).tolist() == list(range(21, 29))
     # a rise not seen (frames 18-32 lost) has no step inside it that was seen
     seen[18:33] = False
     assert not rising_steps(h, seen, _own_flat(), 0.01, span=9).any()

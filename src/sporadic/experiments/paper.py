@@ -229,7 +229,8 @@ class PaperConfig:
     field_evidence: bool = True
     """With ``link_evidence``: a step over which the ball's height ``h_b`` rose beyond the
     imitator's own largest rise over as many steps (it never lifts), by
-    ``evidence_tolerance`` noise standard deviations, is evidence too
+    ``evidence_tolerance`` noise standard deviations and by ``floor_tolerance`` (a height
+    the perspective transform does not resolve), is evidence too
     (:func:`~sporadic.imitation.novelty.novel_rises`; :data:`NOVELTY_FIELDS`)."""
     field_votes: bool = True
     """With ``field_evidence``: every skill's vote is 0 at the steps inside a seen rise of
@@ -780,7 +781,8 @@ def prepare_model(
                                     novelty_noise=step_noise,
                                     novelty_tolerance=cfg.evidence_tolerance,
                                     novelty_span=cfg.vote_window, field_noise=field_noise,
-                                    field_votes=cfg.field_votes and field_noise is not None)
+                                    field_votes=cfg.field_votes and field_noise is not None,
+                                    field_margin=cfg.floor_tolerance)
     return model, sub
 
 

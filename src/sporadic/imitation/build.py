@@ -350,6 +350,7 @@ def build_recognition_model(
     novelty_across: bool = True,
     field_noise: np.ndarray | float | None = None,
     field_votes: bool = False,
+    field_margin: float = 0.0,
 ) -> RecognitionModel:
     """The RECOGNIZE input for one observed episode (see the module docstring).
 
@@ -389,6 +390,12 @@ def build_recognition_model(
         raises the ball as none of the imitator's own runs ever did, so no own skill
         explains the step (the votes of a skill whose error the rise does not touch, such
         as approach goal's while the demonstrator stands and lifts, are otherwise near 1/2).
+    field_margin : float >= 0
+        ``margin`` of :func:`novel_rises` (the evidence): a rise the perception does not
+        resolve, added to the own largest (the paper's experiment passes the perspective
+        transform's ``floor_tolerance``). The votes of ``field_votes`` use none: a noise
+        spike cannot put a step inside a rise (both sides' spans must hold it), and the
+        first and last step of a real lift are no own skill's either.
 
     Returns
     -------
@@ -446,7 +453,7 @@ def build_recognition_model(
             fields = np.column_stack([subjective.field(f) for f in knowledge.novelty_fields])
             novelty |= novel_rises(fields, subjective.observed, knowledge.field_by_span,
                                    field_noise, novelty_tolerance, novelty_span,
-                                   across=novelty_across)
+                                   across=novelty_across, margin=field_margin)
             if field_votes:
                 votes[rising_steps(fields, subjective.observed, knowledge.field_by_span,
                                    field_noise, novelty_tolerance, novelty_span)] = 0.0

@@ -242,13 +242,18 @@ def novel_rises(
     tolerance: float = NOVELTY_TOLERANCE,
     span: int = 1,
     across: bool = False,
+    margin: float = 0.0,
 ) -> np.ndarray:
     r"""Steps over which a perception field rose beyond anything the imitator's own life did.
 
     The field's change between two seen frames a < b is held against the own largest rise
-    over ``b - a`` steps (``by_span``, linear beyond its longest span) plus ``tolerance``
-    times its noise :math:`\sqrt{\sigma_a^2 + \sigma_b^2}` (``noise``: per frame, from
-    :func:`~sporadic.imitation.step_votes.value_noise`). Two kinds of pairs:
+    over ``b - a`` steps (``by_span``, linear beyond its longest span) plus ``margin`` plus
+    ``tolerance`` times its noise :math:`\sqrt{\sigma_a^2 + \sigma_b^2}` (``noise``: per
+    frame, from :func:`~sporadic.imitation.step_votes.value_noise`). The ``margin`` is a
+    rise the perception itself does not resolve: the perspective transform puts a ball
+    seen less than ``floor_tolerance`` above the floor on it, so a noise spike it lets
+    through, smoothed, raises ``h_b`` by up to that much at frames whose bootstrap spread
+    is near 0. Two kinds of pairs:
 
     * the ``span`` steps centred on step t, both ends seen: step t is novel if the field
       rose beyond that (as :func:`novel_steps` for the errors);
@@ -276,6 +281,8 @@ def novel_rises(
         Steps of the centred spans.
     across : bool
         Also the rises across stretches not seen.
+    margin : float >= 0
+        Added to the own largest rise (in the field's units).
 
     Returns
     -------
@@ -313,10 +320,12 @@ def novel_rises(
         raise ValueError(f"tolerance must be a finite number >= 0; got {tolerance!r}")
     if isinstance(span, bool) or not isinstance(span, int | np.integer) or span < 1:
         raise ValueError(f"span must be an int >= 1; got {span!r}")
+    if not (math.isfinite(margin) and margin >= 0):
+        raise ValueError(f"margin must be a finite number >= 0; got {margin!r}")
 
     def risen(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         m = np.maximum(b - a, 1)
-        own = _across_limit(bs, m, 1)
+        own = _across_limit(bs, m, 1) + margin
         thr = own + tolerance * np.sqrt(sd[a] ** 2 + sd[b] ** 2)
         return ((v[b] - v[a]) > thr).any(axis=1)
 
@@ -343,6 +352,7 @@ def rising_steps(
     noise: Any,
     tolerance: float = NOVELTY_TOLERANCE,
     span: int = 1,
+    margin: float = 0.0,
 ) -> np.ndarray:
     """Steps inside a seen rise of a field beyond the own (:func:`novel_rises` on both sides).
 
@@ -363,7 +373,7 @@ def rising_steps(
     >>> np.flatnonzero(novel_rises(h, np.ones(30, bool), own, 0.01, span=5)).tolist()
     [8, 9, 10, 11, 12, 13, 14, 15, 16, 17]
     """
-    centred = novel_rises(values, seen, by_span, noise, tolerance, span)
+    centred = novel_rises(values, seen, by_span, noise, tolerance, span, margin=margin)
     out = np.zeros_like(centred)
     h = span // 2
     n = centred.shape[0]
