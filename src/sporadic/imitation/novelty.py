@@ -117,6 +117,30 @@ def _across_limit(by_span: np.ndarray, m: np.ndarray, col: int) -> np.ndarray:
     return np.where(far[:, None], by_span[S - 1, :, col][None, :] * (m / S)[:, None], out)
 
 
+def _checked_series(x: Any, x_name: str, mask: Any, mask_name: str, noise: Any,
+                    tolerance: float, *, steps: bool) -> tuple[np.ndarray, np.ndarray, Any]:
+    """The checked arguments of :func:`novel_steps` and :func:`novel_rises`.
+
+    ``x`` as (T >= 2, K) floats, ``mask`` as (T,) bools and ``noise`` broadcast per step
+    (``steps``: (T - 1, K), one per step between frames) or per frame ((T, K)); ValueError
+    naming the argument otherwise, and for a ``tolerance`` that is not finite and >= 0.
+    """
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim != 2 or a.shape[0] < 2:
+        raise ValueError(f"{x_name} must have shape (T >= 2, {'B' if steps else 'F'}); "
+                         f"got {a.shape}")
+    T, K = a.shape
+    ok = np.asarray(mask, dtype=bool).reshape(-1)
+    if ok.shape != (T,):
+        raise ValueError(f"{mask_name} must have shape (T,) = ({T},); got {ok.shape}")
+    sd = np.broadcast_to(np.asarray(noise, dtype=np.float64), (T - 1 if steps else T, K))
+    if not (np.all(np.isfinite(sd)) and np.all(sd >= 0)):
+        raise ValueError("noise must be finite and >= 0")
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be a finite number >= 0; got {tolerance!r}")
+    return a, ok, sd
+
+
 def novel_steps(
     errors: Any,
     valid: Any,
@@ -191,21 +215,11 @@ def novel_steps(
     >>> novel_steps(e, seen, [[-0.1, 0.1]], 0.01, across=True).tolist()
     [False, True, True, True]
     """
-    e = np.asarray(errors, dtype=np.float64)
-    if e.ndim != 2 or e.shape[0] < 2:
-        raise ValueError(f"errors must have shape (T >= 2, B); got {e.shape}")
+    e, ok, sd = _checked_series(errors, "errors", valid, "valid", noise, tolerance, steps=True)
     T, B = e.shape
-    ok = np.asarray(valid, dtype=bool).reshape(-1)
-    if ok.shape != (T,):
-        raise ValueError(f"valid must have shape (T,) = ({T},); got {ok.shape}")
     lim = np.asarray(own_range, dtype=np.float64)
     if lim.shape != (B, 2) or not np.all(lim[:, 0] <= lim[:, 1]):
         raise ValueError(f"own_range must be (B, 2) = ({B}, 2) [min, max] rows; got {lim}")
-    sd = np.broadcast_to(np.asarray(noise, dtype=np.float64), (T - 1, B))
-    if not (np.all(np.isfinite(sd)) and np.all(sd >= 0)):
-        raise ValueError("noise must be finite and >= 0")
-    if not (math.isfinite(tolerance) and tolerance >= 0):
-        raise ValueError(f"tolerance must be a finite number >= 0; got {tolerance!r}")
     t = np.arange(T - 1)
     a = np.clip(t - span // 2, 0, T - 1)
     b = np.clip(a + span, 0, T - 1)
@@ -303,21 +317,11 @@ def novel_rises(
     >>> novel_rises(np.zeros((7, 1)), seen, own, 0.01, span=1, across=True).any()
     np.False_
     """
-    v = np.asarray(values, dtype=np.float64)
-    if v.ndim != 2 or v.shape[0] < 2:
-        raise ValueError(f"values must have shape (T >= 2, F); got {v.shape}")
+    v, ok, sd = _checked_series(values, "values", seen, "seen", noise, tolerance, steps=False)
     T, F = v.shape
-    ok = np.asarray(seen, dtype=bool).reshape(-1)
-    if ok.shape != (T,):
-        raise ValueError(f"seen must have shape (T,) = ({T},); got {ok.shape}")
     bs = np.asarray(by_span, dtype=np.float64)
     if bs.ndim != 3 or bs.shape[1:] != (F, 2) or bs.shape[0] < 1:
         raise ValueError(f"by_span must have shape (S, {F}, 2); got {bs.shape}")
-    sd = np.broadcast_to(np.asarray(noise, dtype=np.float64), (T, F))
-    if not (np.all(np.isfinite(sd)) and np.all(sd >= 0)):
-        raise ValueError("noise must be finite and >= 0")
-    if not (math.isfinite(tolerance) and tolerance >= 0):
-        raise ValueError(f"tolerance must be a finite number >= 0; got {tolerance!r}")
     if isinstance(span, bool) or not isinstance(span, int | np.integer) or span < 1:
         raise ValueError(f"span must be an int >= 1; got {span!r}")
     if not (math.isfinite(margin) and margin >= 0):
