@@ -72,7 +72,8 @@ def test_every_numeric_field_declares_its_limits_and_refuses_what_is_outside(exp
     default = getattr(exp.default_config(), name)
     for value in _outside(limit, tp):
         if typing.get_origin(tp) is tuple:
-            value = (value,) * len(default) if isinstance(default, tuple) else (value,)
+            # as many values as the default holds (one for an empty default, e.g. eval_at=())
+            value = (value,) * max(1, len(default)) if isinstance(default, tuple) else (value,)
         text = ",".join(map(repr, value)) if isinstance(value, tuple) else repr(value)
         with pytest.raises(ConfigError) as info:
             resolve_config(exp.config_cls, overrides=[f"{name}={text}"])
