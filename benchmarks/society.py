@@ -16,8 +16,11 @@ loops alternating in ``--chunks`` chunks so that both see the same machine. ``ov
 = society / raw at N = 10; ``rtf_N`` = simulated s per CPU s of the whole society; where the
 time goes per part (:attr:`sporadic.society.Society.wall`).
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/society.py --seeds 0 1 2 3 4 --workers 2 \\
-        --n 10 --horizon 3600 --out runs/bench-society
+    OPENBLAS_NUM_THREADS=1 python benchmarks/society.py --seeds 101 102 103 104 105 --workers 2 \\
+        --n 10 --horizon 14400 --out runs/bench-society
+
+Seeds: 0-100 are development seeds (the society's options were chosen watching 0 and 100);
+report on 101 onwards (docs/results.md, "A society").
 
 Ends with ``t50=... t8of9=... f_end=... f_end_alone=... f_end_teacher_leaves=...
 attribution=... depth2_success_ratio=... overhead_ratio=... rtf_10=... rtf_20=...``
