@@ -58,6 +58,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from sporadic.experiments.imitator import IMITATOR_ERRORS as IMITATOR_ERRORS
+from sporadic.experiments.imitator import TrainedImitator, imitator_errors
 from sporadic.experiments.limits import (
     PROBABILITY,
     Limits,
@@ -102,13 +104,10 @@ from sporadic.skills.demonstrators import (
     SkillsetDemonstrator,
     WanderDemonstrator,
 )
-from sporadic.skills.errors import approach_ball_error, approach_goal_error, arena_errors
 from sporadic.skills.handcrafted import (
     IDLE,
     PlatformApproach,
 )
-from sporadic.skills.learned import LearnedSkill
-from sporadic.strategy import load_strategy, save_strategy
 from sporadic.world import (
     OBS_FIELDS,
     Arena,
@@ -298,117 +297,39 @@ def _training_key(cfg: PaperConfig) -> str:
 # --------------------------------------------------------------------------- imitator
 
 
-IMITATOR_ERRORS = (approach_ball_error, approach_goal_error)
-"""The imitator's error functions, in skill order (approach ball, approach goal)."""
-
-
-def imitator_errors(arena: Arena | None = None) -> tuple:
-    """:data:`IMITATOR_ERRORS` for the platform of ``arena`` (see :func:`arena_errors`)."""
-    e = arena_errors(arena)
-    return (e["approach_ball"], e["approach_goal"])
-
-
-@dataclass
-class TrainedImitator:
-    """A trained imitator: its skills and what recognition uses of it.
-
-    Attributes
-    ----------
-    knowledge : ImitatorKnowledge
-        Regions, SMDP, skills' error functions and votes.
-    approach_ball : LearnedSkill
-        The learned skill.
-    stats : dict
-        How it was trained (times, runs, regions, ...).
-    path : Path or None
-        Where it is saved.
-    arena : Arena
-        The arena it was trained in; its error functions are that arena's.
-    """
-
-    knowledge: ImitatorKnowledge
-    approach_ball: LearnedSkill
-    stats: dict
-    path: Path | None = None
-    arena: Arena = field(default_factory=Arena)
-
-    def save(self, path: str | Path) -> Path:
-        """Save into directory ``path`` (skill npz, strategy, votes npz, ``imitator.json``)."""
-        d = Path(path)
-        d.mkdir(parents=True, exist_ok=True)
-        self.approach_ball.save(d / "approach_ball.npz")
-        save_strategy(self.knowledge.layer, d / "strategy")
-        for name, sv in zip(self.knowledge.skill_names, self.knowledge.votes, strict=True):
-            sv.save(d / f"votes_{name}.npz")
-        atomic_write_json(d / "imitator.json", {
-            "fields": list(self.knowledge.fields),
-            "skill_names": list(self.knowledge.skill_names),
-            "control_dt": self.knowledge.control_dt,
-            "change_range": (None if self.knowledge.change_range is None
-                             else np.asarray(self.knowledge.change_range).tolist()),
-            "change_by_span": (None if self.knowledge.change_by_span is None
-                               else np.asarray(self.knowledge.change_by_span).tolist()),
-            "novelty_fields": list(self.knowledge.novelty_fields),
-            "field_by_span": (None if self.knowledge.field_by_span is None
-                              else np.asarray(self.knowledge.field_by_span).tolist()),
-            "stats": self.stats,
-            "arena": dataclasses.asdict(self.arena),
-        })
-        self.path = d
-        return d
-
-    @classmethod
-    def load(cls, path: str | Path) -> TrainedImitator:
-        """Read what :meth:`save` wrote."""
-        d = Path(path)
-        meta = json.loads((d / "imitator.json").read_text())
-        layer = load_strategy(d / "strategy")
-        names = tuple(meta["skill_names"])
-        votes = tuple(SkillVotes.load(d / f"votes_{n}.npz") for n in names)
-        skill = LearnedSkill.load(d / "approach_ball.npz", error=approach_ball_error)
-        rng_ = meta.get("change_range")
-        arena = Arena(**meta.get("arena", {}))
-        knowledge = ImitatorKnowledge(
-            layer=layer, fields=tuple(meta["fields"]), skill_names=names,
-            error_fns=imitator_errors(arena), votes=votes, control_dt=float(meta["control_dt"]),
-            change_range=None if rng_ is None else np.asarray(rng_, dtype=np.float64),
-            change_by_span=(None if meta.get("change_by_span") is None
-                            else np.asarray(meta["change_by_span"], dtype=np.float64)),
-            novelty_fields=tuple(meta.get("novelty_fields", ())),
-            field_by_span=(None if meta.get("field_by_span") is None
-                           else np.asarray(meta["field_by_span"], dtype=np.float64)),
-        )
-        return cls(knowledge, skill, dict(meta["stats"]), d, arena)
-
-
 NOVELTY_FIELDS = ("h_b",)
 """Perception fields whose own changes the imitator records for the missing-link evidence
 (:attr:`~sporadic.imitation.build.ImitatorKnowledge.novelty_fields`)."""
 
 
-def _own_field_traces(agent, fields) -> tuple[np.ndarray, np.ndarray]:
-    """The named perception fields over each of the agent's own runs: (values (N, F), lengths)."""
+def _own_run_traces(agent, key: str, cols: list[int] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """A per-step record over each of the agent's own runs: (values, lengths).
+
+    ``<key>_before`` of each run's first step, then ``<key>_after`` of every step (columns
+    ``cols``, default all).
+    """
     a = agent.step_arrays()
-    cols = [OBS_ALL_FIELDS.index(f) for f in fields]
+    before, after = a[f"{key}_before"], a[f"{key}_after"]
+    if cols is not None:
+        before, after = before[:, cols], after[:, cols]
     vals, lengths = [], []
     for r in np.unique(a["run"]):
         m = a["run"] == r
-        v = np.vstack([a["obs_before"][m][:1, cols], a["obs_after"][m][:, cols]])
+        v = np.vstack([before[m][:1], after[m]])
         vals.append(v)
         lengths.append(v.shape[0])
     return np.concatenate(vals), np.asarray(lengths)
 
 
+def _own_field_traces(agent, fields) -> tuple[np.ndarray, np.ndarray]:
+    """The named perception fields over each of the agent's own runs: (values (N, F), lengths)."""
+    return _own_run_traces(agent, "obs", [OBS_ALL_FIELDS.index(f) for f in fields])
+
+
 def _own_all_error_traces(agent) -> tuple[np.ndarray, np.ndarray]:
     """Every skill's error over each of the agent's own runs: (errors (N, B), lengths)."""
-    a = agent.step_arrays()
-    errs, lengths = [], []
-    for r in np.unique(a["run"]):
-        m = a["run"] == r
-        e = np.vstack([a["error_before"][m][:1], a["error_after"][m]])
-        errs.append(e)
-        lengths.append(e.shape[0])
-    return np.concatenate(errs), np.asarray(lengths)
+    return _own_run_traces(agent, "error")
 
 
 def train_imitator(

@@ -248,18 +248,31 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
                                explore_budget=config.explore_budget,
                                unguided=config.arm == "alone", back_off=config.back_off,
                                give_up_after=config.give_up_after)
-    skills = kind.skills
-    if config.learner_unstick:
-        from sporadic.skills import Unstick
+    from sporadic.skills import Unstick
+    from sporadic.skills.charger import ApproachCharger
 
-        skills = [Unstick(sk) for sk in skills]
+    skills = [Unstick(sk) for sk in kind.skills] if config.learner_unstick else kind.skills
+    a = world.config.arena
+    dock = max(0.15, config.charger_radius - 0.15)  # the spot's own 0.15 without a pad
+
+    def charger() -> Any:
+        """Every robot's charger approach, on the pad and with the stall reflex as asked.
+
+        None: the robots' own default (the one-robot spot).
+        """
+        if not (config.charger_radius > 0 or config.charger_unstick):
+            return None
+        c = ApproachCharger(dock_radius=dock, platform_center=a.platform_center,
+                            charger_center=a.charger_center, platform_size=a.platform_size)
+        return Unstick(c) if config.charger_unstick else c
+
     robots: list = []
     for i, s in enumerate(s_robots.spawn(config.n_robots)):
         if i < config.n_teachers:
             rng = (np.random.default_rng(s.spawn(1)[0]) if config.teacher_yield > 0
                    else None)
             robots.append(Teacher(world, i, yield_after=config.teacher_yield, rng=rng,
-                                  free_face=config.teacher_free_face))
+                                  free_face=config.teacher_free_face, charger=charger()))
             continue
         a_seed, l_seed = s.spawn(2)
         agent = Agent(world, copy.deepcopy(skills), robot=i, layer=copy.deepcopy(k.layer),
@@ -269,17 +282,7 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
                       rewards=life_rewards(settings), record_steps=False)
         agent.age = float(kind.imitator.stats.get("life_sim_s", 0.0))  # it lives on
         robots.append(Learner(agent, k, settings, np.random.default_rng(l_seed),
-                              seed=config.seed * 1000 + i))
-    if config.charger_radius > 0 or config.charger_unstick:
-        from sporadic.skills import Unstick
-        from sporadic.skills.charger import ApproachCharger
-
-        a = world.config.arena
-        dock = max(0.15, config.charger_radius - 0.15)  # the spot's own 0.15 without a pad
-        for r in robots:
-            c = ApproachCharger(dock_radius=dock, platform_center=a.platform_center,
-                                charger_center=a.charger_center, platform_size=a.platform_size)
-            r.charger = Unstick(c) if config.charger_unstick else c
+                              seed=config.seed * 1000 + i, charger=charger()))
     life = LifeConfig(observe=config.arm != "alone",
                       leave_after=config.leave_after if config.arm == "teacher_leaves" else 0,
                       sight=SightConfig(min_rise=config.min_rise, forget=config.forget))

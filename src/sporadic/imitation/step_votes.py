@@ -419,6 +419,7 @@ def value_noise(
     ndarray of shape (T, len(fns))
     """
     window = _check_window(window)
+
     def values(sub: SubjectiveEpisode) -> np.ndarray:
         return np.stack([np.asarray(f(sub.obs), dtype=np.float64) for f in fns], axis=1)
 

@@ -143,13 +143,20 @@ class Teacher:
     robot : int
     low_battery : float
         Battery level below which it goes to charge.
+    yield_after, yield_wait, rng :
+        The yield when it pushes without moving (see :meth:`_yielding`; 0: never).
+    free_face : bool
+        Deliver at the free face nearest to it (:class:`FreeFaceGoal`).
+    charger : skill, optional
+        Its charger approach (default :class:`~sporadic.skills.charger.ApproachCharger`).
     """
 
     kind = "teacher"
 
     def __init__(self, world: Any, robot: int, low_battery: float = 0.3,
                  yield_after: float = 0.0, yield_wait: tuple[float, float] = (1.0, 4.0),
-                 rng: np.random.Generator | None = None, free_face: bool = False) -> None:
+                 rng: np.random.Generator | None = None, free_face: bool = False,
+                 charger: Any = None) -> None:
         self.robot = int(robot)
         self.low_battery = float(low_battery)
         if yield_after < 0 or not 0 <= yield_wait[0] <= yield_wait[1]:
@@ -167,7 +174,7 @@ class Teacher:
             self.demo.skills["approach_goal"] = FreeFaceGoal(
                 world, robot, a.platform_center, a.charger_center, a.platform_size,
                 field_size=a.field_size, platform_height=a.platform_height)
-        self.charger = ApproachCharger()
+        self.charger = ApproachCharger() if charger is None else charger
         self.mode = "task"
         self.depth = 0
         self.can_lift = True
@@ -453,12 +460,14 @@ class Learner:
         Its exploration's randomness.
     seed : int
         Seed of its skill fits' held-out splits.
+    charger : skill, optional
+        Its charger approach (default :class:`~sporadic.skills.charger.ApproachCharger`).
     """
 
     kind = "learner"
 
     def __init__(self, agent: Agent, knowledge: Any, settings: LearnerSettings,
-                 rng: np.random.Generator, seed: int = 0) -> None:
+                 rng: np.random.Generator, seed: int = 0, charger: Any = None) -> None:
         if agent.task != LIFE_TASK or agent.record_steps:
             raise ValueError("a learner's agent lives with task=LIFE_TASK and "
                              "record_steps=False (see build_society)")
@@ -469,7 +478,7 @@ class Learner:
         self.rng = rng
         self.seed = int(seed)
         self.own_skills = list(range(agent.n_skills))
-        self.charger = ApproachCharger()
+        self.charger = ApproachCharger() if charger is None else charger
         self.mode = "live"
         self.bout: _Bout | None = None
         self.hints: Any = None  # a HintPool, set by the society
