@@ -136,6 +136,32 @@ def test_hints_of_one_gap_combine_to_their_medians(make_hint):
     assert hint.goal.error(np.array([0.0, 0.0, 0.0, 0.33, 0.0, 0.0])) == pytest.approx(0.0)
 
 
+def test_starts_without_the_ball_in_view_are_not_combined_nor_explored(make_hint):
+    import dataclasses
+
+    from sporadic.society import reachable_start
+
+    def unseen(h, obs):  # o_a where the ball was out of view / at the image's rim
+        return dataclasses.replace(h, start=dataclasses.replace(h.start, obs=np.array(obs)))
+
+    pool = HintPool()
+    blind = [unseen(make_hint(0.0, 0.3, 0.0), [0.0, 0.0, 0.0, 0.0, 1.4, 1.8]),
+             unseen(make_hint(0.0, 0.3, 0.0), [0.49, 1.0, 0.5, 0.0, 1.5, -0.1])]
+    assert not any(reachable_start(h) for h in blind)
+    for k, h in enumerate(blind):
+        kind = pool.add(h, k, np.zeros(3), np.zeros((3, 2)), k)
+    assert pool.best_kind() is None  # nothing it could reach: wait for another sighting
+    for k, xb in enumerate((0.1, -0.1), start=2):  # two with the ball in its mouth
+        pool.add(make_hint(0.0, 0.3, xb), k, np.zeros(3), np.zeros((3, 2)), k)
+    assert pool.best_kind() == kind and pool.sightings(kind) == [2, 3]
+    hint, _ = pool.combined(kind)
+    # the median of the reachable starts (with the blind ones it would be w_b 0.45 of 4
+    # values 0, 0.45, 0.45, 0.5 -> 0.45 too, but x_b 0.05 and y_b -0.2)
+    assert hint.start.obs[:3] == pytest.approx([0.0, -0.4, 0.45])
+    with pytest.raises(KeyError, match="no hints"):
+        pool.combined((("x_b",), (1,)))
+
+
 def test_only_novel_gaps_are_explored(make_hint):
     _hint = make_hint
     pool = HintPool()

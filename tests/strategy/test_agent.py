@@ -181,6 +181,27 @@ def test_add_skill_makes_a_new_action_that_is_tried_and_learned():
     assert np.isfinite(a["error_before"][a["run"] == len(agent.runs) - 1, new]).all()
 
 
+@pytest.mark.parametrize("clock", [False, True])
+def test_a_skill_added_late_is_tried_with_its_own_clock(clock):
+    # an agent hours old: with the agent's clock the optimism has decayed (exp(-10) ~ 5e-5),
+    # with the skill's own clock a skill just added is tried where it is untried
+    rule = ExplorationRule(epsilon=0.0, epsilon_min=0.0, optimism=1.0, optimism_time=3600.0,
+                           new_skill_clock=clock)
+    agent = small_agent(0, exploration=rule)
+    agent.step()
+    agent.age = 36000.0
+    new = agent.add_skill(Spin())
+    assert agent.skill_born == [0.0, 0.0, 0.0, 36000.0]
+    picks = [agent.choose(agent.observe())[0] for _ in range(50)]
+    if clock:
+        assert picks.count(new) == 50
+    else:
+        assert picks.count(new) == 0
+    # the skills it began with keep the agent's clock: nothing untried of theirs is taken
+    agent.age = 36000.0 + 1e6
+    assert agent.exploration.optimism_at(agent.age - agent.skill_born[new]) < 1e-100
+
+
 def test_greedy_choice_follows_the_weighted_values():
     agent = small_agent(0)
     obs = agent.observe()

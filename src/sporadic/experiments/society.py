@@ -142,6 +142,11 @@ class SocietyConfig:
     forget: float = 30.0
     """Seconds out of sight after which a sighting window ends
     (:attr:`~sporadic.society.SightConfig.forget`)."""
+    new_skill_clock: bool = True
+    """The learners' optimism for an untried skill decays with the time since that skill
+    was added, not with their age (:attr:`~sporadic.strategy.ExplorationRule.new_skill_clock`;
+    on since session 10: on development seed 100 a lift learned after hours of life was
+    never chosen after approach ball, the habit's values deciding; False: the agent's clock)."""
     video: bool = False
     """Write the overview video of the first ``video_seconds``."""
     video_seconds: float = 60.0
@@ -230,7 +235,7 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
         Teacher,
         life_rewards,
     )
-    from sporadic.strategy import Agent
+    from sporadic.strategy import Agent, ExplorationRule
     from sporadic.world import World, WorldConfig
 
     wc = WorldConfig(n_robots=config.n_robots, n_balls=config.balls,
@@ -279,7 +284,8 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
                       fields=k.fields, skill_timeout=pc.skill_timeout,
                       novelty_radius=pc.region_radius, novel_regions=True,
                       seed=np.random.default_rng(a_seed), task=LIFE_TASK,
-                      rewards=life_rewards(settings), record_steps=False)
+                      rewards=life_rewards(settings), record_steps=False,
+                      exploration=ExplorationRule(new_skill_clock=config.new_skill_clock))
         agent.age = float(kind.imitator.stats.get("life_sim_s", 0.0))  # it lives on
         robots.append(Learner(agent, k, settings, np.random.default_rng(l_seed),
                               seed=config.seed * 1000 + i, charger=charger()))

@@ -20,6 +20,7 @@ from sporadic.society.recognition import (
     RecognitionSettings,
     Sighting,
     gap_kind,
+    reachable_start,
     recognize_window,
 )
 from sporadic.society.robots import (
@@ -57,6 +58,7 @@ __all__ = [
     "dump_checkpoint",
     "load_checkpoint",
     "park_robot",
+    "reachable_start",
     "recognize_window",
     "right_robot",
     "sight_matrix",

@@ -12,6 +12,13 @@ change the same perception fields in the same directions (the ``kind`` by which
 per-field medians of their goals' targets and origins (o_b and o_a) and of their start
 conditions' o_a: each sighting is a noisy, partial view of the same change, and the
 median of several is steadier than any one. The path to the start is the commonest one.
+
+A start is *reachable* (:func:`reachable_start`) only when its o_a shows the ball in view
+and inside the image: a window seen in part can put o_a where the ball was out of the
+observer's view of the other robot (o_a's ball fields all 0) or at the image's rim, and a
+learner whose own skills end with the ball in its mouth never gets there (on seed 101, a
+learner spent 70 bouts on a combined start whose median had no ball in view). Such starts
+are left out of the median; a gap with no reachable start waits for another sighting.
 """
 
 from __future__ import annotations
@@ -32,7 +39,11 @@ from sporadic.imitation import (
 )
 from sporadic.world import OBS_FIELDS
 
-__all__ = ["HintPool", "RecognitionSettings", "Sighting", "gap_kind", "recognize_window"]
+__all__ = ["HintPool", "RecognitionSettings", "Sighting", "gap_kind", "reachable_start",
+           "recognize_window"]
+
+START_RIM: float = 0.95
+"""|x_b|, |y_b| (image fractions) beyond which a start's ball is at the image's rim."""
 
 
 @dataclass(frozen=True)
@@ -141,6 +152,12 @@ def gap_kind(hint: GapHint) -> tuple:
     return g.dims, tuple(int(v) for v in sign)
 
 
+def reachable_start(hint: GapHint, rim: float = START_RIM) -> bool:
+    """Whether the hint's start o_a has the ball in view (``w_b > 0``) inside the image."""
+    x_b, y_b, w_b = (float(v) for v in hint.start.obs[:3])
+    return w_b > 0.0 and abs(x_b) < rim and abs(y_b) < rim
+
+
 @dataclass
 class _Entry:
     hint: GapHint
@@ -167,13 +184,16 @@ class HintPool:
     def best_kind(self, novel_only: bool = True) -> tuple | None:
         """The gap to explore: the novel one seen most often, then the longest (or None).
 
+        Only gaps with at least one reachable start (:func:`reachable_start`) count.
+
         A goal is novel when none of its fields is one the robot's own skills move (for the
         lift: ``h_b``). A gap over fields it moves itself is a new way to a known kind of
         change -- the charger rule seen from outside, say, which is not among the skills
         it recognises with -- and is not explored unless ``novel_only`` is False.
         """
         kinds = [k for k in self.entries
-                 if self.entries[k][0].hint.goal.novel or not novel_only]
+                 if (self.entries[k][0].hint.goal.novel or not novel_only)
+                 and any(reachable_start(e.hint) for e in self.entries[k])]
         if not kinds:
             return None
 
@@ -183,18 +203,27 @@ class HintPool:
         # as the guided experiment orders hints: novel first, then the longer gaps (the lift
         # rising is longer than the lift coming down after the release)
         return min(kinds, key=lambda k: (not self.entries[k][0].hint.goal.novel,
-                                         -len(self.entries[k]), -steps(k), k))
+                                         -len(self._usable(k)), -steps(k), k))
+
+    def _usable(self, kind: tuple) -> list[_Entry]:
+        """``kind``'s entries with a reachable start (all of them if none has one)."""
+        es = self.entries.get(kind, [])
+        return [e for e in es if reachable_start(e.hint)] or es
 
     def sightings(self, kind: tuple) -> list[int]:
         """The sightings whose hints went into ``kind``'s combined hint."""
-        return [e.sighting for e in self.entries.get(kind, [])]
+        return [e.sighting for e in self._usable(kind)]
 
     def combined(self, kind: tuple) -> tuple[GapHint, _Entry]:
         """The combined hint of one gap, and the entry whose recognition is credited.
 
-        The credited entry is the one whose own goal is nearest the combined one.
+        The credited entry is the one whose own goal is nearest the combined one. Entries
+        whose start is not reachable (:func:`reachable_start`) are left out unless no
+        entry's is.
         """
-        es = self.entries[kind]
+        if kind not in self.entries:
+            raise KeyError(f"no hints of the gap {kind!r}")
+        es = self._usable(kind)
         if len(es) == 1:
             return es[0].hint, es[0]
         goals = [e.hint.goal for e in es]

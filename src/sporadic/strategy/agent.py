@@ -405,7 +405,13 @@ class Agent:
         if explore:
             visits = self.layer.model.visits_[region]
             untried = np.flatnonzero((visits < self.exploration.optimism_visits) & allowed)
-            if untried.size and self.rng.random() < self.exploration.optimism_at(self.age):
+            if untried.size and self.exploration.new_skill_clock:
+                born = np.asarray(self.skill_born, dtype=float)[untried]
+                p = np.array([self.exploration.optimism_at(self.age - t) for t in born])
+                pick = untried[p > self.rng.random()]
+                if pick.size:
+                    return int(self.rng.choice(pick)), "optimism"
+            elif untried.size and self.rng.random() < self.exploration.optimism_at(self.age):
                 return int(self.rng.choice(untried)), "optimism"
             if self.rng.random() < self.exploration.epsilon_at(self.age):
                 return int(self.rng.choice(np.flatnonzero(allowed))), "epsilon"
@@ -822,9 +828,23 @@ class Agent:
                 f"the strategy layer gave the new skill id {b}, but the agent has "
                 f"{self.n_skills} skills; the layer and the agent are out of step"
             )
+        born = list(self.skill_born)
         self.skills.append(sk)
+        self.skill_born = [*born, self.age]
         self._replan_if_stale()
         return b
+
+    @property
+    def skill_born(self) -> list[float]:
+        """The agent's age (s) at which each skill was added (0 for those it began with)."""
+        born = self.__dict__.setdefault("_skill_born", [])  # older checkpoints: none kept
+        if len(born) < self.n_skills:
+            born.extend([0.0] * (self.n_skills - len(born)))
+        return born
+
+    @skill_born.setter
+    def skill_born(self, value: list[float]) -> None:
+        self.__dict__["_skill_born"] = list(value)
 
     def credit(self, transitions: Iterable[object], **kwargs: Any) -> int:  # noqa: D417
         """Credit transitions understood by imitation (:func:`.credit.credit_transitions`)."""

@@ -209,6 +209,13 @@ class ExplorationRule:
         Decay time (s) of that probability.
     optimism_visits : float
         (Weighted) visits below which a (region, skill) pair counts as untried.
+    new_skill_clock : bool
+        Whether the optimism for an untried pair decays with the *skill's* age -- the
+        agent's age since the skill was added (:meth:`Agent.add_skill`) -- instead of the
+        agent's (the same for the skills it started with). A skill learned after hours of
+        life is then tried where it is untried as a new skill would be; with the agent's
+        clock its optimism has decayed to ``exp(-hours / optimism_time)`` and the habit's
+        values decide (off by default; the society's learners use it).
 
     Examples
     --------
@@ -223,6 +230,7 @@ class ExplorationRule:
     optimism: float = 1.0
     optimism_time: float = 3600.0
     optimism_visits: float = 1.0
+    new_skill_clock: bool = False
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("epsilon", "epsilon_min", "optimism"), lambda v: 0.0 <= v <= 1.0,

@@ -286,7 +286,7 @@ class StrategyLayer:
         return self.strategies.choose(int(self.abstraction.region_of(obs)), motivations)
 
     def strategies_stale(self) -> bool:
-        """True if the log or the regions changed since the last :meth:`replan`."""
+        """True if the log, the regions or the skills changed since the last :meth:`replan`."""
         m = self.model
         if not hasattr(m, "counts_") or not hasattr(self.strategies, "values_"):
             return True
@@ -294,6 +294,7 @@ class StrategyLayer:
             m.abstraction_version_ != self.abstraction.version_
             or m._n_seen != len(self.log)
             or self.strategies.values_.shape[1] != m.n_states_
+            or self.strategies.q_.shape[-1] != m.n_actions_  # a skill added, nothing credited
         )
 
     def adapt(self) -> list[AbstractionEvent]:
