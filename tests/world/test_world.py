@@ -305,7 +305,7 @@ def test_empty_battery_stops_the_wheels(world):
 
 
 def _paddle_robot_contacts(world):
-    """(paddle geom's robot, other robot) pairs in contact now."""
+    """(gripper geom's robot, other robot) pairs in contact now (paddles and plate)."""
     m, d = world.model, world.data
     root = m.body_rootid
     names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or "" for b in root]
@@ -314,7 +314,7 @@ def _paddle_robot_contacts(world):
         for g, h in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
             gn = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
             a, b = names[m.geom_bodyid[g]], names[m.geom_bodyid[h]]
-            if "_paddle_" in gn and b.startswith("robot") and a != b:
+            if ("_paddle_" in gn or gn.endswith("_plate")) and b.startswith("robot") and a != b:
                 out.add((a, b))
     return out
 
@@ -341,6 +341,25 @@ def test_paddles_hit_other_robots_only_when_asked_and_balls_always(hit):
     for _ in range(20):
         w.step(np.array([[0.0, 0.0, 0.0, 0.4], [0.0, 0.0, 1.0, 0.0]]))
     assert w.ball_position(0)[2] == pytest.approx(BALL_RADIUS + 0.4, abs=0.02)
+
+
+@pytest.mark.parametrize("hit", [True, False])
+def test_robots_face_to_face_turn_free_only_without_gripper_contacts(hit):
+    """Two robots face to face, gripper to gripper, both turning in place at full rate for
+    4 s: with the gripper colliding (paddles and pusher plates) they stay locked (as two
+    robots of the society's seed 102 did against a wall until their batteries ran empty);
+    with ``paddles_hit_robots=False`` each turns away."""
+    w = World(WorldConfig(n_robots=2, n_balls=1, paddles_hit_robots=hit))
+    w.reset(robot_poses=[[0.0, -0.21, math.pi / 2], [0.0, 0.21, -math.pi / 2]],
+            ball_positions=[[3.0, -3.0]])
+    yaw0 = [w.robot_pose(i)[2] for i in range(2)]
+    for _ in range(40):
+        w.step(np.array([[0.0, 1.5, 1.0, 0.0], [0.0, -1.5, 1.0, 0.0]]))
+    turned = [abs(float(np.angle(np.exp(1j * (w.robot_pose(i)[2] - yaw0[i]))))) for i in (0, 1)]
+    if hit:
+        assert max(turned) < 0.2
+    else:
+        assert min(turned) > 1.0
 
 
 def test_the_default_arena_is_built_as_before_paddles_hit_robots():

@@ -229,7 +229,7 @@ def _robot_xml(i: int, x: float, y: float) -> str:
       <body name="{r}_carriage" pos="{GRIPPER_X} 0 0">
         <joint name="{r}_lift_joint" type="slide" axis="0 0 1" range="0 {LIFT_TRAVEL}"
                damping="{LIFT_DAMPING}"/>
-        <geom name="{r}_plate" class="robot" type="box"
+        <geom name="{r}_plate" class="plate" type="box"
               pos="{0.5 * PLATE_THICKNESS:.6g} 0 {ball_z:.6g}"
               size="{0.5 * PLATE_THICKNESS:.6g} 0.13 {PLATE_HALF_HEIGHT}" mass="0.3"/>
         <geom class="visual" type="box" pos="{0.5 * PLATE_THICKNESS:.6g} 0 {ball_z + 0.075:.6g}"
@@ -299,11 +299,13 @@ def build_mjcf(
     timestep : float
         Physics time step (s).
     paddles_hit_robots : bool
-        Whether a robot's gripper paddles collide with other robots. False: they collide with
-        balls, the platform, the walls and the floor only (contype 4, conaffinity 0; robots'
-        bodies 1/1, the rest 5/5), so two robots cannot hook their open paddles into each
-        other -- in a crowd they did, and stayed locked for hours (docs/results.md, "A
-        society"). Robots' bodies still collide.
+        Whether a robot's gripper -- its paddles and the pusher plate they are mounted on --
+        collides with other robots. False: it collides with balls, the platform, the walls
+        and the floor only (contype 4, conaffinity 0; robots' bodies 1/1, the rest 5/5), so
+        two robots cannot hook their grippers into each other -- in a crowd they did, and
+        stayed locked for hours, first by the open paddles, then (with the paddles passing)
+        face to face by the plates (docs/results.md, "A society"). Robots' bodies still
+        collide.
 
     Returns
     -------
@@ -367,7 +369,8 @@ def build_mjcf(
             f'rgba="{_f(BALL_RGBA)}"/></body>'
         )
     # collision bits (MuJoCo collides a pair if contype1 & conaffinity2 or contype2 &
-    # conaffinity1): without paddle-robot contacts, robots' bodies are 1/1, paddles 4/0 and
+    # conaffinity1): without gripper-robot contacts, robots' bodies are 1/1, the gripper
+    # (paddles and pusher plate) 4/0 and
     # everything else (floor, walls, platform, balls) 5/5
     bits, body_bits, paddle_bits = (("", "", "") if paddles_hit_robots else
                                     ('\n    <geom contype="5" conaffinity="5"/>',
@@ -404,6 +407,9 @@ def build_mjcf(
     </default>
     <default class="wheel_col">
       <geom group="3" friction="1.0 0.005 0.0001" rgba="0 0 0 0"{body_bits}/>
+    </default>
+    <default class="plate">
+      <geom rgba="0.25 0.25 0.3 1" friction="0.6 0.005 0.0001"{paddle_bits}/>
     </default>
     <default class="paddle">
       <geom condim="4" friction="{PADDLE_FRICTION} 0.005 0.0001" mass="0.15"

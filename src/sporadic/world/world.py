@@ -137,8 +137,9 @@ class WorldConfig:
     control_dt: float = CONTROL_DT
     """Control step (s); must be an integer multiple of ``timestep``."""
     paddles_hit_robots: bool = True
-    """Whether the gripper paddles collide with other robots (False: with balls, platform,
-    walls and floor only; the society's crowd hooked open paddles into each other)."""
+    """Whether the gripper (paddles and pusher plate) collides with other robots (False: with
+    balls, platform, walls and floor only; the society's crowd hooked open paddles, and then
+    plates face to face, into each other)."""
 
     def __post_init__(self):
         for name in ("field_size", "platform_center", "platform_size", "platform_height",
