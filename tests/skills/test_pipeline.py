@@ -214,6 +214,28 @@ def test_degree_cap_is_respected_and_below_zero_is_an_error():
                                  threshold=0.1, max_degree=-2)
 
 
+def test_a_median_constant_is_not_dragged_by_one_odd_trace():
+    """Seven improving traces of a constant law, one of them with an odd act on actuator 2:
+    the mean constant moves by a seventh of the odd value's offset, the median not at all."""
+    def const(S):
+        return np.tile([0.2, -0.1, -0.6, 0.3], (len(S), 1))
+
+    tr, e = make_traces(7, law=const, good_fraction=1.0, rng=3)
+    A = tr.A.copy()
+    A[0, 2] = 0.8  # the odd one: paddles opening where the others close
+    tr = Traces(A, tr.I, tr.O, tr.lengths)
+    fits = {c: SkillLearner(max_degree=0, cluster_threshold=0.0, error_threshold=1e-9,
+                            random_state=0, constant=c).fit(tr, e) for c in ("mean", "median")}
+    I0, O0 = tr.starts()
+    for sl in fits.values():
+        assert sl.n_traces_kept_ == 7 and sl.degrees_.tolist() == [0, 0, 0, 0]
+    np.testing.assert_allclose(fits["median"].predict(I0, O0), const(I0), atol=1e-12)
+    np.testing.assert_allclose(fits["mean"].predict(I0, O0)[:, 2], -0.6 + 1.4 / 7, atol=1e-12)
+    assert fits["median"].get_params()["constant"] == "median"
+    with pytest.raises(ValueError, match="constant must be 'mean' or 'median'"):
+        SkillLearner(constant="mode").fit(tr, e)
+
+
 def test_situation_columns_can_be_selected_by_name():
     tr, e = make_traces(600, law=linear_law, rng=12)
     tr = Traces(tr.A, tr.I, tr.O, tr.lengths, obs_names=("x_b", "y_b", "w_b", "h_b", "d_z", "t_z"))

@@ -594,6 +594,11 @@ class SkillLearner:
         None), or on every column. Restricting matters with z-scoring: a column that
         only holds sensor noise (a fixed actuator, a battery level) would otherwise
         weigh as much as the ball's position.
+    constant : {"mean", "median"}
+        The action of an actuator whose chosen degree is 0: the representatives' mean
+        (the least-squares constant, as in the paper's polynomial fit) or their median
+        (robust to one odd trace among a handful: one that improved the error by a
+        different act, say, drags the mean of its actuator; the society's learners use it).
     random_state : int, Generator or None
         Seed of the held-out split.
 
@@ -655,6 +660,7 @@ class SkillLearner:
         standardize: bool = True,
         cluster_on: str = "situation",
         random_state: int | np.random.Generator | None = None,
+        constant: str = "mean",
     ) -> None:
         self.variance = variance
         self.error_threshold = error_threshold
@@ -667,6 +673,7 @@ class SkillLearner:
         self.standardize = standardize
         self.cluster_on = cluster_on
         self.random_state = random_state
+        self.constant = constant
 
     def get_params(self) -> dict[str, Any]:
         """The constructor arguments, as given."""
@@ -675,7 +682,7 @@ class SkillLearner:
             for k in (
                 "variance", "error_threshold", "max_degree", "cluster_threshold",
                 "n_clusters", "holdout", "situation", "min_improvement", "standardize",
-                "cluster_on", "random_state",
+                "cluster_on", "random_state", "constant",
             )
         }
 
@@ -744,6 +751,8 @@ class SkillLearner:
         if not isinstance(traces, Traces):
             raise TypeError(f"traces must be a Traces; got {type(traces).__name__}")
         thr = self._check_params(traces.n_act)
+        if self.constant not in ("mean", "median"):
+            raise ValueError(f"constant must be 'mean' or 'median'; got {self.constant!r}")
         if self.cluster_on not in ("situation", "all"):
             raise ValueError(
                 f"cluster_on must be 'situation' or 'all'; got {self.cluster_on!r}"
@@ -789,6 +798,8 @@ class SkillLearner:
                 threshold=float(thr[i]), max_degree=int(self.max_degree),
             )
             p, c = fit_polynomial(Z, targets[:, i], sel.degree)
+            if sel.degree == 0 and self.constant == "median":
+                c = np.full_like(c, np.median(targets[:, i]))
             selections.append(sel)
             powers.append(p)
             coefs.append(c)

@@ -295,6 +295,11 @@ class LearnerSettings:
     """Goal-error decrease a trace must reach to be kept."""
     goal_error: float = 0.1
     """Goal error at which a learned skill is done."""
+    fit_constant: str = "median"
+    """How a gap skill's constant actions (degree 0, below 8 improving traces) are fitted:
+    the improving traces' ``"median"`` (since session 10) or ``"mean"`` (the guided
+    experiment's). On seed 101 one of six improving traces had improved the ball's height
+    with the paddles opening, and the mean closed the paddles too slowly: above the ball."""
     exploration: GapExplorationConfig = GapExplorationConfig()
     """Action ranges and hold times of the random actions."""
     unguided: bool = False
@@ -658,7 +663,7 @@ class Learner:
             return
         fit = learn_gap_skill(Traces.concatenate(self.parts), hint.goal, config=s.exploration,
                               min_improvement=s.min_improvement, goal_error=s.goal_error,
-                              random_state=self.seed)
+                              random_state=self.seed, constant=s.fit_constant)
         kind = self.kind_explored
 
         def integrate() -> int:
