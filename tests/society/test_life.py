@@ -283,7 +283,8 @@ def test_a_learner_gives_up_a_hint_whose_start_it_never_reaches(kind, give_up_af
     soc = build_society(SocietyConfig(**TINY, give_up_after=give_up_after), kind)
     learner = soc.robots[1]
     goal = NS(novel=True)
-    entry = NS(sighting=7, hint=NS(goal=goal, link=NS(t_start=10, t_end=40)))
+    start = NS(obs=np.array([0.0, -0.4, 0.45, 0.0, 1.0, 0.2]))  # the ball in view
+    entry = NS(sighting=7, hint=NS(goal=goal, link=NS(t_start=10, t_end=40), start=start))
     k = (("h_b",), (1,))
     learner.hints.entries[k] = [entry]
     learner.kind_explored = k
