@@ -133,6 +133,10 @@ class SocietyConfig:
     charger_unstick: bool = True
     """Wrap the teachers' and learners' charger approach in the stall reflex
     (:class:`~sporadic.skills.Unstick`; a jammed robot backs off and tries again)."""
+    unstick_peel: bool = True
+    """The stall reflexes (``learner_unstick``, ``charger_unstick``) back off forwards too,
+    every third and fourth time (:class:`~sporadic.skills.Unstick`'s ``peel``; since session
+    10: a robot along a wall reversed into it again and again; False: reversing only)."""
     paddles_hit_robots: bool = False
     """Whether the gripper paddles collide with other robots
     (:attr:`~sporadic.world.WorldConfig.paddles_hit_robots`). Off by default since session 9:
@@ -256,7 +260,9 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
     from sporadic.skills import Unstick
     from sporadic.skills.charger import ApproachCharger
 
-    skills = [Unstick(sk) for sk in kind.skills] if config.learner_unstick else kind.skills
+    peel = config.unstick_peel
+    skills = ([Unstick(sk, peel=peel) for sk in kind.skills] if config.learner_unstick
+              else kind.skills)
     a = world.config.arena
     dock = max(0.15, config.charger_radius - 0.15)  # the spot's own 0.15 without a pad
 
@@ -269,7 +275,7 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
             return None
         c = ApproachCharger(dock_radius=dock, platform_center=a.platform_center,
                             charger_center=a.charger_center, platform_size=a.platform_size)
-        return Unstick(c) if config.charger_unstick else c
+        return Unstick(c, peel=peel) if config.charger_unstick else c
 
     robots: list = []
     for i, s in enumerate(s_robots.spawn(config.n_robots)):

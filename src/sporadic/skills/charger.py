@@ -74,6 +74,13 @@ class ApproachCharger:
         self._corner: np.ndarray | None = None
 
     def _via(self, pose: np.ndarray) -> np.ndarray:
+        """The next waypoint: the spot, or the first corner of the shortest way round.
+
+        The way round is the shortest of pose -> corner (-> adjacent corner) -> spot whose
+        legs keep 0.3 m off the platform (corners 0.75 m out from its faces, diagonally);
+        a corner within 0.3 m counts as reached. From behind the platform on the diagonal
+        through the spot, one corner does not do: its leg to the spot crosses the platform.
+        """
         c = np.asarray(self.platform_center, dtype=float)
         goal = np.asarray(self.charger_center, dtype=float)
         half = 0.5 * self.platform_size
@@ -83,14 +90,25 @@ class ApproachCharger:
             self._corner = None
         if not _segment_hits_square(pose[:2], goal, c, half + 0.4):
             return goal
+
+        def free(a: np.ndarray, b: np.ndarray) -> bool:
+            return not _segment_hits_square(a, b, c, half + 0.3)
+
+        corners = [c + (half + 0.75) * np.array([sx, sy])
+                   for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]
         best, best_len = goal, math.inf
-        for sx in (-1.0, 1.0):
-            for sy in (-1.0, 1.0):
-                q = c + (half + 0.75) * np.array([sx, sy])
-                if _segment_hits_square(pose[:2], q, c, half + 0.3):
-                    continue
-                length = float(np.linalg.norm(q - pose[:2]) + np.linalg.norm(goal - q))
-                if length < best_len:
+        for q in corners:
+            to_q = float(np.linalg.norm(q - pose[:2]))
+            if to_q <= 0.3 or not free(pose[:2], q):
+                continue
+            for r in (None, *corners):
+                if r is None:
+                    ok, length = free(q, goal), to_q + float(np.linalg.norm(goal - q))
+                else:
+                    ok = r is not q and free(q, r) and free(r, goal)
+                    length = (to_q + float(np.linalg.norm(r - q))
+                              + float(np.linalg.norm(goal - r)))
+                if ok and length < best_len:
                     best, best_len = q, length
         self._corner = None if best is goal else best
         return best

@@ -133,6 +133,15 @@ class Unstick:
     getting somewhere (edge success of the scripted rule 0.86 -> 0.66 on one seed).
     ``done`` is False while backing off.
 
+    With ``peel=True`` every third and fourth back-off of four drives *forward* instead
+    (reverse one side, reverse the other, forward one side, forward the other, and again;
+    counted over the wrapper's life, so a run restarted after its futile back-offs goes on
+    with the next): a robot lying along a wall with its side on it can neither turn in place
+    (both ends swing into the wall) nor reverse away when its back points at the wall, but
+    it peels off forwards turning away from it; alone at the north wall with its charger
+    approach, reversing only backed off 34 times in 120 s and stayed (the society's robots
+    use it).
+
     Parameters
     ----------
     skill : Skill
@@ -148,6 +157,8 @@ class Unstick:
         Futile back-offs in a row after which the run ends (0: no limit).
     progress : float, default 0.05
         Relative fall of the error between two back-offs that makes the second not futile.
+    peel : bool, default False
+        Forward back-offs too (see above).
     platform_center, charger_center : (x, y), optional
         The landmarks the pose is triangulated from (default: the arena's).
 
@@ -182,8 +193,10 @@ class Unstick:
         progress: float = 0.05,
         platform_center: Sequence[float] = PLATFORM_CENTER,
         charger_center: Sequence[float] = CHARGER_CENTER,
+        peel: bool = False,
     ) -> None:
         self.skill = skill
+        self.peel = bool(peel)
         self.name = skill.name
         self.window = _seconds("window", window, least=CONTROL_DT)
         self.back_time = _seconds("back_time", back_time)
@@ -251,14 +264,16 @@ class Unstick:
                 self.futile += 1
             self._err_at_backoff = min(self._err_at_backoff, err)
             self._side = -self._side
+            forward = getattr(self, "peel", False) and (self.total_backoffs - 1) // 2 % 2 == 1
+            self._dir = 1.0 if forward else -1.0
             self._back = max(1, int(round(self.back_time / CONTROL_DT)))
         if self._back > 0:
             self._back -= 1
             if self._back == 0:  # a fresh stall window for the skill
                 self._poses.clear()
                 self._cmds.clear()
-            return np.array([-self.back_speed, self._side * self.back_turn,
-                             self._last[2], self._last[3]])  # fmt: skip
+            return np.array([getattr(self, "_dir", -1.0) * self.back_speed,
+                             self._side * self.back_turn, self._last[2], self._last[3]])
         cmd = np.asarray(self.skill.act(obs, actuators), dtype=float)
         self._last = cmd
         self._cmds.append((float(cmd[0]), float(cmd[1])))
