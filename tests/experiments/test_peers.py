@@ -273,6 +273,12 @@ def test_report_reads_the_guided_record_and_the_test_at_the_guided_budget():
     # the figures of docs/results.md, "Re-measured on fresh seeds"
     assert (km.median, km.low, km.high, km.n_reached) == (1413.0, 967.0, 1956.0, 18)
     assert np.mean([r["final_success"] for r in g]) == pytest.approx(0.9125)
+    u = rows["unguided"]  # the same fresh seeds, session 10: none reached 80 % by 4,000 s
+    assert sorted(r["seed"] for r in u) == list(range(3000, 3020))
+    ku = guided_km(u)
+    assert ku.n_reached == 0 and not ku.reached_median and ku.n == 20
+    assert all(p["success"] == 0.0 for r in u for p in r["curve"])
+    assert sum(r["n_events"] for r in u) == 0 and sum(r["traces_spent"] for r in u) == 4567
     curve = [{"seconds": 0.0, "success": 0.0}, {"seconds": 1433.6, "success": 0.1},
              {"seconds": 5120.0, "success": 0.9}]
     assert bench.first_test_at(curve, 1413.0) == (1433.6, 0.1)
