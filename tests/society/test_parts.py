@@ -82,6 +82,35 @@ def test_ball_return_puts_a_resting_ball_back_on_free_floor_after_the_delay():
     assert np.min(np.hypot(*(w.robot_poses()[:, :2] - xy).T)) >= 1.0
 
 
+def test_a_ball_at_a_wall_is_put_back_after_the_wall_delay_and_only_then():
+    """A ball lodged against the north wall for 2 s is put back on free floor; one at the
+    wall for less than that and then rolled off is not (its clock starts again)."""
+    w = World(WorldConfig(n_robots=2, n_balls=2))
+    half = 0.5 * w.config.field_size
+    w.reset(seed=1, robot_poses=[[0.0, 0.0, 0.0], [-2.0, -2.0, 0.0]],
+            ball_positions=[[-4.0, half - BALL_RADIUS], [2.0, -2.0]])
+    ret = BallReturn(ArenaConfig(wall_delay=2.0, wall_margin=0.2), 2)
+    rng = np.random.default_rng(0)
+    cmd = np.tile([0.0, 0.0, 1.0, 0.0], (2, 1))
+    back = []
+    for k in range(40):
+        w.step(cmd)
+        if k == 10:  # ball 1 reaches the east wall for a second, then is taken off it
+            from sporadic.society.arena import _set_free_body
+            _set_free_body(w, "ball1_root", (half - BALL_RADIUS, -2.0, BALL_RADIUS),
+                           (1.0, 0.0, 0.0, 0.0))
+        if k == 20:
+            _set_free_body(w, "ball1_root", (2.0, -2.0, BALL_RADIUS), (1.0, 0.0, 0.0, 0.0))
+        back += [(j, round(w.time, 1)) for j in ret.update(w, rng)]
+    assert back == [(0, 2.1)]  # at the wall from the first step (0.1 s), back 2 s later
+    x, y, z = w.ball_position(0)
+    assert half - max(abs(x), abs(y)) > 0.3 and abs(z - BALL_RADIUS) < 0.02
+    assert ret.n_wall_returned == 1 and ret.n_returned == 1
+    assert np.isnan(ret.wall_since[1])  # off the wall again: its clock was reset
+    with pytest.raises(ValueError, match="wall_delay"):
+        ArenaConfig(wall_delay=-1.0)
+
+
 def _push(buf, t, seen_j, wb_j, n=3):
     seen = np.zeros(n, dtype=bool)
     seen[1] = seen_j

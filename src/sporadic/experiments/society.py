@@ -413,6 +413,7 @@ def summarize_society(soc: Any, curve: list[dict], config: SocietyConfig) -> dic
         "teacher_deliveries_seen": soc.seen_teacher_deliveries,
         "teachers_left_at": soc.left_at,
         "balls_returned": soc.ball_return.n_returned,
+        "balls_returned_from_walls": getattr(soc.ball_return, "n_wall_returned", 0),
         "tipped": c.tipped.tolist(),
         "battery_empty_seconds": (c.battery_empty_steps * soc.world.config.control_dt).tolist(),
         "bouts": [getattr(r, "n_bouts", 0) for r in soc.robots],

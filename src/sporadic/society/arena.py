@@ -7,6 +7,11 @@ Two things keep a long life in one arena going that the staged experiments reset
   for ``return_delay`` s is taken off and put on the floor at a random free spot -- at
   least ``clearance`` from every robot and three ball radii from every other ball, clear of
   the walls and the platform -- at rest.
+* **Wall return** (a departure too): a ball that has stayed within ``wall_margin`` of a wall
+  (its centre) for ``wall_delay`` s on end is put back the same way. Robots push balls
+  to the walls, and a ball lodged against a wall or in a corner cannot be gripped: on
+  seed 103 the teacher pushed one in the north-west corner for hours (601 yields, no
+  delivery after 3,900 s) while a second lay in the south-east corner.
 * **Righting a tipped robot** (never carrying on silently, DESIGN.md Sec. 2a): a robot whose
   roll or pitch passed :data:`~sporadic.world.world.TIP_ANGLE` is set back upright where
   it is, standing; every righting is counted.
@@ -41,11 +46,19 @@ class ArenaConfig:
     """Seconds a ball rests on the platform before it is put back on the floor."""
     clearance: float = 1.0
     """Least distance (m) of a returned ball from every robot."""
+    wall_delay: float = 60.0
+    """Seconds a ball stays at a wall before it is put back on the floor (0: never)."""
+    wall_margin: float = 0.2
+    """Distance (m) of a ball's centre from a wall's inner face within which it is at the
+    wall (a ball touching it: its radius, 0.11)."""
 
     def __post_init__(self) -> None:
         if not (self.return_delay >= 0 and self.clearance >= 0):
             raise ValueError(f"return_delay and clearance must be >= 0; got "
                              f"{self.return_delay}, {self.clearance}")
+        if not (self.wall_delay >= 0 and self.wall_margin > 0):
+            raise ValueError(f"wall_delay must be >= 0 and wall_margin > 0; got "
+                             f"{self.wall_delay}, {self.wall_margin}")
 
 
 def free_floor_spot(world: World, rng: np.random.Generator, *, ball: int | None = None,
@@ -93,24 +106,51 @@ class BallReturn:
     def __init__(self, config: ArenaConfig, n_balls: int) -> None:
         self.config = config
         self.rest_since = np.full(n_balls, np.nan)
+        self.wall_since = np.full(n_balls, np.nan)
         self.n_returned = 0
+        self.n_wall_returned = 0
+
+    def __setstate__(self, state: dict) -> None:
+        # checkpoints written before the wall return
+        if "wall_since" not in state:
+            state.update(wall_since=np.full(len(state["rest_since"]), np.nan),
+                         n_wall_returned=0)
+        self.__dict__.update(state)
+
+    def _put_back(self, world: World, rng: np.random.Generator, j: int) -> None:
+        xy = free_floor_spot(world, rng, ball=j, clearance=self.config.clearance)
+        _set_free_body(world, f"ball{j}_root", (xy[0], xy[1], BALL_RADIUS),
+                       (1.0, 0.0, 0.0, 0.0))
+        self.rest_since[j] = self.wall_since[j] = np.nan
 
     def update(self, world: World, rng: np.random.Generator) -> list[int]:
         """Call after every control step; returns the balls put back in this step."""
+        cfg = getattr(self.config, "wall_delay", 0.0), getattr(self.config, "wall_margin", 0.2)
+        wall_delay, margin = cfg
         t = world.time
+        half = 0.5 * world.config.field_size
         out = []
         for j in range(world.n_balls):
             if world.ball_resting_on_platform(j):
                 if np.isnan(self.rest_since[j]):
                     self.rest_since[j] = t
                 elif t - self.rest_since[j] >= self.config.return_delay - 1e-9:
-                    xy = free_floor_spot(world, rng, ball=j, clearance=self.config.clearance)
-                    _set_free_body(world, f"ball{j}_root", (xy[0], xy[1], BALL_RADIUS),
-                                   (1.0, 0.0, 0.0, 0.0))
-                    self.rest_since[j] = np.nan
+                    self._put_back(world, rng, j)
                     out.append(j)
+                    continue
             else:
                 self.rest_since[j] = np.nan
+            if wall_delay > 0:
+                x, y = world.ball_position(j)[:2]
+                if half - max(abs(x), abs(y)) < margin:
+                    if np.isnan(self.wall_since[j]):
+                        self.wall_since[j] = t
+                    elif t - self.wall_since[j] >= wall_delay - 1e-9:
+                        self._put_back(world, rng, j)
+                        self.n_wall_returned += 1
+                        out.append(j)
+                else:
+                    self.wall_since[j] = np.nan
         if out:
             self.n_returned += len(out)
             _refresh(world)
