@@ -111,6 +111,34 @@ def test_a_ball_at_a_wall_is_put_back_after_the_wall_delay_and_only_then():
         ArenaConfig(wall_delay=-1.0)
 
 
+def test_a_robot_wedged_in_a_corner_is_set_down_nearby_and_only_one_that_tries_to_move():
+    """Robot 0 wedged in the north-west corner (front at the west wall, side at the north
+    wall), driving its charger approach's way (turning left), does not move: after 3 s it is
+    set down 0.6 m towards the centre, facing it. Robot 1 standing still on open floor
+    (commands 0) is left alone however long; so is robot 2 with an empty battery. Set down,
+    robot 0 turns freely (in place: no rescue for that)."""
+    from sporadic.society import StuckRescue
+
+    w = World(WorldConfig(n_robots=3, n_balls=1))
+    w.reset(seed=0, robot_poses=[[-4.52, 4.73, -2.86], [0.0, -2.0, 0.0], [2.0, -3.0, 0.0]],
+            ball_positions=[[0.0, 0.0]])
+    rescue = StuckRescue(ArenaConfig(rescue_after=3.0), 3)
+    cmd = np.array([[0.0, 1.5, 1.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.5, 0.0, 1.0, 0.0]])
+    before = w.robot_poses()
+    out = []
+    for _ in range(60):
+        w.step(cmd)
+        out += rescue.update(w, cmd, np.ones(3, bool), np.array([False, False, True]),
+                             np.random.default_rng(0))
+    assert out == [0] and rescue.n_rescued.tolist() == [1, 0, 0]
+    p = w.robot_poses()
+    assert np.hypot(*(p[0, :2] - before[0, :2])) == pytest.approx(0.6, abs=0.05)
+    assert np.hypot(*p[0, :2]) < np.hypot(*before[0, :2])  # towards the centre
+    np.testing.assert_allclose(p[1], before[1], atol=0.01)
+    with pytest.raises(ValueError, match="rescue_after"):
+        ArenaConfig(rescue_after=-1.0)
+
+
 def _push(buf, t, seen_j, wb_j, n=3):
     seen = np.zeros(n, dtype=bool)
     seen[1] = seen_j

@@ -133,6 +133,13 @@ class SocietyConfig:
     charger_unstick: bool = True
     """Wrap the teachers' and learners' charger approach in the stall reflex
     (:class:`~sporadic.skills.Unstick`; a jammed robot backs off and tries again)."""
+    wall_delay: float = 60.0
+    """Seconds a ball stays at a wall before the arena puts it back on free floor
+    (:attr:`~sporadic.society.ArenaConfig.wall_delay`; 0: never; since session 10)."""
+    rescue_after: float = 120.0
+    """Seconds a robot tries to move without moving before the arena sets it down nearby
+    (:attr:`~sporadic.society.ArenaConfig.rescue_after`, counted in ``rescued``; 0: never;
+    since session 10)."""
     unstick_peel: bool = True
     """The stall reflexes (``learner_unstick``, ``charger_unstick``) back off forwards too,
     every third and fourth time (:class:`~sporadic.skills.Unstick`'s ``peel``; since session
@@ -169,6 +176,7 @@ class SocietyConfig:
         "back_off": at_least(0), "give_up_after": at_least(0),
         "teacher_yield": at_least(0),
         "charger_radius": at_least(0), "forget": greater_than(0),
+        "wall_delay": at_least(0), "rescue_after": at_least(0),
     }
 
     def __post_init__(self) -> None:
@@ -231,6 +239,7 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
     """The arena with its robots at random start poses, ready to live."""
     from sporadic.society import (
         LIFE_TASK,
+        ArenaConfig,
         Learner,
         LearnerSettings,
         LifeConfig,
@@ -297,7 +306,9 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
                               seed=config.seed * 1000 + i, charger=charger()))
     life = LifeConfig(observe=config.arm != "alone",
                       leave_after=config.leave_after if config.arm == "teacher_leaves" else 0,
-                      sight=SightConfig(min_rise=config.min_rise, forget=config.forget))
+                      sight=SightConfig(min_rise=config.min_rise, forget=config.forget),
+                      arena=ArenaConfig(wall_delay=config.wall_delay,
+                                        rescue_after=config.rescue_after))
     return Society(world, robots, life, seed=config.seed, moved=kind.moved)
 
 
@@ -414,6 +425,7 @@ def summarize_society(soc: Any, curve: list[dict], config: SocietyConfig) -> dic
         "teachers_left_at": soc.left_at,
         "balls_returned": soc.ball_return.n_returned,
         "balls_returned_from_walls": getattr(soc.ball_return, "n_wall_returned", 0),
+        "rescued": soc.rescue.n_rescued.tolist(),
         "tipped": c.tipped.tolist(),
         "battery_empty_seconds": (c.battery_empty_steps * soc.world.config.control_dt).tolist(),
         "bouts": [getattr(r, "n_bouts", 0) for r in soc.robots],

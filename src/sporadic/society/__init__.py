@@ -7,7 +7,14 @@ loop with its provenance and checkpoints (:class:`Society`), and the standalone 
 the diffusion curve (:func:`standalone_test`).
 """
 
-from sporadic.society.arena import ArenaConfig, BallReturn, free_floor_spot, park_robot, right_robot
+from sporadic.society.arena import (
+    ArenaConfig,
+    BallReturn,
+    StuckRescue,
+    free_floor_spot,
+    park_robot,
+    right_robot,
+)
 from sporadic.society.life import (
     Acquisition,
     LifeConfig,
@@ -52,6 +59,7 @@ __all__ = [
     "SightWindow",
     "Sighting",
     "Society",
+    "StuckRescue",
     "Teacher",
     "free_floor_spot",
     "gap_kind",

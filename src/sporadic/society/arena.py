@@ -12,6 +12,14 @@ Two things keep a long life in one arena going that the staged experiments reset
   to the walls, and a ball lodged against a wall or in a corner cannot be gripped: on
   seed 103 the teacher pushed one in the north-west corner for hours (601 yields, no
   delivery after 3,900 s) while a second lay in the south-east corner.
+* **Rescuing a stuck robot** (the experimenter's hand again, counted): a robot that for
+  ``rescue_after`` s commanded motion (on average at least 0.1 m/s or rad/s) but never left
+  a disc of 0.15 m nor turned by more than 0.5 rad in all, and whose battery is not empty,
+  is lifted and set down 0.6 m towards the field's centre (or the nearest free spot around
+  that), facing the centre, at rest. The stall reflexes free most jams (two robots face to
+  face, a robot along a wall); a robot wedged in a corner -- front at one wall, side at the
+  other, e.g. (-4.52, 4.73) heading -2.86 rad, where no held command moved it more than
+  0.11 m in 2 s -- they do not.
 * **Righting a tipped robot** (never carrying on silently, DESIGN.md Sec. 2a): a robot whose
   roll or pitch passed :data:`~sporadic.world.world.TIP_ANGLE` is set back upright where
   it is, standing; every righting is counted.
@@ -35,7 +43,8 @@ import numpy as np
 
 from sporadic.world import BALL_RADIUS, World
 
-__all__ = ["ArenaConfig", "BallReturn", "free_floor_spot", "park_robot", "right_robot"]
+__all__ = ["ArenaConfig", "BallReturn", "StuckRescue", "free_floor_spot", "park_robot",
+           "right_robot"]
 
 
 @dataclass(frozen=True)
@@ -51,11 +60,16 @@ class ArenaConfig:
     wall_margin: float = 0.2
     """Distance (m) of a ball's centre from a wall's inner face within which it is at the
     wall (a ball touching it: its radius, 0.11)."""
+    rescue_after: float = 120.0
+    """Seconds of commanded motion without moving after which a robot is set down nearby
+    (:class:`StuckRescue`; 0: never)."""
 
     def __post_init__(self) -> None:
         if not (self.return_delay >= 0 and self.clearance >= 0):
             raise ValueError(f"return_delay and clearance must be >= 0; got "
                              f"{self.return_delay}, {self.clearance}")
+        if not self.rescue_after >= 0:
+            raise ValueError(f"rescue_after must be >= 0 s; got {self.rescue_after}")
         if not (self.wall_delay >= 0 and self.wall_margin > 0):
             raise ValueError(f"wall_delay must be >= 0 and wall_margin > 0; got "
                              f"{self.wall_delay}, {self.wall_margin}")
@@ -155,6 +169,96 @@ class BallReturn:
             self.n_returned += len(out)
             _refresh(world)
         return out
+
+
+class StuckRescue:
+    """Set down robots that try to move but do not (see the module docstring).
+
+    Sampled once a simulated second: the robot's position and its commanded speed and turn
+    (their absolute values averaged over the second's control steps).
+
+    Parameters
+    ----------
+    config : ArenaConfig
+    n_robots : int
+    """
+
+    RADIUS = 0.15
+    """A robot that stayed within this distance (m) of where it was has not moved..."""
+    TURN = 0.5
+    """... if it also turned by less than this (rad, summed over the samples)."""
+    ACTIVITY = 0.1
+    """Mean commanded |v| + |omega| above which it was trying to move."""
+    STEP = 0.6
+    """How far (m) it is set down towards the centre."""
+
+    def __init__(self, config: ArenaConfig, n_robots: int) -> None:
+        self.config = config
+        self.n_rescued = np.zeros(n_robots, dtype=np.int64)
+        self._track: list[list[tuple[float, ...]]] = [[] for _ in range(n_robots)]
+        self._acc = np.zeros(n_robots)
+        self._k = 0
+
+    def update(self, world: World, commands: np.ndarray, active: np.ndarray,
+               empty: np.ndarray, rng: np.random.Generator) -> list[int]:
+        """Call after every control step with its commands; returns the robots set down."""
+        after = float(getattr(self.config, "rescue_after", 0.0))
+        if after <= 0:
+            return []
+        dt = world.config.control_dt
+        per = max(1, int(round(1.0 / dt)))
+        self._acc += np.abs(commands[:, 0]) + np.abs(commands[:, 1])
+        self._k += 1
+        if self._k < per:
+            return []
+        activity, self._acc, self._k = self._acc / self._k, np.zeros_like(self._acc), 0
+        n_keep = max(2, int(round(after)))
+        out = []
+        poses = world.robot_poses()
+        for i in range(world.n_robots):
+            tr = self._track[i]
+            if not active[i] or empty[i]:
+                tr.clear()
+                continue
+            tr.append((float(poses[i, 0]), float(poses[i, 1]), float(activity[i]),
+                       float(poses[i, 2])))
+            if len(tr) > n_keep:
+                del tr[0]
+            if len(tr) < n_keep:
+                continue
+            a = np.array(tr)
+            if a[:, 2].mean() < self.ACTIVITY:
+                continue
+            if np.max(np.hypot(*(a[:, :2] - a[-1, :2]).T)) >= self.RADIUS:
+                continue
+            if np.abs(np.angle(np.exp(1j * np.diff(a[:, 3])))).sum() >= self.TURN:
+                continue
+            self._set_down(world, i, rng)
+            self.n_rescued[i] += 1
+            tr.clear()
+            out.append(i)
+        if out:
+            _refresh(world)
+        return out
+
+    def _set_down(self, world: World, i: int, rng: np.random.Generator) -> None:
+        xy = world.robot_pose(i)[:2]
+        toward = -xy / max(float(np.hypot(*xy)), 1e-9)
+        others = np.delete(world.robot_poses()[:, :2], i, axis=0)
+        half = 0.5 * world.config.field_size - 0.4
+        target = xy + self.STEP * toward
+        for k in range(200):
+            cand = target if k == 0 else target + rng.uniform(-0.5, 0.5, size=2) * (1 + k / 50)
+            cand = np.clip(cand, -half, half)
+            if world.arena.platform_gap(cand) < 0.4:
+                continue
+            if others.size and np.min(np.hypot(*(others - cand).T)) < 0.6:
+                continue
+            target = cand
+            break
+        yaw = math.atan2(-target[1], -target[0])
+        _set_free_body(world, f"robot{i}_root", (target[0], target[1], 0.0),
+                       (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)))
 
 
 def right_robot(world: World, i: int) -> None:

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from sporadic.imitation import gap_hints
-from sporadic.society.arena import ArenaConfig, BallReturn, park_robot, right_robot
+from sporadic.society.arena import ArenaConfig, BallReturn, StuckRescue, park_robot, right_robot
 from sporadic.society.recognition import HintPool, RecognitionSettings, Sighting, recognize_window
 from sporadic.society.robots import REPERTOIRE, Learner, Teacher
 from sporadic.society.sight import SightBuffers, SightConfig, sight_matrix
@@ -124,6 +124,8 @@ class Society:
                                      np.random.default_rng(s))
                         for i, s in enumerate(s_sight.spawn(n))]
         self.ball_return = BallReturn(config.arena, world.n_balls)
+        self.rescue = StuckRescue(config.arena, n)
+        self.rng_rescue = np.random.default_rng(ss.spawn(1)[0])
         self.active = np.ones(n, dtype=bool)
         self.sightings: list[Sighting] = []
         self.acquisitions: list[Acquisition] = []
@@ -150,6 +152,10 @@ class Society:
         # checkpoints written before the wall-time accounting existed
         state.setdefault("wall", dict.fromkeys(
             ("robots", "physics", "perception", "sight", "recognition", "arena"), 0.0))
+        if "rescue" not in state:  # before the stuck rescue: none (their arena has no
+            n = len(state["robots"])  # rescue_after, which reads as 0: never)
+            state["rescue"] = StuckRescue(state["config"].arena, n)
+            state["rng_rescue"] = np.random.default_rng(0)
         self.__dict__.update(state)
 
     # ---------------------------------------------------------------- stepping
@@ -196,6 +202,7 @@ class Society:
         self._sight(rep)
         t5 = clock()
         self.ball_return.update(w, self.rng_ball)
+        self.rescue.update(w, cmds, self.active, rep.battery_empty, self.rng_rescue)
         t6 = clock()
         rec = self.recognize_wall - rec0
         wall["robots"] += (t1 - t0) + (t4 - t3)
