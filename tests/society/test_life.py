@@ -115,6 +115,39 @@ def test_an_acquisition_is_one_deeper_than_the_shallowest_robot_it_learned_from(
     assert a.depth == learner.depth == 1 and a.kind == "h_b"
 
 
+@pytest.mark.parametrize("rest_first", [True, False])
+def test_a_guided_bout_rests_before_its_first_try_only_when_asked(kind, make_hint, rest_first):
+    """With ``rest_first`` a bout begins by resting: paddles closed on whatever the last
+    skill left are opened and the lift lowered before the reach, so every trace starts from
+    the open gripper its learned skill will start from; without it, it reaches at once."""
+    import dataclasses
+
+    from sporadic.skills.wrappers import gripper_at_rest
+    from sporadic.society.robots import _Bout
+
+    soc = build_society(SocietyConfig(**TINY), kind)
+    learner = soc.robots[1]
+    learner.settings = dataclasses.replace(learner.settings, rest_first=rest_first)
+    w, i = soc.world, learner.robot
+    closed = np.array([0.0, 0.0, 0.3, 0.1])  # paddles closed, lift up
+    for _ in range(20):
+        cmds = np.tile(np.array([0.0, 0.0, 1.0, 0.0]), (w.n_robots, 1))
+        cmds[i] = closed
+        w.step(cmds)
+    assert not gripper_at_rest(w.actuator_values(i))
+    bout = _Bout(learner, make_hint(0.0, 0.3, 0.0), w.perceive(i))
+    assert bout.phase == ("rest" if rest_first else "reach")
+    if rest_first:
+        for _ in range(40):
+            cmds = np.tile(np.array([0.0, 0.0, 1.0, 0.0]), (w.n_robots, 1))
+            cmds[i] = bout.command(w.perceive(i), w.actuator_values(i))
+            rep = w.step(cmds)
+            bout.after_step(rep, w.perceive(i), w.actuator_values(i))
+            if bout.phase != "rest":
+                break
+        assert bout.phase == "reach" and gripper_at_rest(w.actuator_values(i))
+
+
 @pytest.mark.slow
 def test_a_learner_with_a_hint_explores_in_the_shared_world_while_the_others_live(kind):
     from sporadic.experiments.paper import observe_demonstration

@@ -29,8 +29,9 @@ Learner (:class:`Learner`)
 
     With a hint queued it spends *bouts* of guided exploration in the shared world
     (:class:`_Bout`, the step-wise form of :class:`~sporadic.imitation.GapExplorer`, in its
-    order): rest with the gripper open (not before the first try), reach the gap's start
-    condition with its own skills (the one whose error is lowest at o_a first, then the
+    order): rest with the gripper open (before the first try too, unlike the staged
+    explorer whose episodes begin at rest: ``LearnerSettings.rest_first``), reach the gap's
+    start condition with its own skills (the one whose error is lowest at o_a first, then the
     hint's path), then at once one random held action over all actuators recorded as a
     trace; ``tries_per_bout`` tries, or until the start
     was missed twice in a row (it is out of reach from where the robot is: no ball near).
@@ -295,6 +296,14 @@ class LearnerSettings:
     """Goal-error decrease a trace must reach to be kept."""
     goal_error: float = 0.1
     """Goal error at which a learned skill is done."""
+    rest_first: bool = True
+    """Rest (gripper open, lift down) before the first try of a guided bout too. The staged
+    explorer skips it (its episodes begin at rest); in a life the gripper is as the last
+    skill left it, and on seed 103 the improving traces of learner 7's lift had all begun
+    with the paddles closed on the ball (0.43): their constant (close and raise) lifted
+    from there, but never from the open gripper its learned skill starts from
+    (:class:`~sporadic.skills.FromRest`): 3 of its 299 runs in life raised a ball above 0.1 m,
+    and none from a ball placed in its mouth (False: as the staged one)."""
     fit_constant: str = "median"
     """How a gap skill's constant actions (degree 0, below 8 improving traces) are fitted:
     the improving traces' ``"median"`` (since session 10) or ``"mean"`` (the guided
@@ -351,7 +360,8 @@ class _Bout:
         self.n_reached = 0
         self.traces: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self.delivered: list[np.ndarray] = []  # per trace: its deliveries so far, per step
-        self._begin_try(obs, first=True)
+        rest_first = hint is not None and getattr(learner.settings, "rest_first", False)
+        self._begin_try(obs, first=not rest_first)
 
     # -- phases, in GapExplorer's order: rest (not before the first try), reach, act
     def _begin_try(self, obs: Observation, first: bool = False) -> None:
