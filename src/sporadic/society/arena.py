@@ -14,7 +14,7 @@ Two things keep a long life in one arena going that the staged experiments reset
   delivery after 3,900 s) while a second lay in the south-east corner.
 * **Rescuing a stuck robot** (the experimenter's hand again, counted): a robot that for
   ``rescue_after`` s commanded motion (on average at least 0.1 m/s or rad/s) but never left
-  a disc of 0.15 m nor turned by more than 0.5 rad in all, and whose battery is not empty,
+  a disc of 0.15 m nor turned more than 0.5 rad away, and whose battery is not empty,
   is lifted and set down 0.6 m towards the field's centre (or the nearest free spot around
   that), facing the centre, at rest. The stall reflexes free most jams (two robots face to
   face, a robot along a wall); a robot wedged in a corner -- front at one wall, side at the
@@ -186,7 +186,9 @@ class StuckRescue:
     RADIUS = 0.15
     """A robot that stayed within this distance (m) of where it was has not moved..."""
     TURN = 0.5
-    """... if it also turned by less than this (rad, summed over the samples)."""
+    """... if its heading also stayed within this (rad) of where it is now (a sum of the
+    turns would count the jitter of a robot scraping in a corner: on seed 100 one ran its
+    battery empty there, 670 back-offs, never rescued by that rule)."""
     ACTIVITY = 0.1
     """Mean commanded |v| + |omega| above which it was trying to move."""
     STEP = 0.6
@@ -231,7 +233,7 @@ class StuckRescue:
                 continue
             if np.max(np.hypot(*(a[:, :2] - a[-1, :2]).T)) >= self.RADIUS:
                 continue
-            if np.abs(np.angle(np.exp(1j * np.diff(a[:, 3])))).sum() >= self.TURN:
+            if np.max(np.abs(np.angle(np.exp(1j * (a[:, 3] - a[-1, 3]))))) >= self.TURN:
                 continue
             self._set_down(world, i, rng)
             self.n_rescued[i] += 1
