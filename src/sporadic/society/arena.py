@@ -139,10 +139,11 @@ class BallReturn:
 
     def update(self, world: World, rng: np.random.Generator) -> list[int]:
         """Call after every control step; returns the balls put back in this step."""
-        cfg = getattr(self.config, "wall_delay", 0.0), getattr(self.config, "wall_margin", 0.2)
-        wall_delay, margin = cfg
+        wall_delay = getattr(self.config, "wall_delay", 0.0)  # older checkpoints: none
         t = world.time
         half = 0.5 * world.config.field_size
+        at_wall = (half - np.abs(world.ball_positions()[:, :2]).max(axis=1)
+                   < getattr(self.config, "wall_margin", 0.2))
         out = []
         for j in range(world.n_balls):
             if world.ball_resting_on_platform(j):
@@ -154,17 +155,15 @@ class BallReturn:
                     continue
             else:
                 self.rest_since[j] = np.nan
-            if wall_delay > 0:
-                x, y = world.ball_position(j)[:2]
-                if half - max(abs(x), abs(y)) < margin:
-                    if np.isnan(self.wall_since[j]):
-                        self.wall_since[j] = t
-                    elif t - self.wall_since[j] >= wall_delay - 1e-9:
-                        self._put_back(world, rng, j)
-                        self.n_wall_returned += 1
-                        out.append(j)
-                else:
-                    self.wall_since[j] = np.nan
+            if wall_delay > 0 and at_wall[j]:
+                if np.isnan(self.wall_since[j]):
+                    self.wall_since[j] = t
+                elif t - self.wall_since[j] >= wall_delay - 1e-9:
+                    self._put_back(world, rng, j)
+                    self.n_wall_returned += 1
+                    out.append(j)
+            else:
+                self.wall_since[j] = np.nan
         if out:
             self.n_returned += len(out)
             _refresh(world)

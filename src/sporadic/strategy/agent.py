@@ -828,23 +828,16 @@ class Agent:
                 f"the strategy layer gave the new skill id {b}, but the agent has "
                 f"{self.n_skills} skills; the layer and the agent are out of step"
             )
-        born = list(self.skill_born)
         self.skills.append(sk)
-        self.skill_born = [*born, self.age]
+        self.__dict__.setdefault("_added_at", {})[b] = self.age  # older checkpoints: none
         self._replan_if_stale()
         return b
 
     @property
     def skill_born(self) -> list[float]:
         """The agent's age (s) at which each skill was added (0 for those it began with)."""
-        born = self.__dict__.setdefault("_skill_born", [])  # older checkpoints: none kept
-        if len(born) < self.n_skills:
-            born.extend([0.0] * (self.n_skills - len(born)))
-        return born
-
-    @skill_born.setter
-    def skill_born(self, value: list[float]) -> None:
-        self.__dict__["_skill_born"] = list(value)
+        added = self.__dict__.get("_added_at", {})
+        return [added.get(b, 0.0) for b in range(self.n_skills)]
 
     def credit(self, transitions: Iterable[object], **kwargs: Any) -> int:  # noqa: D417
         """Credit transitions understood by imitation (:func:`.credit.credit_transitions`)."""
