@@ -202,6 +202,31 @@ def test_a_skill_added_late_is_tried_with_its_own_clock(clock):
     assert agent.exploration.optimism_at(agent.age - agent.skill_born[new]) < 1e-100
 
 
+def test_a_skill_added_late_reopens_the_untried_pairs_of_the_old_skills():
+    # with new_skill_reopens the skills it began with run on the newest skill's clock: an
+    # old skill untried in this region is tried again after the addition (never before)
+    rule = ExplorationRule(epsilon=0.0, epsilon_min=0.0, optimism=1.0, optimism_time=3600.0,
+                           new_skill_clock=True, new_skill_reopens=True)
+    agent = small_agent(0, exploration=rule)
+    first = agent.step().skill
+    agent.age = 36000.0
+    obs = agent.observe()
+    region = agent.region(obs)
+    old_untried = [b for b in range(3) if agent.layer.model.visits_[region, b] < 1.0]
+    assert first not in old_untried and len(old_untried) == 2
+    before = [agent.choose(obs)[1] for _ in range(50)]
+    assert "optimism" not in before  # exp(-10): an old agent does not explore
+    new = agent.add_skill(Spin())
+    picks = [agent.choose(obs) for _ in range(200)]
+    assert all(how == "optimism" for _, how in picks)
+    assert {b for b, _ in picks} == {*old_untried, new}
+    # the clock runs on: an hour later the probability is exp(-1) for all of them
+    p = rule.optimism_of(36000.0 + 3600.0, agent.skill_born)
+    np.testing.assert_allclose(p, np.exp(-1.0))
+    off = ExplorationRule(new_skill_clock=True).optimism_of(39600.0, agent.skill_born)
+    np.testing.assert_allclose(off, [np.exp(-11.0)] * 3 + [np.exp(-1.0)])
+
+
 def test_greedy_choice_follows_the_weighted_values():
     agent = small_agent(0)
     obs = agent.observe()

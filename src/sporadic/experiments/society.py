@@ -158,6 +158,12 @@ class SocietyConfig:
     was added, not with their age (:attr:`~sporadic.strategy.ExplorationRule.new_skill_clock`;
     on since session 10: on development seed 100 a lift learned after hours of life was
     never chosen after approach ball, the habit's values deciding; False: the agent's clock)."""
+    new_skill_reopens: bool = True
+    """With ``new_skill_clock``, the skills they began with take their optimism from the
+    newest skill's clock too (:attr:`~sporadic.strategy.ExplorationRule.new_skill_reopens`;
+    since session 11: on reported seed 105 learner 4's lift raised the ball in its mouth out
+    of view, and in that state its approach goal, which carries a held ball onto the
+    platform, had never been tried in life: 0/10 standalone; False: their own clocks)."""
     video: bool = False
     """Write the overview video of the first ``video_seconds``."""
     video_seconds: float = 60.0
@@ -300,7 +306,8 @@ def build_society(config: SocietyConfig, kind: _Kind) -> Any:
                       novelty_radius=pc.region_radius, novel_regions=True,
                       seed=np.random.default_rng(a_seed), task=LIFE_TASK,
                       rewards=life_rewards(settings), record_steps=False,
-                      exploration=ExplorationRule(new_skill_clock=config.new_skill_clock))
+                      exploration=ExplorationRule(new_skill_clock=config.new_skill_clock,
+                                                  new_skill_reopens=config.new_skill_reopens))
         agent.age = float(kind.imitator.stats.get("life_sim_s", 0.0))  # it lives on
         robots.append(Learner(agent, k, settings, np.random.default_rng(l_seed),
                               seed=config.seed * 1000 + i, charger=charger()))

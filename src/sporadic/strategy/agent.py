@@ -406,8 +406,7 @@ class Agent:
             visits = self.layer.model.visits_[region]
             untried = np.flatnonzero((visits < self.exploration.optimism_visits) & allowed)
             if untried.size and self.exploration.new_skill_clock:
-                born = np.asarray(self.skill_born, dtype=float)[untried]
-                p = np.array([self.exploration.optimism_at(self.age - t) for t in born])
+                p = self.exploration.optimism_of(self.age, self.skill_born)[untried]
                 pick = untried[p > self.rng.random()]
                 if pick.size:
                     return int(self.rng.choice(pick)), "optimism"

@@ -216,6 +216,12 @@ class ExplorationRule:
         life is then tried where it is untried as a new skill would be; with the agent's
         clock its optimism has decayed to ``exp(-hours / optimism_time)`` and the habit's
         values decide (off by default; the society's learners use it).
+    new_skill_reopens : bool
+        With ``new_skill_clock``: the skills it began with, too, take their optimism for an
+        untried pair from the clock of the newest skill. A new skill leads to states the
+        old skills were never tried in (a ball held up, out of view: the carry onto the
+        platform), and an agent hours old would not try them there; a fresh agent (the
+        guided experiment's, age 0) does. Off by default; the society's learners use it.
 
     Examples
     --------
@@ -231,6 +237,7 @@ class ExplorationRule:
     optimism_time: float = 3600.0
     optimism_visits: float = 1.0
     new_skill_clock: bool = False
+    new_skill_reopens: bool = False
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("epsilon", "epsilon_min", "optimism"), lambda v: 0.0 <= v <= 1.0,
@@ -256,6 +263,17 @@ class ExplorationRule:
     def optimism_at(self, t: float) -> float:
         """Probability of trying an untried skill of the region at age ``t`` (s)."""
         return self.optimism * math.exp(-t / self.optimism_time)
+
+    def optimism_of(self, age: float, born: Sequence[float]) -> np.ndarray:
+        """Per skill, :meth:`optimism_at` on its own clock (``new_skill_clock``).
+
+        ``born`` holds the agent's age at which each skill was added; with
+        ``new_skill_reopens`` every skill runs on the newest one's clock.
+        """
+        b = np.asarray(born, dtype=np.float64)
+        if self.new_skill_reopens and b.size:
+            b = np.full_like(b, b.max())
+        return self.optimism * np.exp(-(age - b) / self.optimism_time)
 
 
 #: How a skill was chosen (:attr:`~sporadic.strategy.SkillRun.chosen`).
