@@ -120,15 +120,16 @@ def pose_from_landmarks(
     >>> pose_from_landmarks(o).round(6).tolist()
     [1.0, -2.0, 0.7]
     """
-    a = np.asarray(platform_center, dtype=float)
-    b = np.asarray(charger_center, dtype=float)
-    va = obs.d_z * np.array([math.cos(obs.theta_z), math.sin(obs.theta_z)])
-    vb = obs.d_c * np.array([math.cos(obs.theta_c), math.sin(obs.theta_c)])
-    rel = va - vb
-    yaw = math.atan2(a[1] - b[1], a[0] - b[0]) - math.atan2(rel[1], rel[0])
+    # plain floats (it runs on every step of every wrapped skill): the same operations as
+    # the vector form above
+    ax, ay = float(platform_center[0]), float(platform_center[1])
+    bx, by = float(charger_center[0]), float(charger_center[1])
+    d_z, t_z, d_c, t_c = float(obs.d_z), float(obs.theta_z), float(obs.d_c), float(obs.theta_c)
+    rx = d_z * math.cos(t_z) - d_c * math.cos(t_c)
+    ry = d_z * math.sin(t_z) - d_c * math.sin(t_c)
+    yaw = math.atan2(ay - by, ax - bx) - math.atan2(ry, rx)
     yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
-    p = a - obs.d_z * np.array([math.cos(yaw + obs.theta_z), math.sin(yaw + obs.theta_z)])
-    return np.array([p[0], p[1], yaw])
+    return np.array([ax - d_z * math.cos(yaw + t_z), ay - d_z * math.sin(yaw + t_z), yaw])
 
 
 def _steer_to(pose: np.ndarray, target: Sequence[float], v_max: float = 0.5):

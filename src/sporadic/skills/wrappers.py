@@ -28,6 +28,7 @@ with the gripper at rest, as its exploration tries did (:func:`gripper_at_rest`)
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Sequence
 from typing import Any
@@ -242,13 +243,14 @@ class Unstick:
     def _stalled(self) -> bool:
         if len(self._cmds) < self._cmds.maxlen:
             return False
-        speed = np.mean([abs(v) for v, _ in self._cmds])
-        turn = np.mean([abs(w) for _, w in self._cmds])
+        n = len(self._cmds)
+        speed = sum(abs(v) for v, _ in self._cmds) / n
+        turn = sum(abs(w) for _, w in self._cmds) / n
         if speed < self.min_speed and turn < self.min_turn:
             return False  # not trying to move
-        a, b = self._poses[0], self._poses[-1]
-        moved = float(np.hypot(*(b[:2] - a[:2])))
-        turned = abs(float(np.angle(np.exp(1j * (b[2] - a[2])))))
+        (ax, ay, ayaw), (bx, by, byaw) = self._poses[0].tolist(), self._poses[-1].tolist()
+        moved = math.hypot(bx - ax, by - ay)
+        turned = abs(math.remainder(byaw - ayaw, 2.0 * math.pi))
         return moved < self.min_motion and turned < self.min_rotation
 
     def act(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:

@@ -218,19 +218,27 @@ class SightBuffers:
             j = int(j)
             if j not in self.windows:
                 self.windows[j] = SightWindow(self.n_balls, self._max, cfg.ends)
+        # the observation noise of every robot seen now, in one draw per kind (rows in the
+        # order of the windows)
+        now = [j for j in self.windows if seen[j]]
+        k = len(now)
+        if k:
+            pose_n = poses[now] + self.rng.normal(
+                0.0, [oc.pose_noise_xy, oc.pose_noise_xy, oc.pose_noise_yaw], size=(k, 3))
+            pose_n[:, 2] = _wrap(pose_n[:, 2])
+            balls_n = balls + self.rng.normal(0.0, oc.ball_noise, size=(k, *balls.shape))
+            wb_n = np.clip(wellbeing[now] + self.rng.normal(0.0, oc.wellbeing_noise, size=k),
+                           0.0, 1.0).tolist()
+        zero_pose, zero_balls = np.zeros(3), np.zeros_like(balls)  # a gap (never written)
+        row = 0
         for j in list(self.windows):
             w = self.windows[j]
             if seen[j]:
                 self.steps_seen[j] += 1
-                pose = poses[j] + self.rng.normal(
-                    0.0, [oc.pose_noise_xy, oc.pose_noise_xy, oc.pose_noise_yaw])
-                pose[2] = float(_wrap(np.asarray(pose[2])))
-                nb = balls + self.rng.normal(0.0, oc.ball_noise, size=balls.shape)
-                wb = float(np.clip(wellbeing[j] + self.rng.normal(0.0, oc.wellbeing_noise),
-                                   0.0, 1.0))
-                w.add(time, True, pose, nb, wb, truth[j])
+                w.add(time, True, pose_n[row], balls_n[row], wb_n[row], truth[j])
+                row += 1
             else:
-                w.add(time, False, np.zeros(3), np.zeros_like(balls), 0.0, truth[j])
+                w.add(time, False, zero_pose, zero_balls, 0.0, truth[j])
                 if w.unseen >= self._forget:
                     del self.windows[j]
                     continue

@@ -602,7 +602,7 @@ class Agent:
         )
         run.rewards[0] += rule.delivery * (delivered + resting)
         gaps = ball_edge_gaps(w)
-        on_floor = np.array([not w.ball_on_platform(j) for j in range(w.n_balls)], bool)
+        on_floor = ~w.balls_on_platform()
         at_edge = (gaps <= rule.edge_gap) & on_floor
         arrived = at_edge & ~self._at_edge
         self._at_edge = at_edge

@@ -394,7 +394,7 @@ class World:
         for e in self.energy_drives:
             e.reset()
         self._last_holder = np.full(self.n_balls, -1, dtype=int)
-        self._delivered = np.array([self.ball_on_platform(j) for j in range(self.n_balls)])
+        self._delivered = self.balls_on_platform()
         self._gripper_q = self._gripper_travel_state()
         self.last_commands = np.zeros((self.n_robots, 4))
         self.last_commands[:, 2] = 1.0
@@ -749,10 +749,13 @@ class World:
 
     def ball_on_platform(self, j: int) -> bool:
         """Whether ball ``j`` lies on the platform's top (inside the rim, at resting height)."""
-        return self._balls_on_platform()[self._check_ball(j)]
+        return bool(self._balls_on_platform()[self._check_ball(j)])
+
+    def balls_on_platform(self) -> np.ndarray:
+        """:meth:`ball_on_platform` of every ball, bool array (n_balls,)."""
+        return np.array(self._balls_on_platform(), dtype=bool)
 
     def _balls_on_platform(self) -> list[bool]:
-        """:meth:`ball_on_platform` of every ball."""
         h = 0.5 * self.config.platform_size
         cx, cy = self._platform_floats
         rest = self.config.platform_height + BALL_RADIUS
