@@ -232,6 +232,7 @@ def test_ball_on_platform_and_delivery_raise_task_satisfaction(world):
     for _ in range(20):
         deliveries += world.step(np.array([[0.0, 0.0, 1.0, 0.4]])).deliveries
     assert world.ball_on_platform(0)
+    assert world.balls_on_platform().tolist() == [True]
     assert world.ball_resting_on_platform(0)
     assert deliveries == [(0, 0)]
     assert world.wellbeing(0).satisfaction[0] > before + 0.7
@@ -243,6 +244,7 @@ def test_ball_cannot_be_pushed_onto_platform(world):
     for _ in range(80):
         world.step(np.array([[0.6, 0.0, 1.0, 0.0]]))
     assert not world.ball_on_platform(0)
+    assert world.balls_on_platform().dtype == bool and not world.balls_on_platform().any()
     assert world.ball_position(0)[2] == pytest.approx(BALL_RADIUS, abs=0.01)
 
 
