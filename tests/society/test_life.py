@@ -148,6 +148,27 @@ def test_a_guided_bout_rests_before_its_first_try_only_when_asked(kind, make_hin
         assert bout.phase == "reach" and gripper_at_rest(w.actuator_values(i))
 
 
+@pytest.mark.parametrize("h_b", [0.0, 0.3])
+def test_a_learner_holding_a_ball_up_carries_it_before_its_next_bout(kind, make_hint, h_b):
+    """A bout is due (a hint queued, its pause over): with the gripper empty it begins; with
+    a ball held up (the lift just done) the strategy chooses the next skill instead, so that
+    the raised ball is carried and not dropped by the bout's rest."""
+    import dataclasses
+
+    soc = build_society(SocietyConfig(**TINY), kind)
+    learner = soc.robots[1]
+    learner.hints.add(make_hint(0.0, 0.3, 0.0), None, np.zeros(3), np.zeros((3, 6)), 0)
+    assert learner.wants_to_explore(soc.time + 1e3)
+    learner.last_bout_end = soc.time - 1e3
+    obs = dataclasses.replace(soc.world.perceive(1), h_b=h_b)
+    learner._next(obs)
+    if h_b > 0.0:
+        assert learner.mode == "live" and learner.bout is None
+        assert learner.agent.current is not None and learner.n_bouts == 0
+    else:
+        assert learner.mode == "bout" and learner.n_bouts == 1
+
+
 @pytest.mark.slow
 def test_a_learner_with_a_hint_explores_in_the_shared_world_while_the_others_live(kind):
     from sporadic.experiments.paper import observe_demonstration

@@ -588,12 +588,15 @@ class Learner:
             self.mode = "charge"
             self.charger.start(obs)
             return
-        if self.wants_to_explore(now) and self.settings.unguided:
+        # a ball held up is carried first: a bout would begin with a rest (the gripper open)
+        # and drop it, and the run that raised it would never be followed by its carry
+        explore = obs.h_b < 0.05 and self.wants_to_explore(now)
+        if explore and self.settings.unguided:
             self.mode = "bout"
             self.bout = _Bout(self, None, obs)
             self.n_bouts += 1
             return
-        if self.wants_to_explore(now):
+        if explore:
             kind = self.hints.best_kind()
             hint, _ = self.hints.combined(kind)
             if self.kind_explored != kind:
