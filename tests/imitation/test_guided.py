@@ -210,6 +210,20 @@ def test_credit_rewards_from_the_wellbeing_rise():
         credit_rewards(rows, e[:10], 60)
 
 
+def test_credit_rewards_do_not_count_the_observers_noise():
+    # a seen well-being carries noise (0.01 a step, the observer's): one delivery in 900
+    # steps is one delivery credited, where it happened, and not the noise's positive steps
+    rng = np.random.default_rng(0)
+    e = np.r_[np.full(600, 0.5), np.full(300, 0.9)] + rng.normal(0.0, 0.01, 900)
+    rows = [(0, 0, 1, 0, 200), (1, 0, 1, 200, 400), (1, 2, 2, 400, 650), (2, 1, 3, 650, 899)]
+    R = credit_rewards(rows, e, 900)
+    assert R[2, 0] == pytest.approx(1.0, abs=0.1)
+    assert R[[0, 1, 3], 0].max() < 0.1 and R[:, 1].sum() == 0.0
+    assert R[:, 0].sum() == pytest.approx(1.0, abs=0.15)
+    # a sum of the positive steps would have credited about 10 deliveries
+    assert np.maximum(np.diff(e), 0.0).sum() / 0.4 > 8
+
+
 @pytest.fixture
 def small_agent():
     from sporadic.skills.handcrafted import ApproachBall, ApproachGoal

@@ -161,14 +161,20 @@ def credit_transitions(
 
 
 def credit_rewards(transitions: Sequence[Sequence[int]], wellbeing: np.ndarray | None,
-                   n_obs: int) -> np.ndarray:
+                   n_obs: int, half: int = 2) -> np.ndarray:
     r"""Task reward to credit to each understood transition, from the visible well-being.
 
     The demonstrator's reward is not observed; its well-being :math:`e_t` (the mean of its
-    drives' satisfactions) is. A rise of :math:`e_t` inside a transition's span (for the last
-    transition: up to the episode's end) is credited as task reward, one delivery
+    drives' satisfactions) is. The rise of :math:`e_t` across a transition's span (for the
+    last transition: up to the episode's end) is credited as task reward, one delivery
     (``RewardRule.delivery = 1``) per rise of ``DELIVERY_GAIN / n_drives``, the well-being
     step of one delivery. Energy rewards are 0.
+
+    The rise is the net one, ``max(0, level(end) - level(start))``, each level the median of
+    the ``2 * half + 1`` values around it: a seen well-being carries the observer's noise,
+    and a sum of its positive steps (before session 11) counted that noise as reward -- on
+    the society's windows 3-8 deliveries credited where one had been seen, and positive
+    rewards on transitions that stay in their region, whose values then grew without bound.
 
     Returns
     -------
@@ -181,13 +187,16 @@ def credit_rewards(transitions: Sequence[Sequence[int]], wellbeing: np.ndarray |
     if e.shape != (n_obs,):
         raise ValueError(f"wellbeing has shape {e.shape}; expected ({n_obs},)")
     step = DELIVERY_GAIN / len(DRIVE_NAMES)
-    rise = np.maximum(np.diff(e), 0.0)
+
+    def level(t: int) -> float:
+        return float(np.median(e[max(0, t - half): t + half + 1]))
+
     last = max(range(len(transitions)), key=lambda k: transitions[k][4])
     for k, tr in enumerate(transitions):
         a, b = int(tr[3]), int(tr[4])
         if k == last:
             b = n_obs - 1
-        R[k, 0] = float(rise[a:b].sum()) / step
+        R[k, 0] = max(0.0, level(min(b, n_obs - 1)) - level(a)) / step
     return np.round(R, 6)
 
 
