@@ -1,5 +1,7 @@
 """Guided exploration: exploration goals, start conditions, sub-gaps, exploring, crediting."""
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -478,3 +480,37 @@ def test_from_rest_opens_the_gripper_before_the_skill_runs():
     sk2.start(obs)
     sk2.act(obs, w.actuator_values(0))
     assert inner2.first is not None
+
+
+def test_forgetting_the_edge_task_leaves_the_task_values_to_the_deliveries(small_agent):
+    # the habit: from "near" (a ball in the mouth) approach goal pushed the ball to the edge,
+    # rewarded 0.5 each time; a lift learned from one demonstration leads to a delivery
+    # (credited once, weight 0.5). As an agent of the delivery task its edge rewards are
+    # forgotten (energy kept): approach goal from "near" is then worth nothing to the task,
+    # and the credited lift is chosen there.
+    from sporadic.strategy import forget_task_rewards
+
+    near, gone = np.array([1.0, 0.5, 0.0]), [0.0, 0.0, 0.0]
+    q_goal = {}
+    for forget in (False, True):
+        agent = copy.deepcopy(small_agent)
+        for _ in range(20):
+            agent.layer.record(near, 1, gone, [0.5, -0.01], 3.0)
+        agent.layer.replan()
+        if forget:
+            assert forget_task_rewards(agent) == 20
+            own = agent.layer.log.source_mask("own")
+            assert np.all(agent.layer.log.rewards[own, 0] == 0.0)
+            assert agent.layer.log.rewards[own, 1].sum() == pytest.approx(-0.2)  # energy kept
+        rec, hint, vectors, e = _understood(agent)
+        b = integrate_skill(agent, _Lift(), hint, rec, credit=True, wellbeing=e,
+                            region_vectors=vectors, weight=0.5)
+        log = agent.layer.log
+        assert log.rewards[log.source_mask("imitation"), 0].sum() == pytest.approx(1.0)
+        s = int(agent.layer.region_of(near))
+        q = agent.layer.strategies.q_[0, s]
+        q_goal[forget] = float(q[1])
+        if forget:
+            assert int(agent.layer.choose(near, [1.0, 0.0])) == b
+            assert q[b] > q[1]
+    assert q_goal[False] > q_goal[True] + 0.4

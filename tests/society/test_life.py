@@ -360,3 +360,49 @@ def test_a_learner_gives_up_a_hint_whose_start_it_never_reaches(kind, give_up_af
     assert learner.given_up == [{"time": soc.time, "kind": k, "sightings": [7]}]
     assert not learner.wants_to_explore(soc.time + 100.0)
     assert learner.explore_seconds == pytest.approx(4 * 30.0)
+
+
+class _Lift:
+    name = "learned_h_b"
+
+    def error(self, obs):
+        return 0.0
+
+    def start(self, obs):
+        pass
+
+    def act(self, obs, actuators):
+        return np.zeros(4)
+
+    def done(self, obs):
+        return True
+
+
+@pytest.mark.parametrize("delivery_task", [True, False])
+def test_a_learner_that_acquires_a_skill_becomes_an_agent_of_the_delivery_task(kind,
+                                                                               delivery_task):
+    """As the guided experiment's imitator: no edge reward from then on, and the edge rewards
+    of its life before (every task reward it had, since it could not lift) forgotten."""
+    import dataclasses
+    from types import SimpleNamespace
+
+    soc = build_society(SocietyConfig(**TINY), kind)
+    learner = soc.robots[1]
+    learner.settings = dataclasses.replace(learner.settings, delivery_task=delivery_task)
+    a = learner.agent
+    v = a.vector(soc.world.perceive(1))
+    for _ in range(3):  # pushes to the edge in its life so far (0.5 each)
+        a.layer.record(v, 1, v, [0.5, -0.01], 3.0)
+    log = a.layer.log
+    before = log.rewards[:, 0].copy()
+    assert a.rewards.edge > 0 and (before == 0.5).sum() >= 3
+    fit = SimpleNamespace(n_improving=3, skill=_Lift())
+    learner._take(fit, (("h_b",), (1,)), lambda: a.add_skill(fit.skill))
+    assert learner.skill_id == 2 and learner.can_lift
+    if delivery_task:
+        assert a.rewards.edge == 0.0 and a.rewards.edge_reach == learner.settings.edge_reach
+        assert np.all(a.layer.log.rewards[:, 0] == 0.0)
+        assert np.isfinite(a.layer.strategies.q_).any()
+    else:
+        assert a.rewards.edge > 0
+        np.testing.assert_array_equal(a.layer.log.rewards[:, 0], before)

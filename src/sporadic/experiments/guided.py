@@ -41,6 +41,7 @@ explored, and each learned skill is checked at its own goal).
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
@@ -496,19 +497,25 @@ def _agent(imitator: TrainedImitator, config: GuidedConfig) -> Agent:
     """The imitator as an agent of the delivery task.
 
     A ball at the edge is neither an end nor a reward in this task (a carried ball crosses
-    the edge on its way up: ``RewardRule(edge=0)``), and the regions learned in training
-    stay as they are while it practises (``adapt_every=0``).
+    the edge on its way up: ``RewardRule(edge=0)``), neither in what it does from now on nor
+    in what it did in training (:func:`~sporadic.strategy.forget_task_rewards`: every task
+    reward of its training was an edge reward), and the regions learned in training stay as
+    they are while it practises (``adapt_every=0``).
     """
+    from sporadic.strategy import forget_task_rewards
     from sporadic.strategy.rules import DELIVERY_TASK, RewardRule
     from sporadic.world import World
 
     k = imitator.knowledge
     skills = [imitator.approach_ball, HoldingApproach.from_arena(config.arena)]
-    return Agent(World(WorldConfig.in_arena(config.arena)), skills, layer=k.layer,
-                 fields=k.fields, skill_timeout=config.paper().skill_timeout,
-                 novelty_radius=config.paper().region_radius, novel_regions=True,
-                 rewards=RewardRule(edge=0.0), adapt_every=0, task=DELIVERY_TASK,
-                 seed=stream(config.seed, "guided.agent"))
+    agent = Agent(World(WorldConfig.in_arena(config.arena)), skills,
+                  layer=copy.deepcopy(k.layer), fields=k.fields,
+                  skill_timeout=config.paper().skill_timeout,
+                  novelty_radius=config.paper().region_radius, novel_regions=True,
+                  rewards=RewardRule(edge=0.0), adapt_every=0, task=DELIVERY_TASK,
+                  seed=stream(config.seed, "guided.agent"))
+    forget_task_rewards(agent)
+    return agent
 
 
 def _region_vectors(sub: Any, fields: Sequence[str]) -> np.ndarray:

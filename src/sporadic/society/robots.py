@@ -50,6 +50,7 @@ Learner (:class:`Learner`)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -62,7 +63,7 @@ from sporadic.skills.charger import ApproachCharger
 from sporadic.skills.handcrafted import STAGE_DISTANCE, ApproachGoal
 from sporadic.skills.wrappers import gripper_at_rest
 from sporadic.strategy.agent import Agent
-from sporadic.strategy.credit import integrate_skill
+from sporadic.strategy.credit import forget_task_rewards, integrate_skill
 from sporadic.strategy.rules import RewardRule, Task
 from sporadic.world import ACTUATOR_NAMES, Observation
 from sporadic.world.arena import segment_samples_in_square
@@ -309,6 +310,12 @@ class LearnerSettings:
     the improving traces' ``"median"`` (since session 10) or ``"mean"`` (the guided
     experiment's). On seed 101 one of six improving traces had improved the ball's height
     with the paddles opening, and the mean closed the paddles too slowly: above the ball."""
+    delivery_task: bool = True
+    """Once it has acquired a skill, it is an agent of the delivery task, as the guided
+    experiment's imitator is: a ball at the platform's edge no longer rewards it, neither
+    from then on (``RewardRule(edge=0)``) nor in what it did before
+    (:func:`~sporadic.strategy.forget_task_rewards`: until it could lift, every task reward
+    of its life was an edge reward). False: the edge rewards stay (before session 11)."""
     exploration: GapExplorationConfig = GapExplorationConfig()
     """Action ranges and hold times of the random actions."""
     unguided: bool = False
@@ -700,6 +707,9 @@ class Learner:
         if self.skill_id is not None:
             self.agent.skills[self.skill_id] = fit.skill
             return
+        if getattr(self.settings, "delivery_task", False):  # older checkpoints: none
+            self.agent.rewards = dataclasses.replace(self.agent.rewards, edge=0.0)
+            forget_task_rewards(self.agent)
         self.skill_id = integrate()
         self.can_lift = True
         self.acquired_at = self.agent.world.time

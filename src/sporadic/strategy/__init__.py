@@ -58,6 +58,7 @@ from sporadic.strategy.agent import Agent as Agent  # noqa: E402
 from sporadic.strategy.agent import SkillRun as SkillRun  # noqa: E402
 from sporadic.strategy.agent import idle_commands as idle_commands  # noqa: E402
 from sporadic.strategy.credit import credit_rewards as credit_rewards  # noqa: E402
+from sporadic.strategy.credit import forget_task_rewards as forget_task_rewards  # noqa: E402
 from sporadic.strategy.credit import integrate_skill as integrate_skill  # noqa: E402
 from sporadic.strategy.episodes import *  # noqa: E402, F403 (episodes of an agent)
 from sporadic.strategy.rules import *  # noqa: E402, F403 (the rules under their own names)
@@ -72,6 +73,7 @@ __all__ += [
     "RunningSkill",
     "SkillRun",
     "credit_rewards",
+    "forget_task_rewards",
     "idle_commands",
     "imitator_skills",
     "integrate_skill",

@@ -28,7 +28,8 @@ from sporadic.world.drives import DELIVERY_GAIN
 if TYPE_CHECKING:
     from sporadic.strategy.agent import Agent
 
-__all__ = ["Gap", "Understood", "credit_rewards", "credit_transitions", "integrate_skill"]
+__all__ = ["Gap", "Understood", "credit_rewards", "credit_transitions", "forget_task_rewards",
+           "integrate_skill"]
 
 
 class _Link(Protocol):
@@ -198,6 +199,28 @@ def credit_rewards(transitions: Sequence[Sequence[int]], wellbeing: np.ndarray |
             b = n_obs - 1
         R[k, 0] = max(0.0, level(min(b, n_obs - 1)) - level(a)) / step
     return np.round(R, 6)
+
+
+def forget_task_rewards(agent: Agent, source: str = "own") -> int:
+    """Set the task rewards of the agent's logged experiences of ``source`` to 0; replan.
+
+    For a change of task. The imitator was trained on the edge task: a ball brought to the
+    platform's edge rewarded, a delivery impossible without a lift, so every task reward in
+    its own experience is an edge reward. As an agent of the delivery task (once it can
+    lift) a ball at the edge is worth nothing (``RewardRule(edge=0)``); the experience keeps
+    its transitions, durations and energy rewards, and its task values then come from
+    deliveries only -- credited from the demonstration and its own. Left as they were, the
+    habit's edge rewards outweighed the one credited delivery: the strategy pushed balls to
+    the edge and never lifted. Returns the number of experiences changed.
+    """
+    log = agent.layer.log
+    rows = np.flatnonzero(log.source_mask(source) & (log.rewards[:, 0] != 0.0))
+    log.rewards[rows, 0] = 0.0
+    model = agent.layer.model
+    if hasattr(model, "counts_"):
+        model.fit(log, agent.layer.abstraction)  # the means are sums over the log: rebuild
+    agent.layer.replan()
+    return int(rows.size)
 
 
 def integrate_skill(
