@@ -362,21 +362,6 @@ def test_a_learner_gives_up_a_hint_whose_start_it_never_reaches(kind, give_up_af
     assert learner.explore_seconds == pytest.approx(4 * 30.0)
 
 
-class _Lift:
-    name = "learned_h_b"
-
-    def error(self, obs):
-        return 0.0
-
-    def start(self, obs):
-        pass
-
-    def act(self, obs, actuators):
-        return np.zeros(4)
-
-    def done(self, obs):
-        return True
-
 
 @pytest.mark.parametrize("delivery_task", [True, False])
 def test_a_learner_that_acquires_a_skill_becomes_an_agent_of_the_delivery_task(kind,
@@ -396,7 +381,9 @@ def test_a_learner_that_acquires_a_skill_becomes_an_agent_of_the_delivery_task(k
     log = a.layer.log
     before = log.rewards[:, 0].copy()
     assert a.rewards.edge > 0 and (before == 0.5).sum() >= 3
-    fit = SimpleNamespace(n_improving=3, skill=_Lift())
+    lift = SimpleNamespace(name="learned_h_b", error=lambda obs: 0.0, start=lambda obs: None,
+                           act=lambda obs, actuators: np.zeros(4), done=lambda obs: True)
+    fit = SimpleNamespace(n_improving=3, skill=lift)
     learner._take(fit, (("h_b",), (1,)), lambda: a.add_skill(fit.skill))
     assert learner.skill_id == 2 and learner.can_lift
     if delivery_task:
