@@ -270,9 +270,9 @@ def test_report_reads_the_guided_record_and_the_test_at_the_guided_budget():
     g = rows["guided"]
     assert sorted(r["seed"] for r in g) == list(range(3000, 3020))
     km = guided_km(g)
-    # the figures of docs/results.md, "Re-measured on fresh seeds"
-    assert (km.median, km.low, km.high, km.n_reached) == (1413.0, 967.0, 1956.0, 18)
-    assert np.mean([r["final_success"] for r in g]) == pytest.approx(0.9125)
+    # the figures of docs/results.md, "Re-measured on fresh seeds" (session 11's measurement)
+    assert (km.median, km.low, km.high, km.n_reached) == (1413.5, 966.8, 2460.6, 18)
+    assert np.mean([r["final_success"] for r in g]) == pytest.approx(0.8875)
     u = rows["unguided"]  # the same fresh seeds, session 10: none reached 80 % by 4,000 s
     assert sorted(r["seed"] for r in u) == list(range(3000, 3020))
     ku = guided_km(u)
