@@ -380,7 +380,8 @@ def test_a_learner_that_acquires_a_skill_becomes_an_agent_of_the_delivery_task(k
         a.layer.record(v, 1, v, [0.5, -0.01], 3.0)
     log = a.layer.log
     before = log.rewards[:, 0].copy()
-    assert a.rewards.edge > 0 and (before == 0.5).sum() >= 3
+    adapt = a.adapt_every
+    assert a.rewards.edge > 0 and (before == 0.5).sum() >= 3 and adapt > 0
     lift = SimpleNamespace(name="learned_h_b", error=lambda obs: 0.0, start=lambda obs: None,
                            act=lambda obs, actuators: np.zeros(4), done=lambda obs: True)
     fit = SimpleNamespace(n_improving=3, skill=lift)
@@ -388,8 +389,9 @@ def test_a_learner_that_acquires_a_skill_becomes_an_agent_of_the_delivery_task(k
     assert learner.skill_id == 2 and learner.can_lift
     if delivery_task:
         assert a.rewards.edge == 0.0 and a.rewards.edge_reach == learner.settings.edge_reach
+        assert a.adapt_every == 0  # its regions stay as they are
         assert np.all(a.layer.log.rewards[:, 0] == 0.0)
         assert np.isfinite(a.layer.strategies.q_).any()
     else:
-        assert a.rewards.edge > 0
+        assert a.rewards.edge > 0 and a.adapt_every == adapt
         np.testing.assert_array_equal(a.layer.log.rewards[:, 0], before)

@@ -315,7 +315,11 @@ class LearnerSettings:
     experiment's imitator is: a ball at the platform's edge no longer rewards it, neither
     from then on (``RewardRule(edge=0)``) nor in what it did before
     (:func:`~sporadic.strategy.forget_task_rewards`: until it could lift, every task reward
-    of its life was an edge reward). False: the edge rewards stay (before session 11)."""
+    of its life was an edge reward), and its regions are no longer split or merged
+    (``adapt_every=0``, as the guided agent's while it practises: with the task values flat
+    until its first own delivery, the merge rule folded the held-ball region into others on
+    reported seed 106). False: the edge rewards stay and the regions adapt (before session
+    11)."""
     exploration: GapExplorationConfig = GapExplorationConfig()
     """Action ranges and hold times of the random actions."""
     unguided: bool = False
@@ -710,6 +714,7 @@ class Learner:
         if getattr(self.settings, "delivery_task", False):  # older checkpoints: none
             self.agent.rewards = dataclasses.replace(self.agent.rewards, edge=0.0)
             forget_task_rewards(self.agent)
+            self.agent.adapt_every = 0  # its regions stay, as the guided agent's do
         self.skill_id = integrate()
         self.can_lift = True
         self.acquired_at = self.agent.world.time
