@@ -497,13 +497,12 @@ def _agent(imitator: TrainedImitator, config: GuidedConfig) -> Agent:
     """The imitator as an agent of the delivery task.
 
     A ball at the edge is neither an end nor a reward in this task (a carried ball crosses
-    the edge on its way up: ``RewardRule(edge=0)``), neither in what it does from now on nor
-    in what it did in training (:func:`~sporadic.strategy.forget_task_rewards`: every task
-    reward of its training was an edge reward), and the regions learned in training stay as
-    they are while it practises (``adapt_every=0``).
+    the edge on its way up), neither in what it does from now on nor in what it did in
+    training (every task reward of its training was an edge reward), and the regions learned
+    in training stay as they are while it practises (:func:`~sporadic.strategy.to_delivery_task`).
     """
-    from sporadic.strategy import forget_task_rewards
-    from sporadic.strategy.rules import DELIVERY_TASK, RewardRule
+    from sporadic.strategy import to_delivery_task
+    from sporadic.strategy.rules import DELIVERY_TASK
     from sporadic.world import World
 
     k = imitator.knowledge
@@ -512,9 +511,8 @@ def _agent(imitator: TrainedImitator, config: GuidedConfig) -> Agent:
                   layer=copy.deepcopy(k.layer), fields=k.fields,
                   skill_timeout=config.paper().skill_timeout,
                   novelty_radius=config.paper().region_radius, novel_regions=True,
-                  rewards=RewardRule(edge=0.0), adapt_every=0, task=DELIVERY_TASK,
-                  seed=stream(config.seed, "guided.agent"))
-    forget_task_rewards(agent)
+                  task=DELIVERY_TASK, seed=stream(config.seed, "guided.agent"))
+    to_delivery_task(agent)
     return agent
 
 

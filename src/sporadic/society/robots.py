@@ -50,7 +50,6 @@ Learner (:class:`Learner`)
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -63,7 +62,7 @@ from sporadic.skills.charger import ApproachCharger
 from sporadic.skills.handcrafted import STAGE_DISTANCE, ApproachGoal
 from sporadic.skills.wrappers import gripper_at_rest
 from sporadic.strategy.agent import Agent
-from sporadic.strategy.credit import forget_task_rewards, integrate_skill
+from sporadic.strategy.credit import integrate_skill, to_delivery_task
 from sporadic.strategy.rules import RewardRule, Task
 from sporadic.world import ACTUATOR_NAMES, Observation
 from sporadic.world.arena import segment_samples_in_square
@@ -74,6 +73,10 @@ __all__ = ["LIFE_TASK", "FreeFaceGoal", "LearnerSettings", "Learner", "Teacher",
 
 REST = np.array([0.0, 0.0, 1.0, 0.0])
 """Standing, paddles open, lift down."""
+
+HOLDING_H_B = 0.05
+"""``h_b`` (m) from which a robot holds a ball up: it neither goes to charge, nor backs off,
+nor begins a bout (whose rest would drop the ball) before it has carried it."""
 
 LIFE_TASK = Task(ends=("delivered", "tipped", "empty"), goals=("delivered",))
 """What ends a learner's skill run in the society; after each such event it lives on."""
@@ -208,7 +211,7 @@ class Teacher:
 
     def command(self, obs: Observation, actuators: np.ndarray) -> np.ndarray:
         """The command (4,) for this control step."""
-        if self.mode == "task" and obs.battery < self.low_battery and obs.h_b < 0.05:
+        if self.mode == "task" and obs.battery < self.low_battery and obs.h_b < HOLDING_H_B:
             self.mode = "charge"
             self.charger.start(obs)
         if self.mode == "charge":
@@ -314,7 +317,7 @@ class LearnerSettings:
     """Once it has acquired a skill, it is an agent of the delivery task, as the guided
     experiment's imitator is: a ball at the platform's edge no longer rewards it, neither
     from then on (``RewardRule(edge=0)``) nor in what it did before
-    (:func:`~sporadic.strategy.forget_task_rewards`: until it could lift, every task reward
+    (:func:`~sporadic.strategy.to_delivery_task`: until it could lift, every task reward
     of its life was an edge reward), and its regions are no longer split or merged
     (``adapt_every=0``, as the guided agent's while it practises: with the task values flat
     until its first own delivery, the merge rule folded the held-ball region into others on
@@ -567,7 +570,7 @@ class Learner:
         """The command (4,) for this control step."""
         self.last_obs = obs
         if self.mode != "charge" and obs.battery <= self.settings.critical_battery \
-                and obs.h_b < 0.05:
+                and obs.h_b < HOLDING_H_B:
             self._to_charge(obs)
         if self.mode == "charge":
             if not self.charger.done(obs):
@@ -595,13 +598,13 @@ class Learner:
 
     def _next(self, obs: Observation) -> None:
         now = self.agent.world.time
-        if obs.battery < self.settings.low_battery and obs.h_b < 0.05:
+        if obs.battery < self.settings.low_battery and obs.h_b < HOLDING_H_B:
             self.mode = "charge"
             self.charger.start(obs)
             return
         # a ball held up is carried first: a bout would begin with a rest (the gripper open)
         # and drop it, and the run that raised it would never be followed by its carry
-        explore = obs.h_b < 0.05 and self.wants_to_explore(now)
+        explore = obs.h_b < HOLDING_H_B and self.wants_to_explore(now)
         if explore and self.settings.unguided:
             self.mode = "bout"
             self.bout = _Bout(self, None, obs)
@@ -636,7 +639,7 @@ class Learner:
                 if a.episode_end is not None:  # no episodes in a life: it lives on
                     a.begin_episode()
                 if (self.settings.back_off > 0 and done.end in ("done", "timeout")
-                        and a.skill_names[done.skill] == "approach_goal" and obs.h_b < 0.05):
+                        and a.skill_names[done.skill] == "approach_goal" and obs.h_b < HOLDING_H_B):
                     self._begin_back_off()
 
     def _begin_back_off(self) -> None:
@@ -712,9 +715,7 @@ class Learner:
             self.agent.skills[self.skill_id] = fit.skill
             return
         if getattr(self.settings, "delivery_task", False):  # older checkpoints: none
-            self.agent.rewards = dataclasses.replace(self.agent.rewards, edge=0.0)
-            forget_task_rewards(self.agent)
-            self.agent.adapt_every = 0  # its regions stay, as the guided agent's do
+            to_delivery_task(self.agent)
         self.skill_id = integrate()
         self.can_lift = True
         self.acquired_at = self.agent.world.time

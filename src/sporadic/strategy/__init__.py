@@ -60,6 +60,7 @@ from sporadic.strategy.agent import idle_commands as idle_commands  # noqa: E402
 from sporadic.strategy.credit import credit_rewards as credit_rewards  # noqa: E402
 from sporadic.strategy.credit import forget_task_rewards as forget_task_rewards  # noqa: E402
 from sporadic.strategy.credit import integrate_skill as integrate_skill  # noqa: E402
+from sporadic.strategy.credit import to_delivery_task as to_delivery_task  # noqa: E402
 from sporadic.strategy.episodes import *  # noqa: E402, F403 (episodes of an agent)
 from sporadic.strategy.rules import *  # noqa: E402, F403 (the rules under their own names)
 from sporadic.strategy.runs import RunningSkill as RunningSkill  # noqa: E402
@@ -77,5 +78,6 @@ __all__ += [
     "idle_commands",
     "imitator_skills",
     "integrate_skill",
+    "to_delivery_task",
     "learned_charger",
 ]

@@ -15,6 +15,7 @@ does not import the layer above it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any, Protocol
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
     from sporadic.strategy.agent import Agent
 
 __all__ = ["Gap", "Understood", "credit_rewards", "credit_transitions", "forget_task_rewards",
-           "integrate_skill"]
+           "integrate_skill", "to_delivery_task"]
 
 
 class _Link(Protocol):
@@ -221,6 +222,21 @@ def forget_task_rewards(agent: Agent, source: str = "own") -> int:
         model.fit(log, agent.layer.abstraction)  # the means are sums over the log: rebuild
     agent.layer.replan()
     return int(rows.size)
+
+
+def to_delivery_task(agent: Agent) -> None:
+    """Make the imitator an agent of the delivery task, once it can lift.
+
+    A ball at the edge no longer rewards it (``edge=0`` in its reward rule, the rest kept),
+    neither from now on nor in what it did before (:func:`forget_task_rewards`), and its
+    regions are no longer split or merged (``adapt_every=0``): with its task values flat
+    until the first delivery, the merge rule would fold the regions the lift leads to (a ball
+    held up) into others. The guided experiment's agent and a society learner on its
+    acquisition.
+    """
+    agent.rewards = dataclasses.replace(agent.rewards, edge=0.0)
+    agent.adapt_every = 0
+    forget_task_rewards(agent)
 
 
 def integrate_skill(
